@@ -1,0 +1,115 @@
+# wavecast -- GNU Makefile.
+#   make            static and shared library
+#   make demo       build and run the demo on the built-in volume
+#   make check      build and run every test (see tests/run.sh)
+#   make install    PREFIX=/usr/local DESTDIR= libdir=$(PREFIX)/lib
+#   V=1             show the commands
+# User CFLAGS/CPPFLAGS/LDFLAGS are respected; warnings are errors.
+
+VERSION_MAJOR := $(shell sed -n 's/^\#define WCAST_VERSION_MAJOR \([0-9]*\).*/\1/p' include/wavecast.h)
+VERSION_MINOR := $(shell sed -n 's/^\#define WCAST_VERSION_MINOR \([0-9]*\).*/\1/p' include/wavecast.h)
+VERSION_PATCH := $(shell sed -n 's/^\#define WCAST_VERSION_PATCH \([0-9]*\).*/\1/p' include/wavecast.h)
+VERSION       := $(VERSION_MAJOR).$(VERSION_MINOR).$(VERSION_PATCH)
+
+PREFIX     ?= /usr/local
+exec_prefix ?= $(PREFIX)
+libdir     ?= $(exec_prefix)/lib
+includedir ?= $(PREFIX)/include
+bindir     ?= $(exec_prefix)/bin
+pkgconfigdir ?= $(libdir)/pkgconfig
+DESTDIR    ?=
+
+CC       ?= cc
+CFLAGS   ?= -O2 -g
+WARNINGS := -Wall -Wextra -pedantic -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes
+STD      := -std=c99
+ALL_CFLAGS := $(STD) $(WARNINGS) -fvisibility=hidden -fPIC $(CFLAGS)
+ALL_CPPFLAGS := -Iinclude $(CPPFLAGS)
+LIBS     := -lm -lpthread
+
+ifeq ($(V),1)
+Q :=
+else
+Q := @
+endif
+
+B := build
+SONAME   := libwavecast.so.$(VERSION_MAJOR)
+SHARED   := $(B)/libwavecast.so.$(VERSION)
+STATIC   := $(B)/libwavecast.a
+
+LIB_SRC  := $(sort $(wildcard lib/*.c))
+LIB_OBJ  := $(patsubst lib/%.c,$(B)/lib/%.o,$(LIB_SRC))
+TEST_SRC := $(sort $(wildcard tests/test_*.c))
+TEST_BIN := $(patsubst tests/%.c,$(B)/tests/%,$(TEST_SRC))
+# Programs and tests may use the built-in demo volume.
+BUILTIN_OBJ := $(B)/demo/builtin.o
+
+.PHONY: all lib demo check tests install uninstall clean bench
+all: lib
+lib: $(STATIC) $(SHARED) $(B)/wavecast.pc
+
+$(B)/lib/%.o: lib/%.c include/wavecast.h lib/internal.h
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(ALL_CPPFLAGS) $(ALL_CFLAGS) -c $< -o $@
+
+$(STATIC): $(LIB_OBJ)
+	@$(if $(Q),echo "  AR      $@")
+	$(Q)rm -f $@ && $(AR) rcs $@ $^
+
+$(SHARED): $(LIB_OBJ)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CC) -shared -Wl,-soname,$(SONAME) $(ALL_CFLAGS) $(LDFLAGS) $^ -o $@ $(LIBS)
+	$(Q)ln -sf $(notdir $(SHARED)) $(B)/$(SONAME)
+	$(Q)ln -sf $(notdir $(SHARED)) $(B)/libwavecast.so
+
+$(B)/wavecast.pc: wavecast.pc.in include/wavecast.h
+	@mkdir -p $(@D)
+	$(Q)sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@LIBDIR@|$(libdir)|' \
+	    -e 's|@INCLUDEDIR@|$(includedir)|' -e 's|@VERSION@|$(VERSION)|' $< > $@
+
+$(B)/demo/%.o: demo/%.c include/wavecast.h
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(ALL_CPPFLAGS) -Idemo $(ALL_CFLAGS) -D_POSIX_C_SOURCE=200809L -c $< -o $@
+
+# Tests link the objects statically so they may reach internal functions.
+$(B)/tests/%: tests/%.c tests/check.h $(STATIC) $(BUILTIN_OBJ)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(ALL_CPPFLAGS) -Ilib -Idemo -Itests $(ALL_CFLAGS) -D_POSIX_C_SOURCE=200809L \
+	    $< $(BUILTIN_OBJ) $(STATIC) $(LDFLAGS) $(LIBS) -o $@
+
+$(B)/wavecast-demo: demo/wavecast-demo.c $(BUILTIN_OBJ) $(STATIC)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(ALL_CPPFLAGS) -Idemo $(ALL_CFLAGS) -D_POSIX_C_SOURCE=200809L \
+	    $< $(BUILTIN_OBJ) $(STATIC) $(LDFLAGS) $(LIBS) -o $@
+
+tests: $(TEST_BIN)
+
+# The demo programs of demo/ (CLI, GL viewer) bring their own rules.
+-include demo/demo.mk
+
+demo: $(B)/wavecast-demo
+	$(B)/wavecast-demo --out $(B)/demo-out
+
+check: lib tests $(DEMO_CHECK_DEPS)
+	$(Q)B=$(B) sh tests/run.sh $(TEST_BIN) $(DEMO_CHECK_SCRIPTS)
+
+install: lib
+	install -d $(DESTDIR)$(libdir) $(DESTDIR)$(includedir) $(DESTDIR)$(pkgconfigdir)
+	install -m 644 include/wavecast.h $(DESTDIR)$(includedir)/wavecast.h
+	install -m 644 $(STATIC) $(DESTDIR)$(libdir)/libwavecast.a
+	install -m 755 $(SHARED) $(DESTDIR)$(libdir)/$(notdir $(SHARED))
+	ln -sf $(notdir $(SHARED)) $(DESTDIR)$(libdir)/$(SONAME)
+	ln -sf $(notdir $(SHARED)) $(DESTDIR)$(libdir)/libwavecast.so
+	install -m 644 $(B)/wavecast.pc $(DESTDIR)$(pkgconfigdir)/wavecast.pc
+
+uninstall:
+	rm -f $(DESTDIR)$(includedir)/wavecast.h $(DESTDIR)$(libdir)/libwavecast.a \
+	      $(DESTDIR)$(libdir)/$(notdir $(SHARED)) $(DESTDIR)$(libdir)/$(SONAME) \
+	      $(DESTDIR)$(libdir)/libwavecast.so $(DESTDIR)$(pkgconfigdir)/wavecast.pc
+
+clean:
+	rm -rf $(B)

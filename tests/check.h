@@ -1,0 +1,54 @@
+/*
+ * check.h -- the smallest test harness that does the job: CHECK counts and
+ * reports, check_summary() prints "N passed, N failed" and gives the exit
+ * status. Each test program opens with a comment saying what it proves.
+ */
+#ifndef WAVECAST_CHECK_H
+#define WAVECAST_CHECK_H
+
+#include <stdio.h>
+#include <stdlib.h>
+
+static int check_passed_count, check_failed_count;
+
+#define CHECK(cond, ...)                                                        \
+    do {                                                                        \
+        if (cond) {                                                             \
+            check_passed_count++;                                               \
+        } else {                                                                \
+            check_failed_count++;                                               \
+            fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond);     \
+            fprintf(stderr, __VA_ARGS__);                                       \
+            fputc('\n', stderr);                                                \
+        }                                                                       \
+    } while (0)
+
+/* A skipped part of a test, with the reason. Never used in CI for data
+ * that CI has (tests/run.sh turns a skip into a failure when CI=true and
+ * WCAST_STRICT_SKIP is set). */
+#define SKIP(...)                                                               \
+    do {                                                                        \
+        fprintf(stderr, "SKIP %s:%d: ", __FILE__, __LINE__);                    \
+        fprintf(stderr, __VA_ARGS__);                                           \
+        fputc('\n', stderr);                                                    \
+    } while (0)
+
+static int check_summary(const char *name)
+{
+    printf("%s: %d passed, %d failed\n", name, check_passed_count, check_failed_count);
+    return check_failed_count ? EXIT_FAILURE : EXIT_SUCCESS;
+}
+
+/* Path of a file in ../shared/data, or NULL if it is not there. */
+static const char *check_shared_data(const char *name, char *buf, size_t size)
+{
+    const char *dir = getenv("WCAST_SHARED_DATA");
+    FILE *f;
+    snprintf(buf, size, "%s/%s", dir ? dir : "../shared/data", name);
+    f = fopen(buf, "rb");
+    if (!f) return NULL;
+    fclose(f);
+    return buf;
+}
+
+#endif
