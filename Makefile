@@ -33,7 +33,7 @@ else
 Q := @
 endif
 
-B := build
+B ?= build
 SONAME   := libwavecast.so.$(VERSION_MAJOR)
 SHARED   := $(B)/libwavecast.so.$(VERSION)
 STATIC   := $(B)/libwavecast.a
