@@ -86,6 +86,14 @@ $(B)/wavecast-demo: demo/wavecast-demo.c $(BUILTIN_OBJ) $(STATIC)
 	$(Q)$(CC) $(ALL_CPPFLAGS) -Idemo $(ALL_CFLAGS) -D_POSIX_C_SOURCE=200809L \
 	    $< $(BUILTIN_OBJ) $(STATIC) $(LDFLAGS) $(LIBS) -o $@
 
+# The public header must compile as C++ too.
+CXX ?= c++
+TEST_BIN += $(B)/tests/header_cxx
+$(B)/tests/header_cxx: tests/header_cxx.cpp include/wavecast.h $(STATIC)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  CXX     $<")
+	$(Q)$(CXX) -std=c++11 -Wall -Wextra -pedantic -Werror -Iinclude $< $(STATIC) $(LIBS) -o $@
+
 tests: $(TEST_BIN)
 
 # The demo programs of demo/ (CLI, GL viewer) bring their own rules.

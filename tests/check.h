@@ -33,14 +33,14 @@ static int check_passed_count, check_failed_count;
         fputc('\n', stderr);                                                    \
     } while (0)
 
-static int check_summary(const char *name)
+static inline int check_summary(const char *name)
 {
     printf("%s: %d passed, %d failed\n", name, check_passed_count, check_failed_count);
     return check_failed_count ? EXIT_FAILURE : EXIT_SUCCESS;
 }
 
 /* Path of a file in ../shared/data, or NULL if it is not there. */
-static const char *check_shared_data(const char *name, char *buf, size_t size)
+static inline const char *check_shared_data(const char *name, char *buf, size_t size)
 {
     const char *dir = getenv("WCAST_SHARED_DATA");
     FILE *f;
