@@ -45,7 +45,7 @@ TEST_BIN := $(patsubst tests/%.c,$(B)/tests/%,$(TEST_SRC))
 # Programs and tests may use the built-in demo volume.
 BUILTIN_OBJ := $(B)/demo/builtin.o
 
-.PHONY: all lib demo check tests install uninstall clean bench
+.PHONY: all lib demo check check-quick tests install uninstall clean bench
 all: lib
 lib: $(STATIC) $(SHARED) $(B)/wavecast.pc
 
@@ -92,7 +92,7 @@ TEST_BIN += $(B)/tests/header_cxx
 $(B)/tests/header_cxx: tests/header_cxx.cpp include/wavecast.h $(STATIC)
 	@mkdir -p $(@D)
 	@$(if $(Q),echo "  CXX     $<")
-	$(Q)$(CXX) -std=c++11 -Wall -Wextra -pedantic -Werror -Iinclude $< $(STATIC) $(LIBS) -o $@
+	$(Q)$(CXX) -std=c++11 -Wall -Wextra -pedantic -Werror -Iinclude $< $(STATIC) $(LDFLAGS) $(LIBS) -o $@
 
 tests: $(TEST_BIN)
 
@@ -102,8 +102,15 @@ tests: $(TEST_BIN)
 demo: $(B)/wavecast-demo
 	$(B)/wavecast-demo --out $(B)/demo-out
 
+# Unit tests, then the ABI, the demo programs' scripts, and the same tests
+# under ASan+UBSan, valgrind and (threads) TSan.
+CHECK_SCRIPTS := tests/abi.sh $(DEMO_CHECK_SCRIPTS) tests/sanitize.sh tests/valgrind.sh tests/tsan.sh
 check: lib tests $(DEMO_CHECK_DEPS)
-	$(Q)B=$(B) sh tests/run.sh $(TEST_BIN) $(DEMO_CHECK_SCRIPTS)
+	$(Q)B=$(B) sh tests/run.sh $(TEST_BIN) $(CHECK_SCRIPTS)
+
+# The unit tests alone (fast).
+check-quick: lib tests
+	$(Q)B=$(B) sh tests/run.sh $(TEST_BIN)
 
 install: lib
 	install -d $(DESTDIR)$(libdir) $(DESTDIR)$(includedir) $(DESTDIR)$(pkgconfigdir)

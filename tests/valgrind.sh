@@ -1,0 +1,21 @@
+#!/bin/sh
+# Runs the core unit tests under valgrind memcheck: no invalid access, no
+# uninitialised use, no leak. WCAST_TEST_QUICK=1 asks tests for their small
+# cases (valgrind is ~30x slower).
+set -u
+B=${B:-build}
+if ! command -v valgrind >/dev/null 2>&1; then
+    if [ "${CI:-}" = true ]; then echo "valgrind missing in CI"; exit 1; fi
+    echo "SKIP valgrind: not installed"; exit 0
+fi
+export WCAST_TEST_QUICK=1
+pass=0; fail=0
+for t in "$B"/tests/test_*; do
+    [ -x "$t" ] || continue
+    out="$B/$(basename "$t").valgrind"
+    if valgrind -q --error-exitcode=99 --leak-check=full --show-leak-kinds=definite,indirect \
+        --errors-for-leak-kinds=definite,indirect "$t" > "$out" 2>&1; then pass=$((pass + 1)); else
+        fail=$((fail + 1)); echo "FAIL under valgrind: $t"; tail -n 40 "$out"; fi
+done
+echo "valgrind: $pass passed, $fail failed"
+[ "$fail" = 0 ] && [ "$pass" -gt 0 ]
