@@ -94,7 +94,12 @@ $(B)/tests/header_cxx: tests/header_cxx.cpp include/wavecast.h $(STATIC)
 	@$(if $(Q),echo "  CXX     $<")
 	$(Q)$(CXX) -std=c++11 -Wall -Wextra -pedantic -Werror -Iinclude $< $(STATIC) $(LDFLAGS) $(LIBS) -o $@
 
-tests: $(TEST_BIN)
+# The C half of the FFI test (tests/ffi.sh).
+$(B)/tests/ffi_reference: tests/ffi_reference.c tests/ffi_scene.h $(STATIC)
+	@mkdir -p $(@D)
+	$(Q)$(CC) $(ALL_CPPFLAGS) -Itests $(ALL_CFLAGS) $< $(STATIC) $(LDFLAGS) $(LIBS) -o $@
+
+tests: $(TEST_BIN) $(B)/tests/ffi_reference
 
 # The demo programs of demo/ (CLI, GL viewer) bring their own rules.
 -include demo/demo.mk
@@ -104,7 +109,7 @@ demo: $(B)/wavecast-demo
 
 # Unit tests, then the ABI, the demo programs' scripts, and the same tests
 # under ASan+UBSan, valgrind and (threads) TSan.
-CHECK_SCRIPTS := tests/abi.sh $(DEMO_CHECK_SCRIPTS) tests/sanitize.sh tests/valgrind.sh tests/tsan.sh
+CHECK_SCRIPTS := tests/abi.sh tests/ffi.sh $(DEMO_CHECK_SCRIPTS) tests/sanitize.sh tests/valgrind.sh tests/tsan.sh
 check: lib tests $(DEMO_CHECK_DEPS)
 	$(Q)B=$(B) sh tests/run.sh $(TEST_BIN) $(CHECK_SCRIPTS)
 
