@@ -101,8 +101,10 @@ $(B)/tests/ffi_reference: tests/ffi_reference.c tests/ffi_scene.h $(STATIC)
 
 tests: $(TEST_BIN)
 
-# The demo programs of demo/ (CLI, GL viewer) bring their own rules.
+# The demo programs of demo/ (CLI, GL viewer) bring their own rules, and so
+# do the benchmarks (make bench, not part of make check).
 -include demo/demo.mk
+-include bench/bench.mk
 
 demo: $(B)/wavecast-demo
 	$(B)/wavecast-demo --out $(B)/demo-out
