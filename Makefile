@@ -105,6 +105,7 @@ tests: $(TEST_BIN)
 # do the benchmarks (make bench, not part of make check).
 -include demo/demo.mk
 -include bench/bench.mk
+-include bench/vtk/vtk.mk
 
 demo: $(B)/wavecast-demo
 	$(B)/wavecast-demo --out $(B)/demo-out
