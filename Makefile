@@ -106,6 +106,7 @@ tests: $(TEST_BIN)
 -include demo/demo.mk
 -include bench/bench.mk
 -include bench/vtk/vtk.mk
+include tests/fuzz/fuzz.mk
 
 demo: $(B)/wavecast-demo
 	$(B)/wavecast-demo --out $(B)/demo-out

@@ -1,0 +1,39 @@
+# Fuzz targets: each tests/fuzz/fuzz_NAME.c builds twice --
+#   $(B)/fuzz/replay_NAME   plain program replaying fixtures/fuzz/NAME/ (make check)
+#   $(B)/fuzz/libfuzzer_NAME  clang libFuzzer + ASan + UBSan binary (make fuzz)
+FUZZ_TARGETS := api index_load readers
+FUZZ_REPLAY  := $(patsubst %,$(B)/fuzz/replay_%,$(FUZZ_TARGETS))
+FUZZ_SECONDS ?= 60
+FUZZ_CC      ?= clang
+FUZZ_FLAGS   := -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+                -std=c99 -D_POSIX_C_SOURCE=200809L -Iinclude -Ilib -Idemo -Itests/fuzz
+# The readers live in demo/ and need zlib.
+FUZZ_EXTRA_readers := demo/volume_io.c
+FUZZ_LIBS_readers  := -lz
+
+$(B)/fuzz/replay_%: tests/fuzz/fuzz_%.c tests/fuzz/replay.c tests/fuzz/fuzz_common.c tests/fuzz/fuzz.h $(STATIC)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  CC      $@")
+	$(Q)$(CC) $(ALL_CPPFLAGS) -Ilib -Idemo -Itests/fuzz $(ALL_CFLAGS) -D_POSIX_C_SOURCE=200809L \
+	    $< tests/fuzz/replay.c tests/fuzz/fuzz_common.c $(FUZZ_EXTRA_$*) $(STATIC) \
+	    $(LDFLAGS) $(FUZZ_LIBS_$*) $(LIBS) -o $@
+
+$(B)/fuzz/libfuzzer_%: tests/fuzz/fuzz_%.c tests/fuzz/fuzz_common.c tests/fuzz/fuzz.h $(LIB_SRC)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  CLANG   $@")
+	$(Q)$(FUZZ_CC) $(FUZZ_FLAGS) $< tests/fuzz/fuzz_common.c $(FUZZ_EXTRA_$*) $(LIB_SRC) \
+	    $(FUZZ_LIBS_$*) -lm -lpthread -o $@
+
+fuzz-replay: $(FUZZ_REPLAY)
+
+# Runs each target for FUZZ_SECONDS on a scratch copy of its seed corpus.
+fuzz: $(patsubst %,$(B)/fuzz/libfuzzer_%,$(FUZZ_TARGETS))
+	@for t in $(FUZZ_TARGETS); do \
+	    mkdir -p $(B)/fuzz/corpus_$$t && cp -n fixtures/fuzz/$$t/* $(B)/fuzz/corpus_$$t/ 2>/dev/null; \
+	    echo "== fuzzing $$t for $(FUZZ_SECONDS) s"; \
+	    (cd $(B)/fuzz && ./libfuzzer_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=10 \
+	        -rss_limit_mb=2048 -malloc_limit_mb=1024 -max_len=8192 -print_final_stats=1 \
+	        corpus_$$t) 2>&1 | grep -E "stat::|Done|ERROR|SUMMARY|crash" || exit 1; \
+	done
+
+.PHONY: fuzz fuzz-replay
