@@ -1,0 +1,28 @@
+# demo/demo.mk -- the demo programs (wavecast-render, wavecast-view), their
+# helpers and tests. Included by the top Makefile; uses its B, STATIC,
+# ALL_CPPFLAGS, ALL_CFLAGS, LDFLAGS, LIBS and Q.
+#
+# Needs (Debian): libpng-dev zlib1g-dev libglfw3-dev libegl-dev libosmesa6-dev;
+# the GLFW test also xvfb and xauth.
+
+DEMO_PKG_CFLAGS := $(shell pkg-config --cflags libpng zlib 2>/dev/null)
+DEMO_PNG_LIBS   := $(shell pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz)
+DEMO_GL_CFLAGS  := $(shell pkg-config --cflags glfw3 egl osmesa 2>/dev/null)
+DEMO_GL_LIBS    := $(shell pkg-config --libs glfw3 egl osmesa 2>/dev/null || echo -lglfw -lEGL -lOSMesa)
+
+DEMO_HDRS := $(wildcard demo/*.h) include/wavecast.h
+DEMO_CC = $(CC) $(ALL_CPPFLAGS) -Idemo $(DEMO_PKG_CFLAGS) $(ALL_CFLAGS) -D_POSIX_C_SOURCE=200809L
+
+# Demo helper objects (the lead's pattern rule compiles demo/%.c; these
+# add the header dependencies it does not know about).
+DEMO_IO_OBJ := $(B)/demo/volume_io.o $(B)/demo/tf_io.o $(B)/demo/png_write.o $(B)/demo/png_read.o
+$(DEMO_IO_OBJ) $(B)/demo/scene.o $(B)/demo/gl_present.o: $(DEMO_HDRS)
+$(B)/demo/gl_present.o: ALL_CPPFLAGS += $(DEMO_GL_CFLAGS)
+
+$(B)/demo/test_demo_io: tests/demo/test_demo_io.c tests/check.h $(DEMO_IO_OBJ) $(DEMO_HDRS)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(DEMO_CC) -Itests $< $(DEMO_IO_OBJ) $(LDFLAGS) $(DEMO_PNG_LIBS) $(LIBS) -o $@
+
+DEMO_CHECK_DEPS := $(B)/demo/test_demo_io
+DEMO_CHECK_SCRIPTS := tests/demo/io.sh

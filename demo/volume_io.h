@@ -1,0 +1,68 @@
+/*
+ * volume_io.h -- volume file readers for the demo programs.
+ *
+ * Reads headerless raw, NRRD (attached or detached header, raw or gzip
+ * encoding), MetaImage (.mhd/.mha) and VolVis .slc (uncompressed or RLE)
+ * into one malloc'ed buffer of native-endian samples, x fastest, as
+ * wcast_volume_create wants them. Every input is treated as hostile:
+ * headers are parsed within a fixed size, every size is checked against
+ * the library's caps before anything is allocated, and the data must have
+ * exactly the length the header promises.
+ *
+ * On failure the functions return -1 and write "FILE: what is wrong" into
+ * msg; nothing is allocated then.
+ */
+#ifndef WAVECAST_DEMO_VOLUME_IO_H
+#define WAVECAST_DEMO_VOLUME_IO_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define VIO_ENDIAN_UNSET  0
+#define VIO_ENDIAN_LITTLE 1
+#define VIO_ENDIAN_BIG    2
+
+/* The longest header (NRRD, MetaImage, SLC text part) we accept. */
+#define VIO_MAX_HEADER 65536u
+
+/* What the command line says about a raw file (header formats ignore it;
+ * the caller rejects such combinations). Zeroed = nothing given. */
+typedef struct vio_hints {
+    uint32_t dims[3];          /* all 0: take them from the file name */
+    uint32_t type;             /* WCAST_SAMPLE_*, 0: from the file name */
+    int endian;                /* VIO_ENDIAN_*, UNSET: little */
+} vio_hints;
+
+typedef struct vio_volume {
+    void *data;                /* malloc'ed, native endianness */
+    size_t bytes;
+    uint32_t dims[3];
+    uint32_t type;             /* WCAST_SAMPLE_* */
+    float spacing[3];          /* from the header, else 1,1,1 */
+    const char *format;        /* "raw", "nrrd", "metaimage", "slc" (static) */
+} vio_volume;
+
+/* Reads `path`, choosing the reader by its first bytes ("NRRD000") or its
+ * extension (.nrrd .nhdr .mhd .mha .slc); anything else is raw. */
+int vio_read(const char *path, const vio_hints *hints, vio_volume *out, char *msg,
+             size_t msg_size);
+
+/* Which reader vio_read would use for `path` ("raw", "nrrd", ...); reads
+ * at most a few bytes. Returns "raw" when the file cannot be opened. */
+const char *vio_detect_format(const char *path);
+
+void vio_free(vio_volume *v);
+
+/* "uint8" etc. for WCAST_SAMPLE_*, "?" otherwise. */
+const char *vio_type_name(uint32_t type);
+/* Bytes per sample, 0 for an unknown type. */
+size_t vio_type_size(uint32_t type);
+/* Parses "uint8|int16|uint16|float32"; returns 0 if unknown. */
+uint32_t vio_parse_type(const char *name);
+
+/* Checks dims against WCAST_MAX_DIM / WCAST_MAX_VOXELS and computes the
+ * byte count; returns -1 (message naming `what`) if they do not fit. */
+int vio_check_dims(const char *what, const uint32_t dims[3], uint32_t type, size_t *bytes,
+                   char *msg, size_t msg_size);
+
+#endif

@@ -1,0 +1,396 @@
+/*
+ * test_demo_io.c -- proves the demo's file readers, TF parser and PNG
+ * writer do what demo/volume_io.h, tf_io.h and png_io.h promise:
+ *  - each fixture in fixtures/demo/ (raw by name and by hints, both byte
+ *    orders, NRRD attached/detached/gzip/byte skip/old "datafile" key,
+ *    MetaImage pair and compressed LOCAL, SLC with and without RLE) decodes
+ *    to the values make_fixtures.py wrote, recomputed here from the same
+ *    formulas, with the header's spacing;
+ *  - the shared real datasets agree across formats: the nucleon NRRD pair
+ *    equals the nucleon raw, the head MRI .mhd equals the headmr raw, and
+ *    the interior [1..64]^3 of neghip.slc equals the neghip raw;
+ *  - every bad fixture is rejected with a message that names the file and
+ *    says what is wrong, and leaves the output untouched;
+ *  - TF files parse, bad ones are rejected with file:line, presets are
+ *    sorted and span the volume range;
+ *  - PNG write/read round-trips bytes exactly (gray, RGB, RGBA, padded
+ *    stride) and a failed write leaves no file behind.
+ * Run from the repository root (fixtures/demo/ and ../shared/data).
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include "check.h"
+#include "png_io.h"
+#include "tf_io.h"
+#include "volume_io.h"
+
+#include <dirent.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#define FIX "fixtures/demo/"
+#define NX 5
+#define NY 4
+#define NZ 3
+#define NV (NX * NY * NZ)
+
+static char msg[512];
+
+static int read_ok(const char *path, const vio_hints *h, vio_volume *v)
+{
+    msg[0] = '\0';
+    memset(v, 0, sizeof *v);
+    if (vio_read(path, h, v, msg, sizeof msg) != 0) {
+        CHECK(0, "%s should read: %s", path, msg);
+        return 0;
+    }
+    return 1;
+}
+
+static void check_shape(const char *path, const vio_volume *v, uint32_t type, float sx,
+                        float sy, float sz)
+{
+    CHECK(v->dims[0] == NX && v->dims[1] == NY && v->dims[2] == NZ, "%s: dims %ux%ux%u", path,
+          v->dims[0], v->dims[1], v->dims[2]);
+    CHECK(v->type == type, "%s: type %s", path, vio_type_name(v->type));
+    CHECK(v->bytes == (size_t)NV * vio_type_size(type), "%s: %zu bytes", path, v->bytes);
+    /* spacings are short decimals in the headers: float parsing is exact */
+    CHECK(v->spacing[0] == sx && v->spacing[1] == sy && v->spacing[2] == sz,
+          "%s: spacing %g %g %g", path, (double)v->spacing[0], (double)v->spacing[1],
+          (double)v->spacing[2]);
+}
+
+static void check_u8(const char *path, const vio_hints *h, float sx, float sy, float sz)
+{
+    vio_volume v;
+    int i, bad = 0;
+    if (!read_ok(path, h, &v)) return;
+    check_shape(path, &v, WCAST_SAMPLE_UINT8, sx, sy, sz);
+    for (i = 0; i < NV && v.bytes == NV; i++)
+        bad += ((const uint8_t *)v.data)[i] != (uint8_t)((7 * i + 3) % 256);
+    CHECK(bad == 0, "%s: %d wrong voxels", path, bad);
+    vio_free(&v);
+}
+
+static void check_u16(const char *path, const vio_hints *h, float sx, float sy, float sz)
+{
+    vio_volume v;
+    int i, bad = 0;
+    if (!read_ok(path, h, &v)) return;
+    check_shape(path, &v, WCAST_SAMPLE_UINT16, sx, sy, sz);
+    for (i = 0; i < NV && v.bytes == 2 * NV; i++)
+        bad += ((const uint16_t *)v.data)[i] != (uint16_t)(1000 * i + 11);
+    CHECK(bad == 0, "%s: %d wrong voxels", path, bad);
+    vio_free(&v);
+}
+
+static void check_i16(const char *path, float sx, float sy, float sz)
+{
+    vio_volume v;
+    int i, bad = 0;
+    if (!read_ok(path, NULL, &v)) return;
+    check_shape(path, &v, WCAST_SAMPLE_INT16, sx, sy, sz);
+    for (i = 0; i < NV && v.bytes == 2 * NV; i++)
+        bad += ((const int16_t *)v.data)[i] != (int16_t)(500 * i - 15000);
+    CHECK(bad == 0, "%s: %d wrong voxels", path, bad);
+    vio_free(&v);
+}
+
+static void check_f32(const char *path, float sx, float sy, float sz)
+{
+    vio_volume v;
+    int i, bad = 0;
+    if (!read_ok(path, NULL, &v)) return;
+    check_shape(path, &v, WCAST_SAMPLE_FLOAT32, sx, sy, sz);
+    /* 0.25*i - 3 is exact in float: compare exactly */
+    for (i = 0; i < NV && v.bytes == 4 * NV; i++)
+        bad += ((const float *)v.data)[i] != 0.25f * (float)i - 3.0f;
+    CHECK(bad == 0, "%s: %d wrong voxels", path, bad);
+    vio_free(&v);
+}
+
+/* The SLC fixtures hold slc_vals_5x4x3_uint8.raw. */
+static void check_slc(const char *path)
+{
+    vio_volume v, ref;
+    if (!read_ok(path, NULL, &v)) return;
+    if (!read_ok(FIX "slc_vals_5x4x3_uint8.raw", NULL, &ref)) {
+        vio_free(&v);
+        return;
+    }
+    check_shape(path, &v, WCAST_SAMPLE_UINT8, 1.0f, 1.0f, 2.5f);
+    CHECK(v.bytes == ref.bytes && memcmp(v.data, ref.data, ref.bytes) == 0,
+          "%s differs from slc_vals", path);
+    vio_free(&v);
+    vio_free(&ref);
+}
+
+static void check_bad(const char *path, const vio_hints *h, const char *word)
+{
+    vio_volume v;
+    const char *base = strrchr(path, '/');
+    base = base ? base + 1 : path;
+    memset(&v, 0x5a, sizeof v);
+    msg[0] = '\0';
+    CHECK(vio_read(path, h, &v, msg, sizeof msg) != 0, "%s must be rejected", path);
+    CHECK(strstr(msg, base) != NULL, "%s: message names the file: '%s'", path, msg);
+    CHECK(strstr(msg, word) != NULL, "%s: message says '%s': '%s'", path, word, msg);
+    {
+        unsigned char pattern[sizeof v];
+        memset(pattern, 0x5a, sizeof pattern);
+        CHECK(memcmp(&v, pattern, sizeof v) == 0, "%s: output written on failure", path);
+    }
+    printf("  rejected %-28s %s\n", base, msg);
+}
+
+static int read_shared(const char *name, vio_volume *v)
+{
+    char buf[512];
+    const char *p = check_shared_data(name, buf, sizeof buf);
+    if (!p) {
+        SKIP("../shared/data/%s not present", name);
+        return 0;
+    }
+    return read_ok(p, NULL, v);
+}
+
+static void test_shared(void)
+{
+    vio_volume a, b;
+    if (read_shared("nucleon_nrrd/nucleon.nrrd", &a)) {
+        if (read_shared("nucleon_41x41x41_uint8.raw", &b)) {
+            CHECK(a.dims[0] == 41 && a.dims[1] == 41 && a.dims[2] == 41, "nucleon dims");
+            CHECK(a.bytes == b.bytes && memcmp(a.data, b.data, a.bytes) == 0,
+                  "nucleon NRRD pair differs from nucleon raw");
+            printf("  nucleon.nrrd == nucleon_41x41x41_uint8.raw (%zu bytes)\n", a.bytes);
+            vio_free(&b);
+        }
+        vio_free(&a);
+    }
+    if (read_shared("headmr_mhd/HeadMRVolume.mhd", &a)) {
+        if (read_shared("headmr_48x62x42_uint8.raw", &b)) {
+            CHECK(a.dims[0] == 48 && a.dims[1] == 62 && a.dims[2] == 42, "headmr dims");
+            CHECK(a.spacing[0] == 4.0f && a.spacing[1] == 4.0f && a.spacing[2] == 4.0f,
+                  "headmr spacing from ElementSpacing");
+            CHECK(a.bytes == b.bytes && memcmp(a.data, b.data, a.bytes) == 0,
+                  "HeadMRVolume.mhd differs from headmr raw");
+            printf("  HeadMRVolume.mhd == headmr_48x62x42_uint8.raw (%zu bytes)\n", a.bytes);
+            vio_free(&b);
+        }
+        vio_free(&a);
+    }
+    if (read_shared("neghip.slc", &a)) {
+        if (read_shared("neghip_64x64x64_uint8.raw", &b)) {
+            size_t x, y, z, bad = 0, border_nonzero = 0;
+            const uint8_t *s = a.data, *r = b.data;
+            CHECK(a.dims[0] == 66 && a.dims[1] == 66 && a.dims[2] == 66, "neghip.slc dims");
+            if (a.dims[0] == 66 && a.dims[1] == 66 && a.dims[2] == 66 && b.bytes == 262144) {
+                for (z = 0; z < 66; z++)
+                    for (y = 0; y < 66; y++)
+                        for (x = 0; x < 66; x++) {
+                            uint8_t sv = s[x + 66 * (y + 66 * z)];
+                            if (x >= 1 && x <= 64 && y >= 1 && y <= 64 && z >= 1 && z <= 64)
+                                bad += sv != r[(x - 1) + 64 * ((y - 1) + 64 * (z - 1))];
+                            else
+                                border_nonzero += sv != 0;
+                        }
+            }
+            CHECK(bad == 0, "neghip.slc interior: %zu voxels differ from the raw", bad);
+            CHECK(border_nonzero == 0, "neghip.slc border: %zu nonzero", border_nonzero);
+            printf("  neghip.slc interior == neghip_64x64x64_uint8.raw, border all 0\n");
+            vio_free(&b);
+        }
+        vio_free(&a);
+    }
+}
+
+static void test_readers(void)
+{
+    vio_hints h;
+    memset(&h, 0, sizeof h);
+    check_u8(FIX "tiny_5x4x3_uint8.raw", NULL, 1, 1, 1);
+    check_u16(FIX "tiny_5x4x3_uint16.raw", NULL, 1, 1, 1);
+    check_f32(FIX "tiny_5x4x3_float32.raw", 1, 1, 1);
+    h.dims[0] = NX; h.dims[1] = NY; h.dims[2] = NZ;
+    h.type = WCAST_SAMPLE_UINT16;
+    h.endian = VIO_ENDIAN_BIG;
+    check_u16(FIX "tiny_big_uint16.raw", &h, 1, 1, 1);
+    check_u16(FIX "attached_be.nrrd", NULL, 1, 2, 3);
+    check_i16(FIX "attached_gzip.nrrd", 1, 2, 0.5f);
+    check_u8(FIX "detached.nhdr", NULL, 0.5f, 0.5f, 2);
+    check_f32(FIX "detached_skip.nhdr", 1, 1, 1);
+    check_u16(FIX "tiny.mhd", NULL, 2, 2, 4);
+    check_i16(FIX "tiny_zlib.mha", 1, 1, 1);
+    check_slc(FIX "tiny_rle.slc");
+    check_slc(FIX "tiny_plain.slc");
+    printf("  read %d good fixtures\n", 12);
+}
+
+static void test_bad(void)
+{
+    vio_hints h;
+    memset(&h, 0, sizeof h);
+    check_bad(FIX "no_such_volume.nrrd", NULL, "cannot open");
+    check_bad(FIX "bad_6x4x3_uint8.raw", NULL, "truncated");
+    check_bad(FIX "tiny_big_uint16.raw", NULL, "without dims");
+    h.dims[0] = 5; h.dims[1] = 4; h.dims[2] = 2;
+    check_bad(FIX "tiny_5x4x3_uint8.raw", &h, "size mismatch");
+    h.dims[0] = 40000; h.dims[1] = 4; h.dims[2] = 2;
+    check_bad(FIX "tiny_5x4x3_uint8.raw", &h, "must be 1..32768");
+    check_bad(FIX "bad_truncated.nrrd", NULL, "truncated");
+    check_bad(FIX "bad_longer.nrrd", NULL, "size mismatch");
+    check_bad(FIX "bad_encoding.nrrd", NULL, "unknown encoding");
+    check_bad(FIX "bad_bzip2.nrrd", NULL, "not supported");
+    check_bad(FIX "bad_dims_overflow.nrrd", NULL, "must be 1..32768");
+    check_bad(FIX "bad_voxels_overflow.nrrd", NULL, "more than the limit");
+    check_bad(FIX "bad_huge_number.nrrd", NULL, "too large");
+    check_bad(FIX "bad_dimension.nrrd", NULL, "dimension must be 3");
+    check_bad(FIX "bad_type.nrrd", NULL, "not supported");
+    check_bad(FIX "bad_no_endian.nrrd", NULL, "endian");
+    check_bad(FIX "bad_gzip_truncated.nrrd", NULL, "truncated");
+    check_bad(FIX "bad_gzip_corrupt.nrrd", NULL, "corrupt");
+    check_bad(FIX "bad_missing_data.nhdr", NULL, "cannot open");
+    check_bad(FIX "bad_mismatch.nhdr", NULL, "truncated");
+    check_bad(FIX "bad_no_blank.nrrd", NULL, "no blank line");
+    check_bad(FIX "bad_mismatch.mhd", NULL, "size mismatch");
+    check_bad(FIX "bad_type.mhd", NULL, "not supported");
+    check_bad(FIX "bad_rle_overrun.slc", NULL, "past the end");
+    check_bad(FIX "bad_rle_short.slc", NULL, "corrupt RLE");
+    check_bad(FIX "bad_rle_early_end.slc", NULL, "fewer bytes");
+    check_bad(FIX "bad_truncated.slc", NULL, "truncated");
+    check_bad(FIX "bad_magic.slc", NULL, "not an SLC");
+}
+
+static void test_tf(void)
+{
+    wcast_tf_point *p = NULL;
+    uint32_t n = 0, i;
+    static const char *const bad[][2] = {
+        {FIX "bad_order.tf", ":3: value 50 does not increase"},
+        {FIX "bad_range.tf", ":2: r g b a must be in [0, 1]"},
+        {FIX "bad_count.tf", ":1: expected 5 numbers"},
+        {FIX "bad_text.tf", ":1: unexpected text"},
+        {FIX "bad_empty.tf", "no control points"},
+        {FIX "bad_nan.tf", ":2: number 1 is not finite"},
+        {FIX "no_such.tf", "cannot open"},
+        {"rainbow", "neither a file nor a preset"},
+    };
+    static const char *const presets[] = {"gray", "potential", "ct"};
+    CHECK(tf_load(FIX "good.tf", 0, 255, &p, &n, msg, sizeof msg) == 0, "good.tf: %s", msg);
+    CHECK(n == 3, "good.tf has 3 points, got %u", n);
+    if (n == 3) {
+        CHECK(p[1].value == 100.0f && p[1].r == 1.0f && p[1].g == 0.5f && p[1].b == 0.0f &&
+                  p[1].opacity == 0.25f,
+              "good.tf point 2 (comment after it)");
+        CHECK(p[2].value == 255.0f && p[2].opacity == 1.0f, "good.tf point 3");
+    }
+    free(p);
+    for (i = 0; i < sizeof bad / sizeof *bad; i++) {
+        p = NULL;
+        msg[0] = '\0';
+        CHECK(tf_load(bad[i][0], 0, 255, &p, &n, msg, sizeof msg) != 0, "%s must fail",
+              bad[i][0]);
+        CHECK(strstr(msg, bad[i][1]) != NULL, "%s: message '%s' lacks '%s'", bad[i][0], msg,
+              bad[i][1]);
+        CHECK(p == NULL, "%s: no points on failure", bad[i][0]);
+        printf("  rejected %-28s %s\n", bad[i][0], msg);
+    }
+    for (i = 0; i < 3; i++) {
+        uint32_t k;
+        int sorted = 1;
+        p = NULL;
+        CHECK(tf_load(presets[i], -1000, 3000, &p, &n, msg, sizeof msg) == 0, "%s: %s",
+              presets[i], msg);
+        if (!p) continue;
+        for (k = 1; k < n; k++) sorted &= p[k].value > p[k - 1].value;
+        CHECK(sorted, "preset %s sorted", presets[i]);
+        CHECK(p[0].value == -1000.0f && p[n - 1].value == 3000.0f,
+              "preset %s spans the range: %g..%g", presets[i], (double)p[0].value,
+              (double)p[n - 1].value);
+        CHECK(p[0].opacity == 0.0f, "preset %s: lowest value transparent", presets[i]);
+        free(p);
+    }
+}
+
+/* Counts entries in dir whose name starts with prefix. */
+static int count_prefix(const char *dir, const char *prefix)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    if (!d) return -1;
+    while ((e = readdir(d)) != NULL) n += strncmp(e->d_name, prefix, strlen(prefix)) == 0;
+    closedir(d);
+    return n;
+}
+
+static void test_png(void)
+{
+    char dir[] = "/tmp/wcast-png-XXXXXX", path[600];
+    uint8_t img[7 * 5 * 4 + 5 * 3];
+    int ch, i;
+    if (!mkdtemp(dir)) {
+        CHECK(0, "mkdtemp");
+        return;
+    }
+    for (i = 0; i < (int)sizeof img; i++) img[i] = (uint8_t)(i * 37 + 11);
+    for (ch = 1; ch <= 4; ch++) {
+        uint8_t *back = NULL;
+        uint32_t w = 0, h = 0, x, y;
+        size_t stride = 7 * (size_t)ch + 3; /* padded rows */
+        int bad = 0;
+        if (ch == 2) continue;
+        snprintf(path, sizeof path, "%s/img%d.png", dir, ch);
+        CHECK(demo_png_write(path, img, 7, 5, stride, ch, msg, sizeof msg) == 0, "write: %s",
+              msg);
+        CHECK(demo_png_read(path, &back, &w, &h, msg, sizeof msg) == 0, "read: %s", msg);
+        if (!back) continue;
+        CHECK(w == 7 && h == 5, "size %ux%u", w, h);
+        for (y = 0; y < 5; y++)
+            for (x = 0; x < 7; x++) {
+                const uint8_t *s = img + y * stride + x * (size_t)ch;
+                const uint8_t *b = back + 4 * (y * 7 + x);
+                if (ch == 1) bad += b[0] != s[0] || b[1] != s[0] || b[2] != s[0] || b[3] != 255;
+                if (ch == 3) bad += b[0] != s[0] || b[1] != s[1] || b[2] != s[2] || b[3] != 255;
+                if (ch == 4) bad += memcmp(b, s, 4) != 0;
+            }
+        CHECK(bad == 0, "%d channels: %d pixels changed in the round trip", ch, bad);
+        free(back);
+    }
+    CHECK(count_prefix(dir, "img") == 3, "exactly the 3 PNGs, no temporaries left");
+    /* failure: a directory that does not exist -> message, no file */
+    snprintf(path, sizeof path, "%s/missing/out.png", dir);
+    msg[0] = '\0';
+    CHECK(demo_png_write(path, img, 7, 5, 28, 4, msg, sizeof msg) != 0, "unwritable path");
+    CHECK(strstr(msg, "out.png") != NULL, "message names the file: %s", msg);
+    CHECK(access(path, F_OK) != 0, "no output file after failure");
+    printf("  unwritable PNG path: %s\n", msg);
+    /* failure at the rename (the target is a directory): no temporary left */
+    snprintf(path, sizeof path, "%s/adir", dir);
+    CHECK(mkdir(path, 0755) == 0, "mkdir");
+    msg[0] = '\0';
+    CHECK(demo_png_write(path, img, 7, 5, 28, 4, msg, sizeof msg) != 0, "rename onto a dir");
+    CHECK(count_prefix(dir, "adir") == 1, "temporary removed after a failed rename");
+    printf("  PNG onto a directory: %s\n", msg);
+    rmdir(path);
+    for (i = 1; i <= 4; i++) {
+        if (i == 2) continue;
+        snprintf(path, sizeof path, "%s/img%d.png", dir, i);
+        unlink(path);
+    }
+    rmdir(dir);
+}
+
+int main(void)
+{
+    test_readers();
+    test_bad();
+    test_shared();
+    test_tf();
+    test_png();
+    return check_summary("test_demo_io");
+}
