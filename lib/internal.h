@@ -108,6 +108,52 @@ WCAST_HIDDEN int wcast__filter_get(uint32_t wavelet, wcast__filter *f);
 /* Half-sample symmetric reflection of index i into [0, n). */
 WCAST_HIDDEN int64_t wcast__mirror(int64_t i, int64_t n);
 
+/* ---- dwt.c: the separable multilevel 3D DWT (see dwt.c for the layout) --- */
+
+#define WCAST__BOUNDARY_SYMMETRIC 0u /* half-sample mirror: what the analysis uses */
+#define WCAST__BOUNDARY_PERIODIC  1u /* wrap-around: tests only (orthogonal for even lengths) */
+
+/* floor(log2(min dim)), at most WCAST_MAX_LEVEL (0 when a dim is 1). */
+WCAST_HIDDEN uint32_t wcast__dwt_level_cap(const uint32_t dims[3]);
+
+/* One 1D level in double: approx and detail get ceil(n/2) entries each. */
+WCAST_HIDDEN void wcast__dwt1d(const wcast__filter *f, uint32_t boundary, const double *in,
+                               size_t n, double *approx, double *detail);
+/* Inverse of a periodic 1D level (n even; n/2 approx and n/2 detail). */
+WCAST_HIDDEN void wcast__idwt1d_periodic(const wcast__filter *f, const double *approx,
+                                         const double *detail, size_t n, double *out);
+
+/* In-place 3D array extents for dims: each dim rounded up to even. */
+WCAST_HIDDEN void wcast__dwt3d_extents(const uint32_t dims[3], size_t ext[3]);
+/* Doubles of scratch the 3D functions below need for these extents. */
+WCAST_HIDDEN size_t wcast__dwt3d_scratch_doubles(const size_t ext[3]);
+/* One analysis level on the current approximation cur[3] at the origin of
+ * data (extents ext): afterwards orientation (ox,oy,oz) is the block of
+ * ceil(cur/2) at (ox ceil(cur0/2), oy ceil(cur1/2), oz ceil(cur2/2)). */
+WCAST_HIDDEN void wcast__dwt3d_level(const wcast__filter *f, uint32_t boundary, float *data,
+                                     const size_t ext[3], const uint32_t cur[3],
+                                     double *scratch);
+/* Inverse of a periodic level whose input cube was cur[3] (all even). */
+WCAST_HIDDEN void wcast__idwt3d_level_periodic(const wcast__filter *f, float *data,
+                                               const size_t ext[3], const uint32_t cur[3],
+                                               double *scratch);
+/* `levels` levels in a row (level j works on ceil(dims / 2^(j-1))), and the
+ * periodic inverse of that. */
+WCAST_HIDDEN void wcast__dwt3d(const wcast__filter *f, uint32_t boundary, float *data,
+                               const size_t ext[3], const uint32_t dims[3], uint32_t levels,
+                               double *scratch);
+WCAST_HIDDEN void wcast__idwt3d_periodic(const wcast__filter *f, float *data,
+                                         const size_t ext[3], const uint32_t dims[3],
+                                         uint32_t levels, double *scratch);
+
+/* Peaks max|phi_j| and max|psi_j| of the discrete level-j 1D scaling
+ * function and wavelet (synthesis cascade on the infinite line), j =
+ * 1..levels; [0] = 1. A 3D orientation's peak is the product over axes. */
+WCAST_HIDDEN wcast_status wcast__basis_peaks(const wcast__filter *f, uint32_t levels,
+                                             double peak_phi[WCAST_LEVEL_COUNT],
+                                             double peak_psi[WCAST_LEVEL_COUNT],
+                                             const wcast__alloc *alloc, wcast_error *err);
+
 /* ---- analysis.c ------------------------------------------------------------ */
 
 struct wcast_analysis {
