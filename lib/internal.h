@@ -207,4 +207,116 @@ WCAST_HIDDEN wcast_status wcast__index_from_levels(const uint8_t *levels, const 
                                                    const wcast__alloc *alloc, wcast_index **out,
                                                    wcast_error *err);
 
+/* ---- transfer.c: transfer-function tables (added by the ray caster) ----- */
+
+/* Entries of each transfer-function table, spread evenly over the volume's
+ * value range [min_value, max_value]. */
+#define WCAST__TF_ENTRIES 4096u
+
+/* Checks control points: count 1..WCAST_MAX_TF_POINTS, all finite, values
+ * strictly increasing, colours and opacity in [0, 1]. */
+WCAST_HIDDEN wcast_status wcast__tf_validate(const wcast_tf_point *points, uint32_t count,
+                                             wcast_error *err);
+
+/* The piecewise-linear function itself at `value` (clamped outside the
+ * points), rgba[3] being the opacity per unit distance. The reference the
+ * tables are sampled from. */
+WCAST_HIDDEN void wcast__tf_eval(const wcast_tf_point *points, uint32_t count, double value,
+                                 double rgba[4]);
+
+typedef struct wcast__tf_tables {
+    uint32_t entries;          /* WCAST__TF_ENTRIES */
+    uint32_t levels;           /* tables exist for step levels 0..levels-1 */
+    float value_min;           /* data value of entry 0 */
+    float value_scale;         /* entries per data unit (0 for a constant volume) */
+    /* levels * entries * 4 floats: for level l and entry e,
+     * (r*alpha_l, g*alpha_l, b*alpha_l, alpha_l) with
+     * alpha_l = 1 - (1 - opacity)^(2^l * step / unit_distance). */
+    float *rgba;
+    /* entries + 1 counts: visible_prefix[k] = entries below k whose alpha
+     * is > 0 at some level, so any entry range is tested in O(1). */
+    uint32_t *visible_prefix;
+} wcast__tf_tables;
+
+/* Samples the function into tables (nothing allocated on failure). */
+WCAST_HIDDEN wcast_status wcast__tf_tables_build(const wcast_tf_point *points, uint32_t count,
+                                                 double value_min, double value_max,
+                                                 double step_world, double unit_distance,
+                                                 uint32_t levels, const wcast__alloc *alloc,
+                                                 wcast__tf_tables *out, wcast_error *err);
+WCAST_HIDDEN void wcast__tf_tables_free(const wcast__alloc *alloc, wcast__tf_tables *tables);
+
+/* The entry a (trilinearly interpolated) value looks up: nearest entry,
+ * clamped to the table. The ray caster inlines the same formula. */
+static inline uint32_t wcast__tf_entry(const wcast__tf_tables *t, float value)
+{
+    float e = (value - t->value_min) * t->value_scale + 0.5f;
+    float top = (float)(t->entries - 1);
+    e = e < 0.0f ? 0.0f : e > top ? top : e;
+    return (uint32_t)e;
+}
+
+/* 1 if any entry in [first, last] (inclusive, clamped) is visible. */
+WCAST_HIDDEN int wcast__tf_range_visible(const wcast__tf_tables *t, int64_t first, int64_t last);
+
+/* ---- camera.c: camera validation and per-pixel rays --------------------- */
+
+/* A camera resolved for one volume and image size. World coordinates. */
+typedef struct wcast__view {
+    uint32_t projection;
+    uint32_t width, height;
+    double forward[3], right[3], up[3]; /* orthonormal; up is the image's up */
+    double eye[3];             /* perspective: the ray origin */
+    double plane_centre[3];    /* orthographic: where the centre pixel's ray crosses
+                                  the plane through the volume centre normal to forward */
+    double half_width, half_height; /* orthographic: world half extents of the image;
+                                       perspective: tangents of the half angles */
+} wcast__view;
+
+/* Checks struct_size, projection, finiteness, eye != target, up not parallel
+ * to the view direction, fov in (0, 180) or ortho_height > 0. */
+WCAST_HIDDEN wcast_status wcast__camera_validate(const wcast_camera *camera, wcast_error *err);
+/* For a validated camera. */
+WCAST_HIDDEN void wcast__view_setup(const wcast_camera *camera, const wcast_volume *volume,
+                                    uint32_t width, uint32_t height, wcast__view *view);
+/* The ray through the centre of pixel (x, y), row 0 at the top: origin and
+ * unit direction in world space. Orthographic origins lie on the plane
+ * through the volume centre, so t = 0 there and the sample grid is stable. */
+WCAST_HIDDEN void wcast__view_ray(const wcast__view *view, uint32_t x, uint32_t y,
+                                  double origin[3], double direction[3]);
+
+/* ---- caster.c: the renderer ----------------------------------------------- */
+
+/* Empty-space blocks: WCAST__BLOCK^3 trilinear cells (cell c reads voxels c
+ * and c+1 per axis). */
+#define WCAST__BLOCK_SHIFT 3u
+#define WCAST__BLOCK (1u << WCAST__BLOCK_SHIFT)
+
+struct wcast_renderer {
+    wcast__alloc alloc;
+    const wcast_volume *volume;
+    const wcast_index *index;  /* ADAPTIVE only, else NULL */
+    uint32_t mode, shading, skip_empty;
+    uint32_t max_level;        /* largest step level a ray may use */
+    float step_voxels;
+    double base_step;          /* d in world units: step_voxels * min(spacing) */
+    float opacity_unit_distance;
+    float early_termination;
+    float background[4];
+    uint32_t tf_point_count;
+    wcast_tf_point *tf_points; /* a copy */
+    wcast__tf_tables tf;
+    uint8_t level_cap[WCAST_LEVEL_COUNT]; /* min(L, max_level), a table not a branch */
+    /* skip_empty: blocks along each axis and one byte per block, 1 = the
+     * transfer function is transparent over the block's value range. */
+    uint32_t block_dims[3];
+    uint8_t *block_empty;
+};
+
+/* The checks wcast_render_tile makes of renderer, camera and frame (not the
+ * tile rectangle), shared with wcast_render_image. */
+WCAST_HIDDEN wcast_status wcast__render_check(const wcast_renderer *renderer,
+                                              const wcast_camera *camera,
+                                              const wcast_frame *frame, wcast_error *err);
+
 #endif /* WAVECAST_INTERNAL_H */

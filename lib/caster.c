@@ -1,0 +1,704 @@
+/*
+ * caster.c -- the ray caster: renderer construction (transfer-function
+ * tables, empty-block map) and wcast_render_tile, which marches one ray per
+ * pixel through the volume on a fixed grid of step d, uniformly or with the
+ * index volume's 2^L steps, compositing front to back.
+ *
+ * The sample grid of a ray is t_i = t0 + i*d, t0 the first multiple of d
+ * at or after the ray enters the box of voxel centres. Grid point i sits at
+ * voxel coordinates base + i*step, computed in float exactly the same way
+ * wherever it is needed. That expression is monotonic in i along each axis,
+ * which is what makes empty-space skipping provably lossless: a run of grid
+ * points is skipped only after checking that its first and last points lie
+ * in the same empty block.
+ */
+#include "internal.h"
+
+#include <float.h>
+#include <math.h>
+#include <string.h>
+
+#if defined(__clang__)
+/* The skip test recomputes grid positions; both computations must round
+ * the same way, so no fused multiply-add (GCC's -std=c99 already says so). */
+#pragma STDC FP_CONTRACT OFF
+#endif
+
+/* Shading constants: ambient, diffuse, specular weights; the specular
+ * exponent is 2^SPECULAR_SQUARINGS (32), by repeated squaring. */
+#define SHADE_AMBIENT 0.25f
+#define SHADE_DIFFUSE 0.65f
+#define SHADE_SPECULAR 0.35f
+#define SPECULAR_SQUARINGS 5
+
+/* Longest ray, in grid points: keeps (float)i exact (2^24). */
+#define MAX_RAY_POINTS (1ll << 24)
+
+void wcast_render_options_init(wcast_render_options *opts)
+{
+    if (!opts) return;
+    memset(opts, 0, sizeof *opts);
+    opts->struct_size = (uint32_t)sizeof *opts;
+    opts->mode = WCAST_MODE_UNIFORM;
+    opts->step_voxels = 0.5f;
+    /* 0 stands for the default, the smallest voxel spacing of the volume. */
+    opts->opacity_unit_distance = 0.0f;
+    opts->early_termination = 0.99f;
+    opts->max_level = WCAST_MAX_LEVEL;
+    opts->background[3] = 1.0f;
+}
+
+/* ---- construction ---------------------------------------------------------- */
+
+static float min_spacing(const wcast_volume *v)
+{
+    float s = v->spacing[0];
+    if (v->spacing[1] < s) s = v->spacing[1];
+    if (v->spacing[2] < s) s = v->spacing[2];
+    return s;
+}
+
+static wcast_status check_options(const wcast_volume *volume, const wcast_render_options *o,
+                                  wcast_error *err)
+{
+    wcast_status st;
+    int a;
+    if (!wcast__struct_size_ok(o->struct_size, (uint32_t)sizeof *o))
+        return wcast__fail(err, WCAST_ERR_STRUCT_SIZE,
+                           "wcast_render_options.struct_size is %u, expected %u"
+                           " (call wcast_render_options_init)",
+                           (unsigned)o->struct_size, (unsigned)sizeof *o);
+    if (o->mode != WCAST_MODE_UNIFORM && o->mode != WCAST_MODE_ADAPTIVE)
+        return wcast__fail(err, WCAST_ERR_INVALID,
+                           "render mode %u: expected UNIFORM (0) or ADAPTIVE (1)",
+                           (unsigned)o->mode);
+    if (!isfinite(o->step_voxels))
+        return wcast__fail(err, WCAST_ERR_NOT_FINITE, "step_voxels is %g; it must be finite",
+                           (double)o->step_voxels);
+    if (!(o->step_voxels >= 1.0f / 64.0f && o->step_voxels <= 16.0f))
+        return wcast__fail(err, WCAST_ERR_INVALID, "step_voxels %g is outside [1/64, 16]",
+                           (double)o->step_voxels);
+    if ((st = wcast__tf_validate(o->tf_points, o->tf_point_count, err)) != WCAST_OK) return st;
+    if (!isfinite(o->opacity_unit_distance))
+        return wcast__fail(err, WCAST_ERR_NOT_FINITE, "opacity_unit_distance is not finite");
+    if (o->opacity_unit_distance < 0.0f)
+        return wcast__fail(err, WCAST_ERR_INVALID,
+                           "opacity_unit_distance %g must be > 0 (or 0 for the default)",
+                           (double)o->opacity_unit_distance);
+    if (!isfinite(o->early_termination))
+        return wcast__fail(err, WCAST_ERR_NOT_FINITE, "early_termination is not finite");
+    if (!(o->early_termination > 0.0f && o->early_termination <= 1.0f))
+        return wcast__fail(err, WCAST_ERR_INVALID,
+                           "early_termination %g must be in (0, 1] (1 disables it)",
+                           (double)o->early_termination);
+    if (o->skip_empty > 1 || o->shading > 1)
+        return wcast__fail(err, WCAST_ERR_INVALID,
+                           "skip_empty (%u) and shading (%u) are booleans: 0 or 1",
+                           (unsigned)o->skip_empty, (unsigned)o->shading);
+    if (o->max_level > WCAST_MAX_LEVEL)
+        return wcast__fail(err, WCAST_ERR_INVALID, "max_level %u exceeds %u",
+                           (unsigned)o->max_level, (unsigned)WCAST_MAX_LEVEL);
+    for (a = 0; a < 4; a++) {
+        if (!isfinite(o->background[a]))
+            return wcast__fail(err, WCAST_ERR_NOT_FINITE, "background[%d] is not finite", a);
+        if (!(o->background[a] >= 0.0f && o->background[a] <= 1.0f))
+            return wcast__fail(err, WCAST_ERR_INVALID, "background[%d] = %g is outside [0, 1]",
+                               a, (double)o->background[a]);
+    }
+    {
+        /* The longest ray must fit MAX_RAY_POINTS grid points. */
+        double diag2 = 0.0, d = (double)o->step_voxels * min_spacing(volume);
+        for (a = 0; a < 3; a++) {
+            double e = (double)(volume->dims[a] - 1) * volume->spacing[a];
+            diag2 += e * e;
+        }
+        if (sqrt(diag2) / d + 2.0 > (double)MAX_RAY_POINTS)
+            return wcast__fail(err, WCAST_ERR_TOO_LARGE,
+                               "a ray through the volume would take %.0f steps of %g voxels;"
+                               " at most %lld are supported",
+                               sqrt(diag2) / d, (double)o->step_voxels,
+                               (long long)MAX_RAY_POINTS);
+    }
+    return WCAST_OK;
+}
+
+static wcast_status check_index(const wcast_volume *volume, const wcast_index *index,
+                                const wcast_render_options *o, wcast_error *err)
+{
+    if (!index)
+        return wcast__fail(err, WCAST_ERR_NULL, "ADAPTIVE rendering needs an index (got NULL)");
+    if (index->dims[0] != volume->dims[0] || index->dims[1] != volume->dims[1] ||
+        index->dims[2] != volume->dims[2])
+        return wcast__fail(err, WCAST_ERR_MISMATCH,
+                           "index dims %ux%ux%u differ from the volume's %ux%ux%u",
+                           (unsigned)index->dims[0], (unsigned)index->dims[1],
+                           (unsigned)index->dims[2], (unsigned)volume->dims[0],
+                           (unsigned)volume->dims[1], (unsigned)volume->dims[2]);
+    if (index->volume_fingerprint != volume->fingerprint)
+        return wcast__fail(err, WCAST_ERR_MISMATCH,
+                           "index was built for another volume (fingerprint %016llx,"
+                           " volume %016llx)",
+                           (unsigned long long)index->volume_fingerprint,
+                           (unsigned long long)volume->fingerprint);
+    if (index->guard && index->guard_step_voxels < o->step_voxels)
+        return wcast__fail(err, WCAST_ERR_MISMATCH,
+                           "index guard was built for steps up to %g voxels but the renderer"
+                           " steps %g: long steps could leave the region certified smooth;"
+                           " rebuild the index with guard_step_voxels >= step_voxels",
+                           (double)index->guard_step_voxels, (double)o->step_voxels);
+    return WCAST_OK;
+}
+
+/* The conservative table-entry range of data values in [lo, hi]: widened
+ * by float rounding of trilinear interpolation and by one entry each side,
+ * so the empty test can only err towards "not empty". */
+static void entry_range(const wcast__tf_tables *t, double lo, double hi, double max_abs,
+                        int64_t *first, int64_t *last)
+{
+    double margin = 16.0 * FLT_EPSILON * max_abs;
+    *first = (int64_t)floor((lo - margin - t->value_min) * t->value_scale + 0.5) - 1;
+    *last = (int64_t)floor((hi + margin - t->value_min) * t->value_scale + 0.5) + 1;
+}
+
+static wcast_status build_blocks(wcast_renderer *r, wcast_error *err)
+{
+    const wcast_volume *v = r->volume;
+    size_t blocks;
+    uint32_t b[3], a;
+    double max_abs = fabs(v->min_value) > fabs(v->max_value) ? fabs(v->min_value)
+                                                              : fabs(v->max_value);
+    for (a = 0; a < 3; a++) {
+        uint32_t cells = v->dims[a] > 1 ? v->dims[a] - 1 : 1;
+        r->block_dims[a] = (cells + WCAST__BLOCK - 1) / WCAST__BLOCK;
+    }
+    if (!wcast__mul3_size(r->block_dims[0], r->block_dims[1], r->block_dims[2], &blocks))
+        return wcast__fail(err, WCAST_ERR_OVERFLOW, "empty-block map size overflows");
+    r->block_empty = (uint8_t *)wcast__calloc(&r->alloc, blocks, 1);
+    if (!r->block_empty)
+        return wcast__fail(err, WCAST_ERR_NO_MEMORY,
+                           "out of memory for %zu empty-space blocks", blocks);
+    for (b[2] = 0; b[2] < r->block_dims[2]; b[2]++)
+        for (b[1] = 0; b[1] < r->block_dims[1]; b[1]++)
+            for (b[0] = 0; b[0] < r->block_dims[0]; b[0]++) {
+                /* Cells 8b..8b+7 read voxels 8b..8b+8: a one-voxel apron. */
+                uint32_t lo[3], hi[3], x, y, z;
+                double mn = HUGE_VAL, mx = -HUGE_VAL;
+                int64_t first, last;
+                for (a = 0; a < 3; a++) {
+                    lo[a] = b[a] * WCAST__BLOCK;
+                    hi[a] = lo[a] + WCAST__BLOCK;
+                    if (hi[a] > v->dims[a] - 1) hi[a] = v->dims[a] - 1;
+                }
+                for (z = lo[2]; z <= hi[2]; z++)
+                    for (y = lo[1]; y <= hi[1]; y++) {
+                        size_t row = (size_t)v->dims[0] * ((size_t)y + (size_t)v->dims[1] * z);
+                        for (x = lo[0]; x <= hi[0]; x++) {
+                            double s = wcast__volume_value(v, row + x);
+                            if (s < mn) mn = s;
+                            if (s > mx) mx = s;
+                        }
+                    }
+                entry_range(&r->tf, mn, mx, max_abs, &first, &last);
+                r->block_empty[b[0] + (size_t)r->block_dims[0] *
+                                          (b[1] + (size_t)r->block_dims[1] * b[2])] =
+                    (uint8_t)!wcast__tf_range_visible(&r->tf, first, last);
+            }
+    return WCAST_OK;
+}
+
+void wcast_renderer_destroy(wcast_renderer *renderer)
+{
+    wcast__alloc alloc;
+    if (!renderer) return;
+    alloc = renderer->alloc;
+    wcast__tf_tables_free(&alloc, &renderer->tf);
+    wcast__free(&alloc, renderer->block_empty);
+    wcast__free(&alloc, renderer->tf_points);
+    wcast__free(&alloc, renderer);
+}
+
+wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index *index,
+                                   const wcast_render_options *opts, wcast_renderer **out,
+                                   wcast_error *err)
+{
+    wcast__alloc alloc;
+    wcast_renderer *r;
+    wcast_status st;
+    uint32_t l, levels;
+    size_t tf_bytes;
+
+    if (!out) return wcast__fail(err, WCAST_ERR_NULL, "wcast_renderer_create: out is NULL");
+    *out = NULL;
+    if (!volume || !opts)
+        return wcast__fail(err, WCAST_ERR_NULL, "wcast_renderer_create: %s is NULL",
+                           volume ? "opts" : "volume");
+    if ((st = check_options(volume, opts, err)) != WCAST_OK) return st;
+    if (opts->mode == WCAST_MODE_ADAPTIVE &&
+        (st = check_index(volume, index, opts, err)) != WCAST_OK)
+        return st;
+    if ((st = wcast__alloc_from(&alloc, opts->allocator, err)) != WCAST_OK) return st;
+
+    r = (wcast_renderer *)wcast__calloc(&alloc, 1, sizeof *r);
+    if (!r) return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for the renderer");
+    r->alloc = alloc;
+    r->volume = volume;
+    r->mode = opts->mode;
+    r->index = opts->mode == WCAST_MODE_ADAPTIVE ? index : NULL;
+    r->shading = opts->shading;
+    r->skip_empty = opts->skip_empty;
+    r->max_level = 0;
+    if (r->index)
+        r->max_level = opts->max_level < index->max_level ? opts->max_level : index->max_level;
+    for (l = 0; l < WCAST_LEVEL_COUNT; l++)
+        r->level_cap[l] = (uint8_t)(l < r->max_level ? l : r->max_level);
+    r->step_voxels = opts->step_voxels;
+    r->base_step = (double)opts->step_voxels * min_spacing(volume);
+    r->opacity_unit_distance =
+        opts->opacity_unit_distance > 0.0f ? opts->opacity_unit_distance : min_spacing(volume);
+    r->early_termination = opts->early_termination;
+    memcpy(r->background, opts->background, sizeof r->background);
+
+    r->tf_point_count = opts->tf_point_count;
+    tf_bytes = (size_t)opts->tf_point_count * sizeof *r->tf_points;
+    r->tf_points = (wcast_tf_point *)wcast__malloc(&alloc, tf_bytes);
+    if (!r->tf_points) {
+        wcast_renderer_destroy(r);
+        return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for the transfer function");
+    }
+    memcpy(r->tf_points, opts->tf_points, tf_bytes);
+
+    levels = r->max_level + 1;
+    st = wcast__tf_tables_build(r->tf_points, r->tf_point_count, volume->min_value,
+                                volume->max_value, r->base_step, r->opacity_unit_distance,
+                                levels, &alloc, &r->tf, err);
+    if (st == WCAST_OK && r->skip_empty) st = build_blocks(r, err);
+    if (st != WCAST_OK) {
+        wcast_renderer_destroy(r);
+        return st;
+    }
+    *out = r;
+    return wcast__ok(err);
+}
+
+/* ---- the ray march --------------------------------------------------------- */
+
+/* What every ray of a tile shares, gathered once. */
+typedef struct march_ctx {
+    const void *voxels;
+    const wcast_index *index;
+    const float *tables;        /* level l at tables + l * level_stride */
+    const uint8_t *level_cap;
+    const uint8_t *block_empty;
+    size_t level_stride;        /* floats per level table */
+    size_t stride_y, stride_z;  /* voxels between rows and slices */
+    size_t next_x, next_y, next_z; /* offsets of the +1 neighbour (0 on a 1-voxel axis) */
+    size_t block_dx, block_dy;  /* blocks along x and y */
+    float pmax[3];              /* dims - 1: the box of voxel centres */
+    int32_t cell_max[3];        /* last trilinear cell per axis */
+    float value_min, value_scale, entry_top;
+    float stop_transmittance;   /* early termination: stop at or below this */
+    float gradient_scale[3];    /* 1 / (2 * spacing): voxel differences to world gradient */
+    int adaptive, skip_empty, shading;
+} march_ctx;
+
+/* One ray: grid point i at voxel coordinates base + i*step, i < count. */
+typedef struct ray_in {
+    float base[3], step[3];
+    int64_t count;
+    float light[3];             /* world direction towards the eye */
+} ray_in;
+
+typedef struct ray_out {
+    float rgb[3];               /* associated colour */
+    float transmittance;        /* 1 - accumulated opacity */
+    int64_t samples, skipped_empty, skipped_adaptive;
+    uint64_t level_sum;
+    int terminated;
+} ray_out;
+
+static inline float clampf(float x, float lo, float hi) { return x < lo ? lo : x > hi ? hi : x; }
+
+/* Voxel coordinate of grid point i along one axis. The one formula used
+ * for sampling and for the skip test. */
+static inline float grid_coord(float base, float step, int64_t i)
+{
+    return base + (float)i * step;
+}
+
+static inline int32_t cell_of(const march_ctx *m, int axis, float p)
+{
+    int32_t v = (int32_t)clampf(p, 0.0f, m->pmax[axis]);
+    return v < m->cell_max[axis] ? v : m->cell_max[axis];
+}
+
+/* The last grid point j >= i whose cell is in the same block as point i's
+ * (block bx, by, bz). Estimated in double, then confirmed with the exact
+ * float positions: cells are monotonic in i, so if points i and j are in
+ * the block, all between are. Falls back to i itself. */
+static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
+                             const int32_t block[3])
+{
+    double best = (double)(ray->count - 1);
+    int64_t last;
+    int axis, tries;
+    for (axis = 0; axis < 3; axis++) {
+        int32_t lo = block[axis] << WCAST__BLOCK_SHIFT, hi = lo + (int32_t)WCAST__BLOCK - 1;
+        double step = ray->step[axis], lim;
+        if (step > 0.0 && hi < m->cell_max[axis]) {
+            lim = ceil(((double)hi + 1.0 - ray->base[axis]) / step) - 1.0;
+        } else if (step < 0.0 && lo > 0) {
+            lim = floor(((double)lo - ray->base[axis]) / step);
+        } else {
+            continue;
+        }
+        if (lim < best) best = lim;
+    }
+    last = best < (double)i ? i : (int64_t)best;
+    for (tries = 0; last > i; tries++) {
+        int inside = 1;
+        for (axis = 0; axis < 3; axis++) {
+            int32_t c = cell_of(m, axis, grid_coord(ray->base[axis], ray->step[axis], last));
+            if ((c >> WCAST__BLOCK_SHIFT) != block[axis]) inside = 0;
+        }
+        if (inside) break;
+        if (tries == 4) return i;
+        last--;
+    }
+    return last;
+}
+
+/* Trilinear interpolation of the cell at linear index c, one function per
+ * sample type, reading the native samples. */
+#define DEFINE_TRILINEAR(SUFFIX, TYPE)                                                     \
+    static inline float trilinear_##SUFFIX(const TYPE *v, const march_ctx *m, size_t c,    \
+                                           float fx, float fy, float fz)                   \
+    {                                                                                      \
+        size_t nx = m->next_x, ny = m->next_y, nz = m->next_z;                             \
+        float c000 = (float)v[c], c100 = (float)v[c + nx];                                 \
+        float c010 = (float)v[c + ny], c110 = (float)v[c + ny + nx];                       \
+        float c001 = (float)v[c + nz], c101 = (float)v[c + nz + nx];                       \
+        float c011 = (float)v[c + nz + ny], c111 = (float)v[c + nz + ny + nx];             \
+        float x00 = c000 + fx * (c100 - c000), x10 = c010 + fx * (c110 - c010);            \
+        float x01 = c001 + fx * (c101 - c001), x11 = c011 + fx * (c111 - c011);            \
+        float y0 = x00 + fy * (x10 - x00), y1 = x01 + fy * (x11 - x01);                    \
+        return y0 + fz * (y1 - y0);                                                        \
+    }                                                                                      \
+    /* The interpolated value at any point (clamped into the box). */                      \
+    static inline float value_at_##SUFFIX(const TYPE *v, const march_ctx *m, float px,     \
+                                          float py, float pz)                              \
+    {                                                                                      \
+        int32_t cx, cy, cz;                                                                \
+        px = clampf(px, 0.0f, m->pmax[0]);                                                 \
+        py = clampf(py, 0.0f, m->pmax[1]);                                                 \
+        pz = clampf(pz, 0.0f, m->pmax[2]);                                                 \
+        cx = cell_of(m, 0, px);                                                            \
+        cy = cell_of(m, 1, py);                                                            \
+        cz = cell_of(m, 2, pz);                                                            \
+        return trilinear_##SUFFIX(v, m, (size_t)cx + m->stride_y * (size_t)cy +            \
+                                            m->stride_z * (size_t)cz,                      \
+                                  px - (float)cx, py - (float)cy, pz - (float)cz);         \
+    }
+
+/* Headlight shading of a visible sample: central differences of the
+ * interpolated field one voxel either side, ambient + two-sided diffuse +
+ * specular (half vector = light = view direction). */
+#define DEFINE_SHADE(SUFFIX, TYPE)                                                         \
+    static void shade_##SUFFIX(const TYPE *v, const march_ctx *m, const ray_in *ray,       \
+                               float px, float py, float pz, float alpha, float rgb[3])    \
+    {                                                                                      \
+        float gx = (value_at_##SUFFIX(v, m, px + 1.0f, py, pz) -                           \
+                    value_at_##SUFFIX(v, m, px - 1.0f, py, pz)) * m->gradient_scale[0];    \
+        float gy = (value_at_##SUFFIX(v, m, px, py + 1.0f, pz) -                           \
+                    value_at_##SUFFIX(v, m, px, py - 1.0f, pz)) * m->gradient_scale[1];    \
+        float gz = (value_at_##SUFFIX(v, m, px, py, pz + 1.0f) -                           \
+                    value_at_##SUFFIX(v, m, px, py, pz - 1.0f)) * m->gradient_scale[2];    \
+        float g2 = gx * gx + gy * gy + gz * gz, diffuse = 1.0f, specular = 0.0f, k, s;     \
+        int q;                                                                             \
+        if (g2 > 0.0f) {                                                                   \
+            diffuse = (gx * ray->light[0] + gy * ray->light[1] + gz * ray->light[2]) /     \
+                      sqrtf(g2);                                                           \
+            diffuse = clampf(fabsf(diffuse), 0.0f, 1.0f);                                  \
+            specular = diffuse;                                                            \
+            for (q = 0; q < SPECULAR_SQUARINGS; q++) specular *= specular;                 \
+        }                                                                                  \
+        k = SHADE_AMBIENT + SHADE_DIFFUSE * diffuse;                                       \
+        s = SHADE_SPECULAR * specular * alpha;                                             \
+        rgb[0] = rgb[0] * k + s;                                                           \
+        rgb[1] = rgb[1] * k + s;                                                           \
+        rgb[2] = rgb[2] * k + s;                                                           \
+    }
+
+/* The per-ray loop, one per sample type. Per grid point: position, cell,
+ * (empty block? skip the run), trilinear value, table entry, (level from
+ * the index), table lookup, (shading), composite. */
+#define DEFINE_MARCH(SUFFIX, TYPE)                                                         \
+    static void march_##SUFFIX(const march_ctx *m, const ray_in *ray, ray_out *out,        \
+                               uint64_t *per_level)                                        \
+    {                                                                                      \
+        const TYPE *vox = (const TYPE *)m->voxels;                                         \
+        float cr = 0.0f, cg = 0.0f, cb = 0.0f, tr = 1.0f;                                  \
+        int64_t i = 0, n = ray->count, samples = 0, skip_e = 0, skip_a = 0;                \
+        uint64_t level_sum = 0;                                                            \
+        int terminated = 0;                                                                \
+        while (i < n) {                                                                    \
+            float px = clampf(grid_coord(ray->base[0], ray->step[0], i), 0.0f, m->pmax[0]); \
+            float py = clampf(grid_coord(ray->base[1], ray->step[1], i), 0.0f, m->pmax[1]); \
+            float pz = clampf(grid_coord(ray->base[2], ray->step[2], i), 0.0f, m->pmax[2]); \
+            int32_t vx = (int32_t)px, vy = (int32_t)py, vz = (int32_t)pz;                  \
+            int32_t cx = vx < m->cell_max[0] ? vx : m->cell_max[0];                        \
+            int32_t cy = vy < m->cell_max[1] ? vy : m->cell_max[1];                        \
+            int32_t cz = vz < m->cell_max[2] ? vz : m->cell_max[2];                        \
+            float value, e, rgb[3], alpha;                                                 \
+            const float *entry;                                                            \
+            uint32_t level = 0;                                                            \
+            int64_t stride;                                                                \
+            if (m->skip_empty) {                                                           \
+                int32_t block[3];                                                          \
+                block[0] = cx >> WCAST__BLOCK_SHIFT;                                       \
+                block[1] = cy >> WCAST__BLOCK_SHIFT;                                       \
+                block[2] = cz >> WCAST__BLOCK_SHIFT;                                       \
+                if (m->block_empty[(size_t)block[0] +                                      \
+                                   m->block_dx * ((size_t)block[1] +                       \
+                                                  m->block_dy * (size_t)block[2])]) {      \
+                    int64_t last = block_run_end(m, ray, i, block);                        \
+                    skip_e += last - i + 1;                                                \
+                    i = last + 1;                                                          \
+                    continue;                                                              \
+                }                                                                          \
+            }                                                                              \
+            value = trilinear_##SUFFIX(vox, m,                                             \
+                                       (size_t)cx + m->stride_y * (size_t)cy +             \
+                                           m->stride_z * (size_t)cz,                       \
+                                       px - (float)cx, py - (float)cy, pz - (float)cz);    \
+            e = clampf((value - m->value_min) * m->value_scale + 0.5f, 0.0f, m->entry_top); \
+            if (m->adaptive)                                                               \
+                level = m->level_cap[wcast__index_level_at(                                \
+                    m->index, (size_t)vx + m->stride_y * (size_t)vy +                      \
+                                  m->stride_z * (size_t)vz)];                              \
+            entry = m->tables + m->level_stride * level + 4u * (uint32_t)e;                \
+            rgb[0] = entry[0];                                                             \
+            rgb[1] = entry[1];                                                             \
+            rgb[2] = entry[2];                                                             \
+            alpha = entry[3];                                                              \
+            if (m->shading && alpha > 0.0f) shade_##SUFFIX(vox, m, ray, px, py, pz, alpha, rgb); \
+            cr += tr * rgb[0];                                                             \
+            cg += tr * rgb[1];                                                             \
+            cb += tr * rgb[2];                                                             \
+            tr -= tr * alpha;                                                              \
+            samples++;                                                                     \
+            per_level[level]++;                                                            \
+            level_sum += level;                                                            \
+            if (tr <= m->stop_transmittance) {                                             \
+                terminated = 1;                                                            \
+                break;                                                                     \
+            }                                                                              \
+            stride = (int64_t)1 << level;                                                  \
+            skip_a += stride - 1 < n - 1 - i ? stride - 1 : n - 1 - i;                     \
+            i += stride;                                                                   \
+        }                                                                                  \
+        out->rgb[0] = cr;                                                                  \
+        out->rgb[1] = cg;                                                                  \
+        out->rgb[2] = cb;                                                                  \
+        out->transmittance = tr;                                                           \
+        out->samples = samples;                                                            \
+        out->skipped_empty = skip_e;                                                       \
+        out->skipped_adaptive = skip_a;                                                    \
+        out->level_sum = level_sum;                                                        \
+        out->terminated = terminated;                                                      \
+    }
+
+#define DEFINE_SAMPLE_TYPE(SUFFIX, TYPE)                                                   \
+    DEFINE_TRILINEAR(SUFFIX, TYPE)                                                         \
+    DEFINE_SHADE(SUFFIX, TYPE)                                                             \
+    DEFINE_MARCH(SUFFIX, TYPE)
+
+DEFINE_SAMPLE_TYPE(u8, uint8_t)
+DEFINE_SAMPLE_TYPE(i16, int16_t)
+DEFINE_SAMPLE_TYPE(u16, uint16_t)
+DEFINE_SAMPLE_TYPE(f32, float)
+
+typedef void (*march_fn)(const march_ctx *, const ray_in *, ray_out *, uint64_t *);
+
+/* ---- tiles ------------------------------------------------------------------ */
+
+wcast_status wcast__render_check(const wcast_renderer *renderer, const wcast_camera *camera,
+                                 const wcast_frame *frame, wcast_error *err)
+{
+    wcast_status st;
+    size_t last_row;
+    if (!renderer) return wcast__fail(err, WCAST_ERR_NULL, "renderer is NULL");
+    if ((st = wcast__camera_validate(camera, err)) != WCAST_OK) return st;
+    if (!frame) return wcast__fail(err, WCAST_ERR_NULL, "frame is NULL");
+    if (!wcast__struct_size_ok(frame->struct_size, (uint32_t)sizeof *frame))
+        return wcast__fail(err, WCAST_ERR_STRUCT_SIZE,
+                           "wcast_frame.struct_size is %u, expected %u (call wcast_frame_init)",
+                           (unsigned)frame->struct_size, (unsigned)sizeof *frame);
+    if (!frame->rgba) return wcast__fail(err, WCAST_ERR_NULL, "frame rgba is NULL");
+    if (frame->width == 0 || frame->height == 0)
+        return wcast__fail(err, WCAST_ERR_INVALID, "frame is %ux%u; both must be >= 1",
+                           (unsigned)frame->width, (unsigned)frame->height);
+    if (frame->width > WCAST_MAX_IMAGE_DIM || frame->height > WCAST_MAX_IMAGE_DIM)
+        return wcast__fail(err, WCAST_ERR_TOO_LARGE, "frame %ux%u exceeds the limit %u per side",
+                           (unsigned)frame->width, (unsigned)frame->height,
+                           (unsigned)WCAST_MAX_IMAGE_DIM);
+    if (frame->rgba_stride < 4u * (size_t)frame->width)
+        return wcast__fail(err, WCAST_ERR_INVALID,
+                           "frame rgba_stride %zu is below 4 * width = %zu", frame->rgba_stride,
+                           4u * (size_t)frame->width);
+    if (!wcast__mul_size(frame->rgba_stride, (size_t)frame->height - 1, &last_row) ||
+        last_row > SIZE_MAX - 4u * (size_t)frame->width)
+        return wcast__fail(err, WCAST_ERR_OVERFLOW,
+                           "frame rgba_stride %zu times height %u overflows size_t",
+                           frame->rgba_stride, (unsigned)frame->height);
+    return WCAST_OK;
+}
+
+static void march_setup(const wcast_renderer *r, march_ctx *m)
+{
+    const wcast_volume *v = r->volume;
+    int a;
+    memset(m, 0, sizeof *m);
+    m->voxels = v->samples;
+    m->index = r->index;
+    m->tables = r->tf.rgba;
+    m->level_cap = r->level_cap;
+    m->block_empty = r->block_empty;
+    m->level_stride = (size_t)r->tf.entries * 4u;
+    m->stride_y = v->dims[0];
+    m->stride_z = (size_t)v->dims[0] * v->dims[1];
+    m->next_x = v->dims[0] > 1 ? 1 : 0;
+    m->next_y = v->dims[1] > 1 ? m->stride_y : 0;
+    m->next_z = v->dims[2] > 1 ? m->stride_z : 0;
+    m->block_dx = r->block_dims[0];
+    m->block_dy = r->block_dims[1];
+    for (a = 0; a < 3; a++) {
+        m->pmax[a] = (float)(v->dims[a] - 1);
+        m->cell_max[a] = v->dims[a] > 1 ? (int32_t)v->dims[a] - 2 : 0;
+        m->gradient_scale[a] = 0.5f / v->spacing[a];
+    }
+    m->value_min = r->tf.value_min;
+    m->value_scale = r->tf.value_scale;
+    m->entry_top = (float)(r->tf.entries - 1);
+    /* early_termination 1 disables: transmittance never drops below 0. */
+    m->stop_transmittance = r->early_termination >= 1.0f ? -1.0f : 1.0f - r->early_termination;
+    m->adaptive = r->mode == WCAST_MODE_ADAPTIVE;
+    m->skip_empty = (int)r->skip_empty;
+    m->shading = (int)r->shading;
+}
+
+/* Clips the pixel's ray against the box of voxel centres and lays the
+ * step-d grid on it. Returns 0 if the ray misses the box. */
+static int ray_setup(const wcast_renderer *r, const wcast__view *view, uint32_t x, uint32_t y,
+                     ray_in *ray)
+{
+    const wcast_volume *v = r->volume;
+    double origin[3], dir[3], o[3], dv[3], t_enter = -HUGE_VAL, t_exit = HUGE_VAL;
+    double d = r->base_step, k0, k1;
+    int a;
+    wcast__view_ray(view, x, y, origin, dir);
+    for (a = 0; a < 3; a++) {
+        double top = (double)(v->dims[a] - 1);
+        o[a] = origin[a] / v->spacing[a];
+        dv[a] = dir[a] / v->spacing[a];
+        if (dv[a] != 0.0) {
+            double t1 = (0.0 - o[a]) / dv[a], t2 = (top - o[a]) / dv[a];
+            if (t1 > t2) {
+                double t = t1;
+                t1 = t2;
+                t2 = t;
+            }
+            if (t1 > t_enter) t_enter = t1;
+            if (t2 < t_exit) t_exit = t2;
+        } else if (o[a] < 0.0 || o[a] > top) {
+            return 0;
+        }
+        ray->light[a] = (float)-dir[a];
+    }
+    /* Nothing behind the eye. */
+    if (view->projection == WCAST_PROJECTION_PERSPECTIVE && t_enter < 0.0) t_enter = 0.0;
+    if (!(t_enter <= t_exit)) return 0;
+    k0 = ceil(t_enter / d);
+    k1 = floor(t_exit / d);
+    ray->count = k1 >= k0 ? (int64_t)(k1 - k0) + 1 : 0;
+    for (a = 0; a < 3; a++) {
+        ray->base[a] = (float)(o[a] + k0 * d * dv[a]);
+        ray->step[a] = (float)(d * dv[a]);
+    }
+    return 1;
+}
+
+static uint8_t to_byte(float x)
+{
+    return (uint8_t)(clampf(x, 0.0f, 1.0f) * 255.0f + 0.5f);
+}
+
+wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camera *camera,
+                               const wcast_frame *frame, uint32_t tile_x, uint32_t tile_y,
+                               uint32_t tile_width, uint32_t tile_height,
+                               wcast_counters *counters, wcast_error *err)
+{
+    wcast_status st;
+    wcast__view view;
+    march_ctx m;
+    march_fn march;
+    wcast_counters c;
+    const float *bg;
+    uint32_t x, y;
+
+    if ((st = wcast__render_check(renderer, camera, frame, err)) != WCAST_OK) return st;
+    if (tile_width == 0 || tile_height == 0 || tile_x >= frame->width ||
+        tile_y >= frame->height || tile_width > frame->width - tile_x ||
+        tile_height > frame->height - tile_y)
+        return wcast__fail(err, WCAST_ERR_INVALID,
+                           "tile %ux%u at (%u, %u) is empty or not inside the %ux%u frame",
+                           (unsigned)tile_width, (unsigned)tile_height, (unsigned)tile_x,
+                           (unsigned)tile_y, (unsigned)frame->width, (unsigned)frame->height);
+    switch (renderer->volume->sample_type) {
+    case WCAST_SAMPLE_UINT8: march = march_u8; break;
+    case WCAST_SAMPLE_INT16: march = march_i16; break;
+    case WCAST_SAMPLE_UINT16: march = march_u16; break;
+    default: march = march_f32; break;
+    }
+    wcast__view_setup(camera, renderer->volume, frame->width, frame->height, &view);
+    march_setup(renderer, &m);
+    wcast_counters_init(&c);
+    bg = renderer->background;
+
+    for (y = tile_y; y < tile_y + tile_height; y++) {
+        uint8_t *row = frame->rgba + frame->rgba_stride * y;
+        for (x = tile_x; x < tile_x + tile_width; x++) {
+            ray_in ray;
+            ray_out res;
+            size_t pixel = (size_t)y * frame->width + x;
+            float keep;
+            memset(&res, 0, sizeof res);
+            res.transmittance = 1.0f;
+            if (ray_setup(renderer, &view, x, y, &ray)) {
+                c.rays_hit++;
+                march(&m, &ray, &res, c.samples_per_level);
+            }
+            c.rays++;
+            c.rays_terminated += (uint64_t)res.terminated;
+            c.samples += (uint64_t)res.samples;
+            c.skipped_empty += (uint64_t)res.skipped_empty;
+            c.skipped_adaptive += (uint64_t)res.skipped_adaptive;
+            c.grid_points +=
+                (uint64_t)(res.samples + res.skipped_empty + res.skipped_adaptive);
+            /* Over the background: rgb = C + (1 - A) bg.rgb bg.a, alpha = A + (1 - A) bg.a,
+             * with 1 - A the transmittance. */
+            keep = res.transmittance * bg[3];
+            row[4 * x + 0] = to_byte(res.rgb[0] + keep * bg[0]);
+            row[4 * x + 1] = to_byte(res.rgb[1] + keep * bg[1]);
+            row[4 * x + 2] = to_byte(res.rgb[2] + keep * bg[2]);
+            row[4 * x + 3] = to_byte((1.0f - res.transmittance) + keep);
+            if (frame->samples)
+                frame->samples[pixel] =
+                    res.samples > (int64_t)UINT32_MAX ? UINT32_MAX : (uint32_t)res.samples;
+            if (frame->mean_level)
+                frame->mean_level[pixel] =
+                    res.samples ? (float)((double)res.level_sum / (double)res.samples) : 0.0f;
+        }
+    }
+    if (counters) *counters = c;
+    return wcast__ok(err);
+}
