@@ -1,0 +1,1343 @@
+/*
+ * test_caster.c -- what the ray caster promises, checked on real renders:
+ *  - a brute-force reference (double precision, pow() per sample, its own
+ *    ray clipping, grid and compositing) agrees with the renderer pixel by
+ *    pixel, uniform and adaptive, shaded and not, for every sample type;
+ *  - empty-space skipping is lossless: bit-identical images and the same
+ *    grid points, fewer samples (uint8, int16, float32 volumes, several
+ *    views including axis-aligned rays that run along block faces); every
+ *    block marked empty really is transparent;
+ *  - ADAPTIVE with an all-zero index is bit-identical to UNIFORM; a
+ *    constant level-L index takes exactly ceil(n / 2^L) samples per ray;
+ *    the max_level cap works; counters always add up;
+ *  - opacity is per unit distance: a constant slab matches the analytic
+ *    1 - (1 - a)^(length / unit), and halving the step converges;
+ *  - a 1-voxel-thin plate is visible; early termination saves samples
+ *    and changes pixels by at most its bound; orthographic and perspective
+ *    cameras hit a centred volume; row 0 is the top of the image;
+ *  - golden images of the built-in volume (fixtures/golden_*.ppm) still
+ *    come out (WCAST_WRITE_GOLDEN=1 rewrites them, see
+ *    fixtures/README-golden.md);
+ *  - bad renderer options and bad tiles/frames give the documented status
+ *    and a message, and write nothing.
+ * Once wcast_index_create exists: the adaptive image with the guard on and
+ * E = 0 is within 1/255 of the uniform one (HAAR, D4, BL33; built-in,
+ * thin plate, neghip), and samples never increase as E grows.
+ */
+#include "builtin.h"
+#include "check.h"
+#include "internal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define N64 64u
+
+static uint8_t builtin_voxels[N64 * N64 * N64];
+
+/* ---- helpers ------------------------------------------------------------- */
+
+static wcast_volume *make_volume(uint32_t type, uint32_t nx, uint32_t ny, uint32_t nz,
+                                 const void *samples, const float spacing[3])
+{
+    wcast_volume_desc vd;
+    wcast_volume *v = NULL;
+    wcast_error err;
+    wcast_error_init(&err);
+    wcast_volume_desc_init(&vd);
+    vd.sample_type = type;
+    vd.dims[0] = nx;
+    vd.dims[1] = ny;
+    vd.dims[2] = nz;
+    if (spacing) memcpy(vd.spacing, spacing, sizeof vd.spacing);
+    vd.samples = samples;
+    vd.ownership = WCAST_COPY;
+    if (wcast_volume_create(&vd, &v, &err) != WCAST_OK)
+        fprintf(stderr, "make_volume: %s\n", err.message);
+    return v;
+}
+
+/* An index from one level per voxel, claimed for `vol`. */
+static wcast_index *make_index(const wcast_volume *vol, const uint8_t *levels)
+{
+    wcast__alloc alloc;
+    wcast_index *ix = NULL;
+    wcast__alloc_from(&alloc, NULL, NULL);
+    if (wcast__index_from_levels(levels, vol->dims, &alloc, &ix, NULL) != WCAST_OK) return NULL;
+    ix->volume_fingerprint = vol->fingerprint;
+    return ix;
+}
+
+static wcast_index *make_constant_index(const wcast_volume *vol, uint8_t level)
+{
+    uint8_t *levels = (uint8_t *)malloc(vol->voxels);
+    wcast_index *ix;
+    memset(levels, level, vol->voxels);
+    ix = make_index(vol, levels);
+    free(levels);
+    return ix;
+}
+
+/* A blue-to-orange transfer function over 0..255 that is transparent below
+ * 20 (so about half the built-in volume is empty space). */
+static const wcast_tf_point tf_protein[] = {
+    {0.0f, 0.0f, 0.0f, 0.0f, 0.0f},      {20.0f, 0.1f, 0.3f, 1.0f, 0.0f},
+    {60.0f, 0.2f, 0.6f, 1.0f, 0.3f},     {120.0f, 1.0f, 0.8f, 0.2f, 0.6f},
+    {255.0f, 1.0f, 0.2f, 0.1f, 1.0f}};
+#define TF_PROTEIN_COUNT 5u
+
+/* The same function rescaled to data range [lo, hi] (for int16/float). */
+static void tf_rescaled(wcast_tf_point out[TF_PROTEIN_COUNT], double scale, double offset)
+{
+    uint32_t i;
+    for (i = 0; i < TF_PROTEIN_COUNT; i++) {
+        out[i] = tf_protein[i];
+        out[i].value = (float)(tf_protein[i].value * scale + offset);
+    }
+}
+
+static void default_options(wcast_render_options *ro)
+{
+    wcast_render_options_init(ro);
+    ro->tf_points = tf_protein;
+    ro->tf_point_count = TF_PROTEIN_COUNT;
+}
+
+typedef struct image {
+    uint32_t w, h;
+    uint8_t *rgba;
+    uint32_t *samples;
+    float *mean_level;
+    wcast_counters counters;
+    wcast_status status;
+} image;
+
+static void image_free(image *im)
+{
+    free(im->rgba);
+    free(im->samples);
+    free(im->mean_level);
+    memset(im, 0, sizeof *im);
+}
+
+/* Renders a whole w x h image on one thread; reports failures. */
+static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_render_options *ro,
+                    const wcast_camera *cam, uint32_t w, uint32_t h)
+{
+    image im;
+    wcast_renderer *r = NULL;
+    wcast_frame fr;
+    wcast_image_options io;
+    wcast_error err;
+    memset(&im, 0, sizeof im);
+    im.w = w;
+    im.h = h;
+    im.rgba = (uint8_t *)calloc((size_t)w * h, 4);
+    im.samples = (uint32_t *)calloc((size_t)w * h, sizeof *im.samples);
+    im.mean_level = (float *)calloc((size_t)w * h, sizeof *im.mean_level);
+    wcast_error_init(&err);
+    im.status = wcast_renderer_create(vol, ix, ro, &r, &err);
+    if (im.status == WCAST_OK) {
+        wcast_frame_init(&fr, w, h, im.rgba);
+        fr.samples = im.samples;
+        fr.mean_level = im.mean_level;
+        wcast_image_options_init(&io);
+        io.threads = 1;
+        im.status = wcast_render_image(r, cam, &fr, &io, &im.counters, &err);
+    }
+    if (im.status != WCAST_OK) fprintf(stderr, "render: %s\n", err.message);
+    wcast_renderer_destroy(r);
+    return im;
+}
+
+static int same_pixels(const image *a, const image *b)
+{
+    return a->w == b->w && a->h == b->h &&
+           memcmp(a->rgba, b->rgba, (size_t)a->w * a->h * 4) == 0;
+}
+
+static int max_channel_diff(const image *a, const image *b)
+{
+    size_t i, n = (size_t)a->w * a->h * 4;
+    int m = 0;
+    for (i = 0; i < n; i++) {
+        int d = abs((int)a->rgba[i] - (int)b->rgba[i]);
+        if (d > m) m = d;
+    }
+    return m;
+}
+
+static double mean_sq_diff(const image *a, const image *b)
+{
+    size_t i, n = (size_t)a->w * a->h * 4;
+    double s = 0.0;
+    for (i = 0; i < n; i++) {
+        double d = (double)a->rgba[i] - (double)b->rgba[i];
+        s += d * d;
+    }
+    return s / (double)n;
+}
+
+/* Number of pixels whose colour differs from the (opaque black) background. */
+static size_t lit_pixels(const image *im)
+{
+    size_t i, n = (size_t)im->w * im->h, lit = 0;
+    for (i = 0; i < n; i++)
+        if (im->rgba[4 * i] || im->rgba[4 * i + 1] || im->rgba[4 * i + 2]) lit++;
+    return lit;
+}
+
+static int counters_add_up(const wcast_counters *c)
+{
+    uint64_t sum = 0;
+    uint32_t l;
+    for (l = 0; l < WCAST_LEVEL_COUNT; l++) sum += c->samples_per_level[l];
+    return sum == c->samples &&
+           c->samples + c->skipped_empty + c->skipped_adaptive == c->grid_points &&
+           c->rays_hit <= c->rays && c->rays_terminated <= c->rays_hit;
+}
+
+static void write_ppm(const char *path, const image *im)
+{
+    FILE *f = fopen(path, "wb");
+    size_t i;
+    if (!f) return;
+    fprintf(f, "P6\n%u %u\n255\n", (unsigned)im->w, (unsigned)im->h);
+    for (i = 0; i < (size_t)im->w * im->h; i++) fwrite(im->rgba + 4 * i, 1, 3, f);
+    fclose(f);
+}
+
+static wcast_camera orbit(const wcast_volume *vol, float az, float el, float zoom, float fov)
+{
+    wcast_camera cam;
+    wcast_camera_orbit(vol, az, el, zoom, fov, &cam, NULL);
+    return cam;
+}
+
+/* ---- the brute-force reference -------------------------------------------- */
+
+/* Value at voxel coordinates p by trilinear interpolation in double,
+ * clamped into the box of voxel centres. */
+static double ref_value(const wcast_volume *v, const double p[3])
+{
+    double q[3], f[3], s = 0.0;
+    int64_t c[3];
+    int a, corner;
+    for (a = 0; a < 3; a++) {
+        double top = (double)v->dims[a] - 1.0;
+        q[a] = p[a] < 0.0 ? 0.0 : p[a] > top ? top : p[a];
+        c[a] = (int64_t)floor(q[a]);
+        if (c[a] > (int64_t)v->dims[a] - 2) c[a] = (int64_t)v->dims[a] - 2;
+        if (c[a] < 0) c[a] = 0;
+        f[a] = q[a] - (double)c[a];
+    }
+    for (corner = 0; corner < 8; corner++) {
+        double w = 1.0;
+        int64_t idx[3];
+        for (a = 0; a < 3; a++) {
+            int bit = (corner >> a) & 1;
+            idx[a] = c[a] + bit;
+            if (idx[a] > (int64_t)v->dims[a] - 1) idx[a] = (int64_t)v->dims[a] - 1;
+            w *= bit ? f[a] : 1.0 - f[a];
+        }
+        s += w * wcast__volume_value(v, (size_t)idx[0] +
+                                            v->dims[0] * ((size_t)idx[1] + v->dims[1] * (size_t)idx[2]));
+    }
+    return s;
+}
+
+/* One pixel, from the documented model: grid t_i = t0 + i*d, nearest of
+ * WCAST__TF_ENTRIES entries over [min, max], alpha = 1 - (1 - a)^(2^L d /
+ * unit) by pow(), headlight shading, front-to-back, over the background.
+ * Writes the RGBA pixel as doubles in [0, 1] and returns the samples. */
+static uint64_t ref_pixel(const wcast_volume *v, const wcast_index *ix,
+                          const wcast_render_options *ro, const wcast_camera *cam, uint32_t w,
+                          uint32_t h, uint32_t x, uint32_t y, double out[4])
+{
+    wcast__view view;
+    double origin[3], dir[3], o[3], dv[3], t_enter = -HUGE_VAL, t_exit = HUGE_VAL;
+    double smin = v->spacing[0], d, unit, range = v->max_value - v->min_value;
+    double cr = 0, cg = 0, cb = 0, tr = 1.0, stop;
+    const uint32_t entries = WCAST__TF_ENTRIES;
+    int64_t k, k0, k1;
+    uint64_t samples = 0;
+    int a, hit = 1;
+    uint32_t max_level = ro->max_level;
+    if (v->spacing[1] < smin) smin = v->spacing[1];
+    if (v->spacing[2] < smin) smin = v->spacing[2];
+    d = (double)ro->step_voxels * smin;
+    unit = ro->opacity_unit_distance > 0.0f ? ro->opacity_unit_distance : smin;
+    stop = ro->early_termination >= 1.0f ? -1.0 : 1.0 - ro->early_termination;
+    if (ix && ix->max_level < max_level) max_level = ix->max_level;
+
+    wcast__view_setup(cam, v, w, h, &view);
+    wcast__view_ray(&view, x, y, origin, dir);
+    for (a = 0; a < 3; a++) {
+        double top = (double)v->dims[a] - 1.0;
+        o[a] = origin[a] / v->spacing[a];
+        dv[a] = dir[a] / v->spacing[a];
+        if (dv[a] != 0.0) {
+            double t1 = -o[a] / dv[a], t2 = (top - o[a]) / dv[a];
+            if (t1 > t2) {
+                double t = t1;
+                t1 = t2;
+                t2 = t;
+            }
+            if (t1 > t_enter) t_enter = t1;
+            if (t2 < t_exit) t_exit = t2;
+        } else if (o[a] < 0.0 || o[a] > top) {
+            hit = 0;
+        }
+    }
+    if (cam->projection == WCAST_PROJECTION_PERSPECTIVE && t_enter < 0.0) t_enter = 0.0;
+    k0 = (int64_t)ceil(t_enter / d);
+    k1 = (int64_t)floor(t_exit / d);
+    for (k = k0; hit && t_enter <= t_exit && k <= k1;) {
+        double p[3], value, e, c[4], alpha, rgb[3];
+        uint32_t level = 0, entry;
+        for (a = 0; a < 3; a++) p[a] = o[a] + (double)k * d * dv[a];
+        value = ref_value(v, p);
+        e = range > 0.0 ? (value - v->min_value) / range * (entries - 1) : 0.0;
+        e = floor(e + 0.5);
+        if (e < 0) e = 0;
+        if (e > entries - 1) e = entries - 1;
+        entry = (uint32_t)e;
+        wcast__tf_eval(ro->tf_points, ro->tf_point_count,
+                       range > 0.0 ? v->min_value + range * entry / (entries - 1) : v->min_value, c);
+        if (ix) {
+            int64_t vox[3];
+            for (a = 0; a < 3; a++) {
+                double top = (double)v->dims[a] - 1.0;
+                double q = p[a] < 0.0 ? 0.0 : p[a] > top ? top : p[a];
+                vox[a] = (int64_t)floor(q);
+            }
+            level = wcast__index_level_at(ix, (size_t)vox[0] + v->dims[0] * ((size_t)vox[1] +
+                                                                           v->dims[1] * (size_t)vox[2]));
+            if (level > max_level) level = max_level;
+        }
+        alpha = 1.0 - pow(1.0 - c[3], ldexp(d / unit, (int)level));
+        for (a = 0; a < 3; a++) rgb[a] = c[a] * alpha;
+        if (ro->shading && alpha > 0.0) {
+            double g[3], g2 = 0.0, nl = 0.0, diffuse = 1.0, spec = 0.0, kk;
+            for (a = 0; a < 3; a++) {
+                double pp[3], pm[3];
+                memcpy(pp, p, sizeof pp);
+                memcpy(pm, p, sizeof pm);
+                /* the renderer differences around the clamped point */
+                {
+                    int b;
+                    for (b = 0; b < 3; b++) {
+                        double top = (double)v->dims[b] - 1.0;
+                        pp[b] = pm[b] = p[b] < 0.0 ? 0.0 : p[b] > top ? top : p[b];
+                    }
+                }
+                pp[a] += 1.0;
+                pm[a] -= 1.0;
+                g[a] = (ref_value(v, pp) - ref_value(v, pm)) / (2.0 * v->spacing[a]);
+                g2 += g[a] * g[a];
+                nl += g[a] * -dir[a];
+            }
+            if (g2 > 0.0) {
+                diffuse = fabs(nl) / sqrt(g2);
+                if (diffuse > 1.0) diffuse = 1.0;
+                spec = pow(diffuse, 32.0);
+            }
+            kk = 0.25 + 0.65 * diffuse;
+            for (a = 0; a < 3; a++) rgb[a] = rgb[a] * kk + 0.35 * spec * alpha;
+        }
+        cr += tr * rgb[0];
+        cg += tr * rgb[1];
+        cb += tr * rgb[2];
+        tr *= 1.0 - alpha;
+        samples++;
+        if (tr <= stop) break;
+        k += (int64_t)1 << level;
+    }
+    {
+        double keep = tr * ro->background[3];
+        out[0] = cr + keep * ro->background[0];
+        out[1] = cg + keep * ro->background[1];
+        out[2] = cb + keep * ro->background[2];
+        out[3] = (1.0 - tr) + keep;
+        for (a = 0; a < 4; a++) out[a] = out[a] < 0 ? 0 : out[a] > 1 ? 1 : out[a];
+    }
+    return samples;
+}
+
+/* Compares every `every`-th pixel of a render with the reference. The
+ * renderer works in float: positions to ~1e-5 voxel, colours to ~1e-6, so
+ * after rounding to 8 bits a channel may differ by 1 level, never more. */
+static void check_against_reference(const char *what, const wcast_volume *v,
+                                    const wcast_index *ix, const wcast_render_options *ro,
+                                    const wcast_camera *cam, uint32_t w, uint32_t h,
+                                    uint32_t every)
+{
+    image im = render(v, ix, ro, cam, w, h);
+    uint32_t x, y;
+    int worst = 0;
+    size_t sample_mismatch = 0, checked = 0, lit = 0;
+    CHECK(im.status == WCAST_OK, "%s: render failed", what);
+    for (y = 0; y < h; y += every)
+        for (x = 0; x < w; x += every) {
+            double ref[4];
+            uint64_t s = ref_pixel(v, ix, ro, cam, w, h, x, y, ref);
+            const uint8_t *px = im.rgba + 4 * ((size_t)y * w + x);
+            int c;
+            for (c = 0; c < 4; c++) {
+                int diff = abs((int)px[c] - (int)floor(ref[c] * 255.0 + 0.5));
+                if (diff > worst) worst = diff;
+            }
+            if (px[0] || px[1] || px[2]) lit++;
+            /* Without skipping the renderer samples exactly where the model does. */
+            if (!ro->skip_empty && s != im.samples[(size_t)y * w + x]) sample_mismatch++;
+            checked++;
+        }
+    CHECK(worst <= 1, "%s: a pixel differs from the reference by %d levels", what, worst);
+    CHECK(sample_mismatch == 0, "%s: %zu of %zu pixels took other samples than the reference",
+          what, sample_mismatch, checked);
+    /* A reference check on a black image proves little. */
+    CHECK(lit > checked / 10, "%s: only %zu of %zu checked pixels are lit", what, lit, checked);
+    image_free(&im);
+}
+
+/* ---- the tests -------------------------------------------------------------- */
+
+static void test_reference(const wcast_volume *vol, const wcast_volume *vol_f32,
+                           const wcast_volume *vol_i16, const wcast_tf_point *tf_f32,
+                           const wcast_tf_point *tf_i16)
+{
+    wcast_render_options ro;
+    wcast_camera ortho = orbit(vol, 30.0f, 20.0f, 1.6f, 0.0f);
+    wcast_camera persp = orbit(vol, -50.0f, 35.0f, 1.4f, 40.0f);
+    uint8_t *levels = (uint8_t *)malloc(vol->voxels);
+    wcast_index *ix;
+    size_t i;
+
+    default_options(&ro);
+    check_against_reference("uniform ortho u8", vol, NULL, &ro, &ortho, 48, 48, 3);
+    check_against_reference("uniform persp u8", vol, NULL, &ro, &persp, 48, 40, 3);
+    ro.shading = 1;
+    check_against_reference("shaded persp u8", vol, NULL, &ro, &persp, 48, 40, 3);
+    ro.shading = 0;
+    ro.early_termination = 1.0f;
+    ro.step_voxels = 0.3f;
+    ro.background[0] = 0.2f;
+    ro.background[1] = 0.4f;
+    ro.background[2] = 0.6f;
+    ro.background[3] = 0.5f;
+    check_against_reference("no ET, step 0.3, grey bg", vol, NULL, &ro, &ortho, 40, 40, 3);
+
+    default_options(&ro);
+    ro.tf_points = tf_f32;
+    check_against_reference("uniform persp f32", vol_f32, NULL, &ro, &persp, 40, 40, 3);
+    ro.tf_points = tf_i16;
+    ro.shading = 1;
+    check_against_reference("shaded ortho i16", vol_i16, NULL, &ro, &ortho, 40, 40, 3);
+
+    /* Adaptive with a varied hand-made index (levels 0..3 by 4^3 blocks). */
+    for (i = 0; i < vol->voxels; i++) {
+        size_t x = i % N64, y = (i / N64) % N64, z = i / (N64 * N64);
+        levels[i] = (uint8_t)(((x / 4) * 7 + (y / 4) * 3 + (z / 4) * 5) % 4);
+    }
+    ix = make_index(vol, levels);
+    default_options(&ro);
+    ro.mode = WCAST_MODE_ADAPTIVE;
+    check_against_reference("adaptive ortho varied index", vol, ix, &ro, &ortho, 48, 48, 3);
+    ro.max_level = 2;
+    ro.shading = 1;
+    check_against_reference("adaptive persp cap 2 shaded", vol, ix, &ro, &persp, 48, 40, 3);
+    wcast_index_destroy(ix);
+    free(levels);
+}
+
+/* Every block the map calls empty holds only values the TF makes
+ * transparent (brute force over its voxels and apron), and some are empty. */
+static void check_block_map(const char *what, const wcast_volume *vol,
+                            const wcast_render_options *base)
+{
+    wcast_render_options opts = *base;
+    const wcast_render_options *ro = &opts;
+    wcast_renderer *r = NULL;
+    uint32_t b[3];
+    size_t empty = 0, wrong = 0, total = 0;
+    opts.skip_empty = 1;
+    CHECK(wcast_renderer_create(vol, NULL, ro, &r, NULL) == WCAST_OK, "%s: create", what);
+    if (!r) return;
+    for (b[2] = 0; b[2] < r->block_dims[2]; b[2]++)
+        for (b[1] = 0; b[1] < r->block_dims[1]; b[1]++)
+            for (b[0] = 0; b[0] < r->block_dims[0]; b[0]++) {
+                size_t id = b[0] + r->block_dims[0] * (b[1] + (size_t)r->block_dims[1] * b[2]);
+                uint32_t x, y, z;
+                total++;
+                if (!r->block_empty[id]) continue;
+                empty++;
+                for (z = b[2] * 8; z <= b[2] * 8 + 8 && z < vol->dims[2]; z++)
+                    for (y = b[1] * 8; y <= b[1] * 8 + 8 && y < vol->dims[1]; y++)
+                        for (x = b[0] * 8; x <= b[0] * 8 + 8 && x < vol->dims[0]; x++) {
+                            double c[4];
+                            wcast__tf_eval(ro->tf_points, ro->tf_point_count,
+                                           wcast__volume_value(
+                                               vol, x + vol->dims[0] * ((size_t)y +
+                                                                        vol->dims[1] * (size_t)z)),
+                                           c);
+                            if (c[3] > 0.0) wrong++;
+                        }
+            }
+    CHECK(wrong == 0, "%s: %zu voxels in 'empty' blocks are visible", what, wrong);
+    CHECK(empty > 0 && empty < total, "%s: %zu of %zu blocks empty", what, empty, total);
+    wcast_renderer_destroy(r);
+}
+
+static void check_skip_lossless(const char *what, const wcast_volume *vol,
+                                const wcast_render_options *base, const wcast_camera *cam)
+{
+    wcast_render_options ro = *base;
+    image a, b;
+    ro.skip_empty = 0;
+    a = render(vol, NULL, &ro, cam, 64, 64);
+    ro.skip_empty = 1;
+    b = render(vol, NULL, &ro, cam, 64, 64);
+    CHECK(a.status == WCAST_OK && b.status == WCAST_OK, "%s: render", what);
+    CHECK(same_pixels(&a, &b), "%s: skipping changed the image (max diff %d)", what,
+          max_channel_diff(&a, &b));
+    CHECK(a.counters.grid_points == b.counters.grid_points,
+          "%s: grid points %llu vs %llu", what, (unsigned long long)a.counters.grid_points,
+          (unsigned long long)b.counters.grid_points);
+    CHECK(b.counters.skipped_empty > 0 && b.counters.samples < a.counters.samples,
+          "%s: skipping skipped nothing (%llu of %llu)", what,
+          (unsigned long long)b.counters.skipped_empty, (unsigned long long)a.counters.samples);
+    CHECK(a.counters.skipped_empty == 0 && counters_add_up(&a.counters) &&
+              counters_add_up(&b.counters),
+          "%s: counters do not add up", what);
+    CHECK(a.counters.rays_terminated == b.counters.rays_terminated,
+          "%s: terminations differ", what);
+    CHECK(lit_pixels(&a) > 64, "%s: image nearly black", what);
+    image_free(&a);
+    image_free(&b);
+}
+
+static void test_skipping(const wcast_volume *vol, const wcast_volume *vol_f32,
+                          const wcast_volume *vol_i16, const wcast_tf_point *tf_f32,
+                          const wcast_tf_point *tf_i16)
+{
+    wcast_render_options ro;
+    wcast_camera cams[5];
+    wcast_camera axis;
+    int c;
+    cams[0] = orbit(vol, 30.0f, 20.0f, 1.0f, 0.0f);
+    cams[1] = orbit(vol, -120.0f, -40.0f, 1.5f, 35.0f);
+    /* Rays parallel to the x axis, through voxel centres and block faces. */
+    cams[2] = orbit(vol, 0.0f, 0.0f, 1.0f, 0.0f);
+    cams[3] = orbit(vol, 90.0f, 0.0f, 2.0f, 50.0f);
+    cams[4] = orbit(vol, 45.0f, 35.26439f, 1.2f, 0.0f); /* along the diagonal */
+    default_options(&ro);
+    for (c = 0; c < 5; c++) {
+        char what[64];
+        snprintf(what, sizeof what, "skip u8 camera %d", c);
+        check_skip_lossless(what, vol, &ro, &cams[c]);
+        ro.shading = 1;
+        snprintf(what, sizeof what, "skip u8 shaded camera %d", c);
+        check_skip_lossless(what, vol, &ro, &cams[c]);
+        ro.shading = 0;
+    }
+    /* An orthographic camera whose rays run exactly along block faces
+     * (x = 8, 16, ... in voxel units): the case a geometric jump gets wrong. */
+    wcast_camera_init(&axis);
+    axis.eye[0] = 31.5f; axis.eye[1] = 31.5f; axis.eye[2] = 200.0f;
+    axis.target[0] = 31.5f; axis.target[1] = 31.5f; axis.target[2] = 31.5f;
+    axis.up[0] = 0.0f; axis.up[1] = 1.0f; axis.up[2] = 0.0f;
+    axis.ortho_height = 64.0f; /* 64 px: pixel centres at 0, 1, ..., 63 */
+    check_skip_lossless("skip u8 rays on block faces", vol, &ro, &axis);
+    ro.early_termination = 1.0f;
+    check_skip_lossless("skip u8 no early termination", vol, &ro, &cams[1]);
+    check_block_map("block map u8", vol, &ro);
+
+    default_options(&ro);
+    ro.tf_points = tf_f32;
+    check_skip_lossless("skip f32", vol_f32, &ro, &cams[0]);
+    check_skip_lossless("skip f32 persp", vol_f32, &ro, &cams[1]);
+    check_block_map("block map f32", vol_f32, &ro);
+    ro.tf_points = tf_i16;
+    ro.shading = 1;
+    check_skip_lossless("skip i16", vol_i16, &ro, &cams[0]);
+    check_skip_lossless("skip i16 persp", vol_i16, &ro, &cams[3]);
+    check_block_map("block map i16", vol_i16, &ro);
+}
+
+static void test_adaptive_hand_made(const wcast_volume *vol)
+{
+    wcast_render_options ro;
+    wcast_camera cam = orbit(vol, 30.0f, 20.0f, 1.0f, 35.0f);
+    wcast_index *zero = make_constant_index(vol, 0);
+    image uni, ada, uni_skip, ada_skip;
+    uint8_t L;
+    uint64_t prev_samples = UINT64_MAX;
+
+    default_options(&ro);
+    uni = render(vol, NULL, &ro, &cam, 64, 64);
+    ro.mode = WCAST_MODE_ADAPTIVE;
+    ada = render(vol, zero, &ro, &cam, 64, 64);
+    CHECK(uni.status == WCAST_OK && ada.status == WCAST_OK, "zero-index renders");
+    CHECK(same_pixels(&uni, &ada), "adaptive with an all-zero index differs from uniform");
+    CHECK(memcmp(&uni.counters, &ada.counters, sizeof uni.counters) == 0,
+          "adaptive zero-index counters differ from uniform");
+    ro.skip_empty = 1;
+    ada_skip = render(vol, zero, &ro, &cam, 64, 64);
+    ro.mode = WCAST_MODE_UNIFORM;
+    uni_skip = render(vol, NULL, &ro, &cam, 64, 64);
+    CHECK(same_pixels(&uni, &ada_skip) && same_pixels(&uni, &uni_skip),
+          "zero index + skipping differs from uniform");
+    CHECK(memcmp(&uni_skip.counters, &ada_skip.counters, sizeof uni.counters) == 0,
+          "zero index + skipping: counters differ from uniform + skipping");
+    image_free(&ada);
+    image_free(&ada_skip);
+    image_free(&uni_skip);
+    image_free(&uni);
+    wcast_index_destroy(zero);
+
+    /* Constant levels, early termination off: a ray of n grid points takes
+     * exactly ceil(n / 2^L) samples, all at level L, and the grid is the
+     * same. Samples fall as L grows. */
+    default_options(&ro);
+    ro.early_termination = 1.0f;
+    uni = render(vol, NULL, &ro, &cam, 64, 64);
+    for (L = 0; L <= 4; L++) {
+        wcast_index *ix = make_constant_index(vol, L);
+        size_t p, wrong = 0, wrong_level = 0;
+        ro.mode = WCAST_MODE_ADAPTIVE;
+        ada = render(vol, ix, &ro, &cam, 64, 64);
+        CHECK(ada.status == WCAST_OK, "level %u render", (unsigned)L);
+        for (p = 0; p < 64 * 64; p++) {
+            uint32_t n = uni.samples[p], expect = (n + (1u << L) - 1) >> L;
+            if (ada.samples[p] != expect) wrong++;
+            if (ada.samples[p] && ada.mean_level[p] != (float)L) wrong_level++;
+        }
+        CHECK(wrong == 0, "level %u: %zu pixels took other than ceil(n/2^L) samples",
+              (unsigned)L, wrong);
+        CHECK(wrong_level == 0, "level %u: %zu pixels report another mean level", (unsigned)L,
+              wrong_level);
+        CHECK(ada.counters.samples_per_level[L] == ada.counters.samples,
+              "level %u: samples not all at level %u", (unsigned)L, (unsigned)L);
+        CHECK(ada.counters.grid_points == uni.counters.grid_points && counters_add_up(&ada.counters),
+              "level %u: grid points %llu vs %llu", (unsigned)L,
+              (unsigned long long)ada.counters.grid_points,
+              (unsigned long long)uni.counters.grid_points);
+        CHECK(ada.counters.samples <= prev_samples, "level %u: samples increased", (unsigned)L);
+        if (L == 1) {
+            /* "About half": within one sample per ray of grid/2. */
+            CHECK(2 * ada.counters.samples >= uni.counters.samples &&
+                      2 * ada.counters.samples <= uni.counters.samples + 2 * uni.counters.rays_hit,
+                  "level 1: %llu samples for %llu grid points",
+                  (unsigned long long)ada.counters.samples,
+                  (unsigned long long)uni.counters.samples);
+        }
+        prev_samples = ada.counters.samples;
+        image_free(&ada);
+
+        /* The cap: a level-4 index rendered with max_level L behaves as level L. */
+        if (L < 4) {
+            wcast_index *ix4 = make_constant_index(vol, 4);
+            image capped;
+            ro.max_level = L;
+            capped = render(vol, ix4, &ro, &cam, 64, 64);
+            ada = render(vol, ix, &ro, &cam, 64, 64);
+            CHECK(same_pixels(&capped, &ada) &&
+                      capped.counters.samples == ada.counters.samples,
+                  "max_level %u on a level-4 index differs from a level-%u index",
+                  (unsigned)L, (unsigned)L);
+            ro.max_level = WCAST_MAX_LEVEL;
+            image_free(&capped);
+            image_free(&ada);
+            wcast_index_destroy(ix4);
+        }
+        wcast_index_destroy(ix);
+    }
+    image_free(&uni);
+    /* Note: samples are NOT monotone under an arbitrary pointwise increase of
+     * levels (level 1 at a voxel can make a ray land on a level-0 voxel it
+     * used to jump over with level 2), so only uniform increases are tested
+     * here; the E sweep below tests the real index. */
+}
+
+/* A constant volume (value range 0) seen along an axis: every sample has
+ * opacity a per unit, n = length/d + 1 grid points, so the pixel's alpha is
+ * exactly 1 - (1 - a)^((n) d / unit). */
+static void test_opacity_units(void)
+{
+    static uint8_t cube[16 * 16 * 16];
+    const float spacing[3] = {0.5f, 0.5f, 0.5f};
+    wcast_volume *v;
+    wcast_tf_point tf[1] = {{100.0f, 1.0f, 1.0f, 1.0f, 0.1f}};
+    wcast_render_options ro;
+    wcast_camera cam;
+    float steps[3] = {1.0f, 0.5f, 0.25f};
+    int s;
+    memset(cube, 100, sizeof cube);
+    v = make_volume(WCAST_SAMPLE_UINT8, 16, 16, 16, cube, spacing);
+    wcast_camera_init(&cam);
+    cam.eye[0] = 3.75f; cam.eye[1] = 3.75f; cam.eye[2] = 50.0f;
+    cam.target[0] = 3.75f; cam.target[1] = 3.75f; cam.target[2] = 3.75f;
+    cam.ortho_height = 4.0f;
+    for (s = 0; s < 3; s++) {
+        image im;
+        double d = steps[s] * 0.5, n, expect_alpha;
+        wcast_render_options_init(&ro);
+        ro.tf_points = tf;
+        ro.tf_point_count = 1;
+        ro.step_voxels = steps[s];
+        ro.opacity_unit_distance = 2.0f;
+        ro.early_termination = 1.0f;
+        ro.background[3] = 0.0f;
+        im = render(v, NULL, &ro, &cam, 8, 8);
+        /* The box spans t in [-3.75, 3.75] about the centre plane; the grid
+         * points are the multiples of d in it. */
+        n = floor(3.75 / d) - ceil(-3.75 / d) + 1.0;
+        expect_alpha = 1.0 - pow(0.9, n * d / 2.0);
+        CHECK(im.status == WCAST_OK, "constant cube render");
+        CHECK(abs((int)im.rgba[4 * 27 + 3] - (int)floor(expect_alpha * 255.0 + 0.5)) <= 1,
+              "step %g: alpha %u, expected %.4f*255", (double)steps[s],
+              (unsigned)im.rgba[4 * 27 + 3], expect_alpha);
+        CHECK(im.samples[27] == (uint32_t)n, "step %g: %u samples, expected %.0f",
+              (double)steps[s], (unsigned)im.samples[27], n);
+        image_free(&im);
+    }
+    wcast_volume_destroy(v);
+}
+
+/* Halving the step converges: |I(d) - I(d/2)| < |I(2d) - I(d)|. */
+static void test_step_convergence(const wcast_volume *vol)
+{
+    wcast_render_options ro;
+    wcast_camera cam = orbit(vol, 30.0f, 20.0f, 1.5f, 0.0f);
+    image i2, i1, ih;
+    double far, near;
+    default_options(&ro);
+    ro.early_termination = 1.0f;
+    ro.step_voxels = 1.0f;
+    i2 = render(vol, NULL, &ro, &cam, 64, 64);
+    ro.step_voxels = 0.5f;
+    i1 = render(vol, NULL, &ro, &cam, 64, 64);
+    ro.step_voxels = 0.25f;
+    ih = render(vol, NULL, &ro, &cam, 64, 64);
+    far = mean_sq_diff(&i2, &i1);
+    near = mean_sq_diff(&i1, &ih);
+    CHECK(near < far && far > 0.0, "step halving does not converge: MSE %g then %g", far, near);
+    /* And the images are about equally bright: opacity is per distance. */
+    CHECK(mean_sq_diff(&i2, &ih) < 100.0, "step 1 vs 0.25 differ by MSE %g",
+          mean_sq_diff(&i2, &ih));
+    image_free(&i2);
+    image_free(&i1);
+    image_free(&ih);
+}
+
+/* A plate one voxel thick at x = 16 of a 33^3 volume. */
+static void make_plate(uint8_t *p, uint32_t n, uint32_t at)
+{
+    uint32_t x, y, z;
+    memset(p, 0, (size_t)n * n * n);
+    for (z = 2; z < n - 2; z++)
+        for (y = 2; y < n - 2; y++)
+            for (x = 0; x < n; x++) p[x + n * (y + (size_t)n * z)] = x == at ? 255 : 0;
+}
+
+static const wcast_tf_point tf_plate[] = {
+    {0.0f, 0.0f, 0.0f, 0.0f, 0.0f}, {100.0f, 1.0f, 1.0f, 1.0f, 0.0f}, {255.0f, 1.0f, 1.0f, 1.0f, 1.0f}};
+
+static void test_thin_plate(void)
+{
+    static uint8_t plate[33 * 33 * 33];
+    wcast_volume *v;
+    wcast_render_options ro;
+    wcast_camera cam;
+    image a, b;
+    make_plate(plate, 33, 16);
+    v = make_volume(WCAST_SAMPLE_UINT8, 33, 33, 33, plate, NULL);
+    wcast_render_options_init(&ro);
+    ro.tf_points = tf_plate;
+    ro.tf_point_count = 3;
+    /* Oblique views, so rays cross the plate between voxel centres. */
+    cam = orbit(v, 20.0f, 15.0f, 1.0f, 0.0f);
+    a = render(v, NULL, &ro, &cam, 48, 48);
+    ro.skip_empty = 1;
+    b = render(v, NULL, &ro, &cam, 48, 48);
+    CHECK(a.rgba[4 * (24 * 48 + 24)] > 100, "thin plate: centre pixel %u is dark",
+          (unsigned)a.rgba[4 * (24 * 48 + 24)]);
+    CHECK(lit_pixels(&a) > 48 * 48 / 4, "thin plate: only %zu pixels lit", lit_pixels(&a));
+    CHECK(same_pixels(&a, &b), "thin plate: skipping lost it");
+    image_free(&a);
+    image_free(&b);
+    cam = orbit(v, 70.0f, -30.0f, 1.0f, 40.0f);
+    ro.skip_empty = 0;
+    a = render(v, NULL, &ro, &cam, 48, 48);
+    CHECK(a.rgba[4 * (24 * 48 + 24)] > 50, "thin plate persp: centre pixel %u is dark",
+          (unsigned)a.rgba[4 * (24 * 48 + 24)]);
+    image_free(&a);
+    wcast_volume_destroy(v);
+}
+
+/* Early termination stops a ray once its transmittance T <= 1 - 0.99; what
+ * it leaves out is at most T <= 0.01 of colour and alpha (the rest of the
+ * ray and the background are each weighted by T), i.e. 2.55 levels, and
+ * rounding adds at most 1: <= 3 levels. */
+static void test_early_termination(const wcast_volume *vol)
+{
+    wcast_render_options ro;
+    wcast_camera cam = orbit(vol, 30.0f, 20.0f, 1.5f, 0.0f);
+    wcast_tf_point dense[TF_PROTEIN_COUNT];
+    image off, on;
+    uint32_t i;
+    for (i = 0; i < TF_PROTEIN_COUNT; i++) {
+        dense[i] = tf_protein[i];
+        if (dense[i].opacity > 0.0f) dense[i].opacity = 1.0f - 0.3f * (1.0f - dense[i].opacity);
+    }
+    default_options(&ro);
+    ro.tf_points = dense;
+    ro.early_termination = 1.0f;
+    off = render(vol, NULL, &ro, &cam, 64, 64);
+    ro.early_termination = 0.99f;
+    on = render(vol, NULL, &ro, &cam, 64, 64);
+    CHECK(off.counters.rays_terminated == 0, "ET off still terminated rays");
+    CHECK(on.counters.rays_terminated > 100, "ET on terminated only %llu rays",
+          (unsigned long long)on.counters.rays_terminated);
+    CHECK(on.counters.samples < off.counters.samples, "ET saved no samples");
+    CHECK(max_channel_diff(&on, &off) <= 3, "ET changed a pixel by %d levels",
+          max_channel_diff(&on, &off));
+    CHECK(counters_add_up(&on.counters) && counters_add_up(&off.counters), "ET counters");
+    CHECK(on.counters.grid_points < off.counters.grid_points,
+          "terminated rays still count all grid points");
+    image_free(&off);
+    image_free(&on);
+}
+
+/* A ball in the middle of a 32^3 volume, plus a marker blob at high z and
+ * high y: both projections hit the centre; the blob shows where up and
+ * right are (orbit at azimuth 0: eye on +x, up +z, right +y). */
+static void test_projections(void)
+{
+    static uint8_t ball[32 * 32 * 32];
+    wcast_volume *v;
+    wcast_render_options ro;
+    wcast_camera cam;
+    image im;
+    uint32_t x, y, z, fov;
+    for (z = 0; z < 32; z++)
+        for (y = 0; y < 32; y++)
+            for (x = 0; x < 32; x++) {
+                double r = sqrt((x - 15.5) * (x - 15.5) + (y - 15.5) * (y - 15.5) +
+                                (z - 15.5) * (z - 15.5));
+                double m = sqrt((x - 15.5) * (x - 15.5) + (y - 27.0) * (y - 27.0) +
+                                (z - 27.0) * (z - 27.0));
+                ball[x + 32 * (y + 32 * z)] = r < 6.0 ? 200 : m < 3.0 ? 250 : 0;
+            }
+    v = make_volume(WCAST_SAMPLE_UINT8, 32, 32, 32, ball, NULL);
+    wcast_render_options_init(&ro);
+    ro.tf_points = tf_plate;
+    ro.tf_point_count = 3;
+    for (fov = 0; fov <= 40; fov += 40) {
+        size_t top_right = 0, other = 0, i;
+        cam = orbit(v, 0.0f, 0.0f, 1.0f, (float)fov);
+        CHECK(cam.projection == (fov ? WCAST_PROJECTION_PERSPECTIVE : WCAST_PROJECTION_ORTHOGRAPHIC),
+              "orbit fov %u projection", (unsigned)fov);
+        im = render(v, NULL, &ro, &cam, 33, 33);
+        CHECK(im.status == WCAST_OK, "projection %u render", (unsigned)fov);
+        CHECK(im.rgba[4 * (16 * 33 + 16)] > 150, "fov %u: centre pixel %u not hit",
+              (unsigned)fov, (unsigned)im.rgba[4 * (16 * 33 + 16)]);
+        CHECK(im.counters.rays == 33 * 33 && im.counters.rays_hit > 0 &&
+                  im.counters.rays_hit < im.counters.rays,
+              "fov %u: rays %llu hit %llu", (unsigned)fov, (unsigned long long)im.counters.rays,
+              (unsigned long long)im.counters.rays_hit);
+        /* Marker: lit pixels away from the ball's disc lie top right. */
+        for (i = 0; i < 33 * 33; i++) {
+            int px = (int)(i % 33), py = (int)(i / 33);
+            double rc = sqrt((px - 16.0) * (px - 16.0) + (py - 16.0) * (py - 16.0));
+            if (!im.rgba[4 * i] || rc < 6.0) continue;
+            if (px > 16 && py < 16) top_right++;
+            else other++;
+        }
+        CHECK(top_right > 4 && other == 0, "fov %u: marker pixels top right %zu, elsewhere %zu",
+              (unsigned)fov, top_right, other);
+        image_free(&im);
+    }
+    wcast_volume_destroy(v);
+}
+
+/* ---- golden images -------------------------------------------------------- */
+
+static int read_ppm(const char *path, uint32_t *w, uint32_t *h, uint8_t **rgb)
+{
+    FILE *f = fopen(path, "rb");
+    unsigned ww, hh, maxv;
+    size_t n;
+    if (!f) return 0;
+    if (fscanf(f, "P6 %u %u %u", &ww, &hh, &maxv) != 3 || maxv != 255 || fgetc(f) == EOF ||
+        ww == 0 || hh == 0 || ww > 4096 || hh > 4096) {
+        fclose(f);
+        return 0;
+    }
+    n = (size_t)ww * hh * 3;
+    *rgb = (uint8_t *)malloc(n);
+    if (fread(*rgb, 1, n, f) != n) {
+        free(*rgb);
+        fclose(f);
+        return 0;
+    }
+    fclose(f);
+    *w = ww;
+    *h = hh;
+    return 1;
+}
+
+/* Golden scenes: 64x64 of the built-in volume, early termination off so
+ * that no threshold decision can amplify a last-bit difference. */
+static void golden(const wcast_volume *vol, const char *name, int shaded, float fov, int skip)
+{
+    char path[256];
+    wcast_render_options ro;
+    wcast_camera cam = orbit(vol, 30.0f, 20.0f, 1.8f, fov);
+    image im;
+    uint32_t w, h;
+    uint8_t *ref = NULL;
+    default_options(&ro);
+    ro.shading = (uint32_t)shaded;
+    ro.early_termination = 1.0f;
+    ro.skip_empty = (uint32_t)skip;
+    im = render(vol, NULL, &ro, &cam, 64, 64);
+    snprintf(path, sizeof path, "fixtures/%s", name);
+    CHECK(im.status == WCAST_OK, "golden %s render", name);
+    if (getenv("WCAST_WRITE_GOLDEN") && atoi(getenv("WCAST_WRITE_GOLDEN")) == 1) {
+        write_ppm(path, &im);
+        printf("wrote %s\n", path);
+    } else if (!read_ppm(path, &w, &h, &ref)) {
+        CHECK(0, "golden %s missing or unreadable (run from the repository root)", path);
+    } else {
+        size_t i;
+        int worst = 0;
+        CHECK(w == 64 && h == 64, "golden %s is %ux%u", name, (unsigned)w, (unsigned)h);
+        /* <= 1 level per channel: other compilers or libm (pow in the
+         * tables, tan/sin/cos in the camera) may round a last bit
+         * differently; the picture itself must not change. */
+        for (i = 0; w == 64 && h == 64 && i < 64 * 64; i++) {
+            int c;
+            for (c = 0; c < 3; c++) {
+                int d = abs((int)im.rgba[4 * i + c] - (int)ref[3 * i + c]);
+                if (d > worst) worst = d;
+            }
+            /* Opaque background: alpha is always 255. */
+            if (im.rgba[4 * i + 3] != 255) worst = 256;
+        }
+        CHECK(worst <= 1, "golden %s: a channel differs by %d levels", name, worst);
+        CHECK(lit_pixels(&im) > 400, "golden %s: image nearly black", name);
+        free(ref);
+    }
+    image_free(&im);
+}
+
+/* ---- bad input -------------------------------------------------------------- */
+
+static void expect_create_fails(const char *what, const wcast_volume *vol, const wcast_index *ix,
+                                const wcast_render_options *ro, wcast_status expect)
+{
+    wcast_renderer *r = (wcast_renderer *)&r; /* must become NULL */
+    wcast_error err;
+    wcast_status st;
+    wcast_error_init(&err);
+    st = wcast_renderer_create(vol, ix, ro, &r, &err);
+    CHECK(st == expect, "%s: status %d, expected %d (%s)", what, (int)st, (int)expect,
+          err.message);
+    if (expect == WCAST_OK) {
+        CHECK(r != NULL && r != (wcast_renderer *)&r, "%s: no renderer", what);
+        if (st == WCAST_OK) wcast_renderer_destroy(r);
+        return;
+    }
+    CHECK(r == NULL, "%s: *out not NULL on failure", what);
+    CHECK(err.status == expect && err.message[0] != '\0', "%s: no message", what);
+    if (st == WCAST_OK) wcast_renderer_destroy(r);
+}
+
+static void test_bad_renderer_options(const wcast_volume *vol)
+{
+    wcast_render_options ro;
+    wcast_tf_point bad[3];
+    wcast_index *ix;
+    uint8_t small_levels[8] = {0};
+    wcast__alloc alloc;
+    uint32_t small_dims[3] = {2, 2, 2};
+    wcast_error err;
+    wcast_renderer *r;
+
+    wcast_error_init(&err);
+    default_options(&ro);
+    CHECK(wcast_renderer_create(vol, NULL, &ro, NULL, &err) == WCAST_ERR_NULL, "NULL out");
+    expect_create_fails("NULL volume", NULL, NULL, &ro, WCAST_ERR_NULL);
+    expect_create_fails("NULL opts", vol, NULL, NULL, WCAST_ERR_NULL);
+    ro.struct_size = 8;
+    expect_create_fails("struct_size", vol, NULL, &ro, WCAST_ERR_STRUCT_SIZE);
+    default_options(&ro);
+    ro.mode = 7;
+    expect_create_fails("mode 7", vol, NULL, &ro, WCAST_ERR_INVALID);
+    default_options(&ro);
+    ro.step_voxels = NAN;
+    expect_create_fails("NaN step", vol, NULL, &ro, WCAST_ERR_NOT_FINITE);
+    ro.step_voxels = INFINITY;
+    expect_create_fails("inf step", vol, NULL, &ro, WCAST_ERR_NOT_FINITE);
+    ro.step_voxels = 0.0f;
+    expect_create_fails("step 0", vol, NULL, &ro, WCAST_ERR_INVALID);
+    ro.step_voxels = 1.0f / 128.0f;
+    expect_create_fails("step 1/128", vol, NULL, &ro, WCAST_ERR_INVALID);
+    ro.step_voxels = 16.5f;
+    expect_create_fails("step 16.5", vol, NULL, &ro, WCAST_ERR_INVALID);
+    ro.step_voxels = -0.5f;
+    expect_create_fails("negative step", vol, NULL, &ro, WCAST_ERR_INVALID);
+    ro.step_voxels = 16.0f;
+    expect_create_fails("step 16 is allowed", vol, NULL, &ro, WCAST_OK);
+    ro.step_voxels = 1.0f / 64.0f;
+    expect_create_fails("step 1/64 is allowed", vol, NULL, &ro, WCAST_OK);
+
+    default_options(&ro);
+    ro.tf_points = NULL;
+    expect_create_fails("NULL TF", vol, NULL, &ro, WCAST_ERR_NULL);
+    default_options(&ro);
+    ro.tf_point_count = 0;
+    expect_create_fails("0 TF points", vol, NULL, &ro, WCAST_ERR_INVALID);
+    ro.tf_point_count = WCAST_MAX_TF_POINTS + 1;
+    expect_create_fails("too many TF points", vol, NULL, &ro, WCAST_ERR_TOO_LARGE);
+    memcpy(bad, tf_protein, sizeof bad);
+    bad[2].value = 10.0f;
+    ro.tf_points = bad;
+    ro.tf_point_count = 3;
+    expect_create_fails("unsorted TF", vol, NULL, &ro, WCAST_ERR_INVALID);
+    bad[2].value = bad[1].value;
+    expect_create_fails("repeated TF value", vol, NULL, &ro, WCAST_ERR_INVALID);
+    memcpy(bad, tf_protein, sizeof bad);
+    bad[1].value = NAN;
+    expect_create_fails("NaN TF value", vol, NULL, &ro, WCAST_ERR_NOT_FINITE);
+    memcpy(bad, tf_protein, sizeof bad);
+    bad[1].opacity = NAN;
+    expect_create_fails("NaN TF opacity", vol, NULL, &ro, WCAST_ERR_NOT_FINITE);
+    memcpy(bad, tf_protein, sizeof bad);
+    bad[2].g = 1.5f;
+    expect_create_fails("TF colour > 1", vol, NULL, &ro, WCAST_ERR_INVALID);
+    memcpy(bad, tf_protein, sizeof bad);
+    bad[0].opacity = -0.1f;
+    expect_create_fails("TF opacity < 0", vol, NULL, &ro, WCAST_ERR_INVALID);
+
+    default_options(&ro);
+    ro.opacity_unit_distance = -1.0f;
+    expect_create_fails("negative unit distance", vol, NULL, &ro, WCAST_ERR_INVALID);
+    ro.opacity_unit_distance = NAN;
+    expect_create_fails("NaN unit distance", vol, NULL, &ro, WCAST_ERR_NOT_FINITE);
+    default_options(&ro);
+    ro.early_termination = 0.0f;
+    expect_create_fails("ET 0", vol, NULL, &ro, WCAST_ERR_INVALID);
+    ro.early_termination = 1.01f;
+    expect_create_fails("ET > 1", vol, NULL, &ro, WCAST_ERR_INVALID);
+    ro.early_termination = NAN;
+    expect_create_fails("ET NaN", vol, NULL, &ro, WCAST_ERR_NOT_FINITE);
+    default_options(&ro);
+    ro.skip_empty = 2;
+    expect_create_fails("skip_empty 2", vol, NULL, &ro, WCAST_ERR_INVALID);
+    default_options(&ro);
+    ro.shading = 3;
+    expect_create_fails("shading 3", vol, NULL, &ro, WCAST_ERR_INVALID);
+    default_options(&ro);
+    ro.max_level = 16;
+    expect_create_fails("max_level 16", vol, NULL, &ro, WCAST_ERR_INVALID);
+    default_options(&ro);
+    ro.background[1] = NAN;
+    expect_create_fails("NaN background", vol, NULL, &ro, WCAST_ERR_NOT_FINITE);
+    ro.background[1] = 1.5f;
+    expect_create_fails("background > 1", vol, NULL, &ro, WCAST_ERR_INVALID);
+
+    /* Adaptive needs a matching index. */
+    default_options(&ro);
+    ro.mode = WCAST_MODE_ADAPTIVE;
+    expect_create_fails("adaptive without index", vol, NULL, &ro, WCAST_ERR_NULL);
+    wcast__alloc_from(&alloc, NULL, NULL);
+    CHECK(wcast__index_from_levels(small_levels, small_dims, &alloc, &ix, NULL) == WCAST_OK,
+          "small index");
+    ix->volume_fingerprint = vol->fingerprint;
+    expect_create_fails("index dims differ", vol, ix, &ro, WCAST_ERR_MISMATCH);
+    wcast_index_destroy(ix);
+    ix = make_constant_index(vol, 1);
+    ix->volume_fingerprint ^= 1;
+    expect_create_fails("index fingerprint differs", vol, ix, &ro, WCAST_ERR_MISMATCH);
+    ix->volume_fingerprint ^= 1;
+    ix->guard = 1;
+    ix->guard_step_voxels = 0.5f;
+    ro.step_voxels = 0.75f;
+    expect_create_fails("index guard built for a smaller step", vol, ix, &ro,
+                        WCAST_ERR_MISMATCH);
+    ro.step_voxels = 0.5f;
+    expect_create_fails("index guard for this step", vol, ix, &ro, WCAST_OK);
+    ix->guard = 0;
+    ro.step_voxels = 0.75f;
+    expect_create_fails("no guard: any step", vol, ix, &ro, WCAST_OK);
+    /* UNIFORM ignores the index, even a wrong one. */
+    ro.mode = WCAST_MODE_UNIFORM;
+    ix->volume_fingerprint ^= 1;
+    r = NULL;
+    CHECK(wcast_renderer_create(vol, ix, &ro, &r, &err) == WCAST_OK && r,
+          "uniform with an unrelated index: %s", err.message);
+    wcast_renderer_destroy(r);
+    wcast_index_destroy(ix);
+}
+
+static void test_bad_tiles(const wcast_volume *vol)
+{
+    wcast_render_options ro;
+    wcast_renderer *r = NULL;
+    wcast_camera cam = orbit(vol, 10.0f, 10.0f, 1.0f, 0.0f), badcam;
+    wcast_frame fr, bad;
+    wcast_error err;
+    wcast_counters c;
+    static uint8_t px[16 * 16 * 4];
+    size_t i;
+    int untouched = 1;
+    struct {
+        uint32_t x, y, w, h;
+    } tiles[] = {{16, 0, 1, 1}, {0, 16, 1, 1}, {0, 0, 17, 1}, {0, 0, 1, 17}, {0, 0, 0, 4},
+                 {0, 0, 4, 0},  {15, 0, 2, 1}, {1, 1, UINT32_MAX, 1}, {1, 1, 1, UINT32_MAX}};
+    default_options(&ro);
+    wcast_error_init(&err);
+    CHECK(wcast_renderer_create(vol, NULL, &ro, &r, &err) == WCAST_OK, "create");
+    memset(px, 0xab, sizeof px);
+    wcast_frame_init(&fr, 16, 16, px);
+    for (i = 0; i < sizeof tiles / sizeof tiles[0]; i++) {
+        wcast_status st = wcast_render_tile(r, &cam, &fr, tiles[i].x, tiles[i].y, tiles[i].w,
+                                            tiles[i].h, &c, &err);
+        CHECK(st == WCAST_ERR_INVALID && err.message[0], "tile %zu: status %d", i, (int)st);
+    }
+    CHECK(wcast_render_tile(NULL, &cam, &fr, 0, 0, 1, 1, NULL, &err) == WCAST_ERR_NULL,
+          "NULL renderer");
+    CHECK(wcast_render_tile(r, NULL, &fr, 0, 0, 1, 1, NULL, &err) == WCAST_ERR_NULL,
+          "NULL camera");
+    CHECK(wcast_render_tile(r, &cam, NULL, 0, 0, 1, 1, NULL, &err) == WCAST_ERR_NULL,
+          "NULL frame");
+    bad = fr;
+    bad.rgba = NULL;
+    CHECK(wcast_render_tile(r, &cam, &bad, 0, 0, 1, 1, NULL, &err) == WCAST_ERR_NULL,
+          "NULL rgba");
+    bad = fr;
+    bad.struct_size = 4;
+    CHECK(wcast_render_tile(r, &cam, &bad, 0, 0, 1, 1, NULL, &err) == WCAST_ERR_STRUCT_SIZE,
+          "frame struct_size");
+    bad = fr;
+    bad.width = 0;
+    CHECK(wcast_render_tile(r, &cam, &bad, 0, 0, 1, 1, NULL, &err) == WCAST_ERR_INVALID,
+          "frame width 0");
+    bad = fr;
+    bad.width = WCAST_MAX_IMAGE_DIM + 1;
+    bad.rgba_stride = 4 * (size_t)bad.width;
+    CHECK(wcast_render_tile(r, &cam, &bad, 0, 0, 1, 1, NULL, &err) == WCAST_ERR_TOO_LARGE,
+          "frame too wide");
+    bad = fr;
+    bad.height = WCAST_MAX_IMAGE_DIM + 1;
+    CHECK(wcast_render_tile(r, &cam, &bad, 0, 0, 1, 1, NULL, &err) == WCAST_ERR_TOO_LARGE,
+          "frame too tall");
+    bad = fr;
+    bad.rgba_stride = 63;
+    CHECK(wcast_render_tile(r, &cam, &bad, 0, 0, 1, 1, NULL, &err) == WCAST_ERR_INVALID,
+          "stride below 4*width");
+    bad = fr;
+    bad.rgba_stride = SIZE_MAX / 2;
+    CHECK(wcast_render_tile(r, &cam, &bad, 0, 0, 1, 1, NULL, &err) == WCAST_ERR_OVERFLOW,
+          "stride overflow: %s", err.message);
+    badcam = cam;
+    badcam.struct_size = 1;
+    CHECK(wcast_render_tile(r, &badcam, &fr, 0, 0, 1, 1, NULL, &err) == WCAST_ERR_STRUCT_SIZE,
+          "camera struct_size");
+    badcam = cam;
+    badcam.eye[0] = NAN;
+    CHECK(wcast_render_tile(r, &badcam, &fr, 0, 0, 1, 1, NULL, &err) == WCAST_ERR_NOT_FINITE,
+          "camera NaN");
+    badcam = cam;
+    memcpy(badcam.eye, badcam.target, sizeof badcam.eye);
+    CHECK(wcast_render_tile(r, &badcam, &fr, 0, 0, 1, 1, NULL, &err) == WCAST_ERR_INVALID,
+          "camera eye == target");
+    for (i = 0; i < sizeof px; i++)
+        if (px[i] != 0xab) untouched = 0;
+    CHECK(untouched, "a failed tile call wrote pixels");
+    /* A good tile writes only its rectangle. */
+    CHECK(wcast_render_tile(r, &cam, &fr, 3, 4, 5, 6, &c, &err) == WCAST_OK, "good tile: %s",
+          err.message);
+    untouched = 1;
+    for (i = 0; i < 16 * 16; i++) {
+        uint32_t x = (uint32_t)(i % 16), y = (uint32_t)(i / 16);
+        int inside = x >= 3 && x < 8 && y >= 4 && y < 10;
+        if (!inside && px[4 * i + 3] != 0xab) untouched = 0;
+        if (inside && px[4 * i + 3] != 255) untouched = 0;
+    }
+    CHECK(untouched && c.rays == 30, "tile wrote outside its rectangle (rays %llu)",
+          (unsigned long long)c.rays);
+    wcast_renderer_destroy(r);
+}
+
+/* ---- with the real index (once wcast_index_create exists) ----------------- */
+
+static void adaptive_vs_uniform(const char *what, const wcast_volume *vol,
+                                const wcast_tf_point *tf, uint32_t tf_count)
+{
+    static const uint32_t wavelets[3] = {WCAST_WAVELET_HAAR, WCAST_WAVELET_D4,
+                                         WCAST_WAVELET_BL33};
+    static const float bounds[5] = {0.0f, 1.0f, 3.0f, 5.0f, 10.0f};
+    wcast_render_options ro;
+    wcast_camera cam = orbit(vol, 30.0f, 20.0f, 1.3f, 30.0f);
+    image uni;
+    int w, e;
+    wcast_render_options_init(&ro);
+    ro.tf_points = tf;
+    ro.tf_point_count = tf_count;
+    uni = render(vol, NULL, &ro, &cam, 64, 64);
+    for (w = 0; w < 3; w++) {
+        wcast_analysis_options ao;
+        wcast_analysis *an = NULL;
+        wcast_error err;
+        uint64_t prev = UINT64_MAX;
+        wcast_error_init(&err);
+        wcast_analysis_options_init(&ao);
+        ao.wavelet = wavelets[w];
+        if (wcast_analysis_create(vol, &ao, &an, &err) != WCAST_OK) {
+            CHECK(0, "%s: analysis %u: %s", what, (unsigned)wavelets[w], err.message);
+            continue;
+        }
+        for (e = 0; e < 5; e++) {
+            wcast_index_options io;
+            wcast_index *ix = NULL;
+            image ada;
+            wcast_index_options_init(&io);
+            io.error_bound = bounds[e];
+            if (wcast_index_create(an, &io, &ix, &err) != WCAST_OK) {
+                CHECK(0, "%s: index: %s", what, err.message);
+                continue;
+            }
+            ro.mode = WCAST_MODE_ADAPTIVE;
+            ada = render(vol, ix, &ro, &cam, 64, 64);
+            ro.mode = WCAST_MODE_UNIFORM;
+            CHECK(ada.status == WCAST_OK && counters_add_up(&ada.counters), "%s: adaptive",
+                  what);
+            if (e == 0)
+                /* E = 0 with the guard: only certified-smooth stretches are
+                 * stepped over, so the image is the reference up to float
+                 * rounding of the longer steps' sample positions: 1 level. */
+                CHECK(max_channel_diff(&ada, &uni) <= 1,
+                      "%s wavelet %u E=0: adaptive differs from uniform by %d levels", what,
+                      (unsigned)wavelets[w], max_channel_diff(&ada, &uni));
+            CHECK(ada.counters.samples <= prev,
+                  "%s wavelet %u: samples rose from %llu to %llu at E=%g", what,
+                  (unsigned)wavelets[w], (unsigned long long)prev,
+                  (unsigned long long)ada.counters.samples, (double)bounds[e]);
+            printf("  %s wavelet %u E=%-4g samples %5.1f %% of uniform, max diff %d\n", what,
+                   (unsigned)wavelets[w], (double)bounds[e],
+                   100.0 * (double)ada.counters.samples / (double)uni.counters.samples,
+                   max_channel_diff(&ada, &uni));
+            prev = ada.counters.samples;
+            image_free(&ada);
+            wcast_index_destroy(ix);
+        }
+        wcast_analysis_destroy(an);
+    }
+    image_free(&uni);
+}
+
+static int index_builder_works(const wcast_volume *vol)
+{
+    wcast_analysis_options ao;
+    wcast_index_options io;
+    wcast_analysis *an = NULL;
+    wcast_index *ix = NULL;
+    int ok;
+    wcast_analysis_options_init(&ao);
+    wcast_index_options_init(&io);
+    ao.wavelet = WCAST_WAVELET_HAAR;
+    ok = wcast_analysis_create(vol, &ao, &an, NULL) == WCAST_OK &&
+         wcast_index_create(an, &io, &ix, NULL) == WCAST_OK;
+    wcast_index_destroy(ix);
+    wcast_analysis_destroy(an);
+    return ok;
+}
+
+static void test_real_index(const wcast_volume *vol)
+{
+    static uint8_t plate[33 * 33 * 33];
+    char buf[512];
+    const char *neghip;
+    wcast_volume *v;
+    if (!index_builder_works(vol)) {
+        SKIP("wcast_index_create does not work yet: adaptive-vs-uniform test not run");
+        return;
+    }
+    adaptive_vs_uniform("built-in", vol, tf_protein, TF_PROTEIN_COUNT);
+    make_plate(plate, 33, 16);
+    v = make_volume(WCAST_SAMPLE_UINT8, 33, 33, 33, plate, NULL);
+    adaptive_vs_uniform("thin plate", v, tf_plate, 3);
+    wcast_volume_destroy(v);
+    neghip = check_shared_data("neghip_64x64x64_uint8.raw", buf, sizeof buf);
+    if (neghip) {
+        static uint8_t data[N64 * N64 * N64];
+        FILE *f = fopen(neghip, "rb");
+        size_t got = f ? fread(data, 1, sizeof data, f) : 0;
+        if (f) fclose(f);
+        CHECK(got == sizeof data, "neghip: read %zu bytes", got);
+        v = make_volume(WCAST_SAMPLE_UINT8, N64, N64, N64, data, NULL);
+        adaptive_vs_uniform("neghip", v, tf_protein, TF_PROTEIN_COUNT);
+        wcast_volume_destroy(v);
+    } else {
+        SKIP("../shared/data/neghip_64x64x64_uint8.raw not found");
+    }
+}
+
+int main(void)
+{
+    wcast_volume *vol, *vol_f32, *vol_i16;
+    float *f32 = (float *)malloc(sizeof(float) * N64 * N64 * N64);
+    int16_t *i16 = (int16_t *)malloc(sizeof(int16_t) * N64 * N64 * N64);
+    const float aniso[3] = {1.0f, 0.8f, 1.25f};
+    wcast_tf_point tf_f32[TF_PROTEIN_COUNT], tf_i16[TF_PROTEIN_COUNT];
+    size_t i;
+
+    CHECK(wcast_builtin_protein(N64, builtin_voxels), "built-in volume");
+    /* The same data as float (scaled, offset, non-integer) and as int16
+     * (CT-like negative offset), with anisotropic spacing for variety. */
+    for (i = 0; i < N64 * N64 * N64; i++) {
+        f32[i] = (float)(builtin_voxels[i] * 0.037 - 3.0);
+        i16[i] = (int16_t)(builtin_voxels[i] * 8 - 1024);
+    }
+    tf_rescaled(tf_f32, 0.037, -3.0);
+    tf_rescaled(tf_i16, 8.0, -1024.0);
+    vol = make_volume(WCAST_SAMPLE_UINT8, N64, N64, N64, builtin_voxels, NULL);
+    vol_f32 = make_volume(WCAST_SAMPLE_FLOAT32, N64, N64, N64, f32, aniso);
+    vol_i16 = make_volume(WCAST_SAMPLE_INT16, N64, N64, N64, i16, NULL);
+    CHECK(vol && vol_f32 && vol_i16, "volumes");
+    if (!vol || !vol_f32 || !vol_i16) return check_summary("test_caster");
+
+    if (getenv("WCAST_WRITE_GOLDEN")) {
+        golden(vol, "golden_ortho_64.ppm", 0, 0.0f, 0);
+        golden(vol, "golden_persp_shaded_64.ppm", 1, 35.0f, 0);
+        return check_summary("test_caster");
+    }
+    test_reference(vol, vol_f32, vol_i16, tf_f32, tf_i16);
+    test_skipping(vol, vol_f32, vol_i16, tf_f32, tf_i16);
+    test_adaptive_hand_made(vol);
+    test_opacity_units();
+    test_step_convergence(vol);
+    test_thin_plate();
+    test_early_termination(vol);
+    test_projections();
+    golden(vol, "golden_ortho_64.ppm", 0, 0.0f, 0);
+    golden(vol, "golden_persp_shaded_64.ppm", 1, 35.0f, 0);
+    /* The goldens again with skipping: the same pixels. */
+    golden(vol, "golden_ortho_64.ppm", 0, 0.0f, 1);
+    golden(vol, "golden_persp_shaded_64.ppm", 1, 35.0f, 1);
+    test_bad_renderer_options(vol);
+    test_bad_tiles(vol);
+    test_real_index(vol);
+
+    wcast_volume_destroy(vol);
+    wcast_volume_destroy(vol_f32);
+    wcast_volume_destroy(vol_i16);
+    free(f32);
+    free(i16);
+    return check_summary("test_caster");
+}
