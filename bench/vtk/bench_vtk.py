@@ -116,10 +116,7 @@ def run_driver(driver, scene_path):
     """Runs wavecast_frames; returns (results, dumps, analysis_ms, version) or
     raises RuntimeError with its message."""
     p = subprocess.run([driver, scene_path], capture_output=True, text=True)
-    if p.returncode != 0:
-        lines = (p.stderr or p.stdout).strip().splitlines()
-        raise RuntimeError(lines[-1] if lines else "%s exited with %d" % (driver, p.returncode))
-    results, dumps, analysis_ms, version = {}, {}, None, "?"
+    results, dumps, analysis_ms, version, failures = {}, {}, None, "?", {}
     for line in p.stdout.splitlines():
         w = line.split()
         if not w:
@@ -133,7 +130,12 @@ def run_driver(driver, scene_path):
             analysis_ms = float(w[1])
         elif w[0] == "version":
             version = w[1]
-    return results, dumps, analysis_ms, version
+        elif w[0] == "failed":
+            failures[w[1]] = " ".join(w[2:])
+    if not results:
+        lines = (p.stderr or p.stdout).strip().splitlines()
+        raise RuntimeError(lines[-1] if lines else "%s exited with %d" % (driver, p.returncode))
+    return results, dumps, analysis_ms, version, failures
 
 
 def read_rgba_as_rgb(path, w, h):
@@ -203,11 +205,15 @@ def main():
                            "shading": shading, "vtk_ms": v["median_ms"],
                            "vtk_wall_ms": v["median_wall_ms"], "modes": {}, "error": None}
                     try:
-                        res, dumps, analysis_ms, driver_version = run_driver(args.driver, scene_path)
+                        res, dumps, analysis_ms, driver_version, failures = run_driver(
+                            args.driver, scene_path)
                     except RuntimeError as e:
                         row["error"] = str(e)
                         print("  wavecast: %s" % e, flush=True)
-                        res, dumps = {}, {}
+                        res, dumps, failures = {}, {}, {}
+                    row["failures"] = failures
+                    for mode, why in failures.items():
+                        print("  %-13s failed: %s" % (mode, why), flush=True)
                     ref_imgs = {f: read_rgba_as_rgb(dumps[("reference", f)], size, size)
                                 for f in dump_frames if ("reference", f) in dumps}
                     for mode in MODES:
@@ -314,6 +320,9 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
         for mode in MODES:
             m = r["modes"].get(mode)
             if not m:
+                if mode in r.get("failures", {}):
+                    out.append(head + "| %s | failed: %s | | | | |" % (
+                        MODE_TITLES[mode], r["failures"][mode].replace("|", "/")))
                 continue
             target = TARGETS.get(mode)
             if target is not None:

@@ -22,6 +22,14 @@ TF_POINTS = [
 OPACITY_UNIT_DISTANCE = 1.0   # world units (spacing is 1: one voxel)
 STEP_VOXELS = 0.5             # base sample distance, in voxels
 BACKGROUND = (0.0, 0.0, 0.0, 1.0)
+# wavecast's shading is fixed (lib/caster.c: ambient + two-sided diffuse +
+# specular with the half vector equal to the headlight direction); VTK's
+# vtkVolumeProperty is set to the same weights. With VTK's headlight and
+# two-sided lighting the half vector is the light direction too.
+SHADE_AMBIENT = 0.25
+SHADE_DIFFUSE = 0.65
+SHADE_SPECULAR = 0.35
+SHADE_SPECULAR_POWER = 32.0
 START_AZIMUTH = 30.0
 ELEVATION = 20.0
 DEGREES_PER_FRAME = 3.0

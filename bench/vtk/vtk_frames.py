@@ -49,6 +49,10 @@ def make_property(shading):
     prop.SetScalarOpacityUnitDistance(scene.OPACITY_UNIT_DISTANCE)
     prop.SetInterpolationTypeToLinear()
     prop.IndependentComponentsOn()
+    prop.SetAmbient(scene.SHADE_AMBIENT)
+    prop.SetDiffuse(scene.SHADE_DIFFUSE)
+    prop.SetSpecular(scene.SHADE_SPECULAR)
+    prop.SetSpecularPower(scene.SHADE_SPECULAR_POWER)
     if shading:
         prop.ShadeOn()
     else:
@@ -79,6 +83,18 @@ class VtkRenderer:
         self.ren = vtk.vtkRenderer()
         self.ren.SetBackground(*scene.BACKGROUND[:3])
         self.ren.AddVolume(self.volume)
+        # A white headlight of intensity 1, both sides of a gradient lit, as
+        # in wavecast. VTK's automatic light has ambient colour black, which
+        # would drop the ambient term, so we bring our own.
+        light = vtk.vtkLight()
+        light.SetLightTypeToHeadlight()
+        light.SetIntensity(1.0)
+        light.SetAmbientColor(1.0, 1.0, 1.0)
+        light.SetDiffuseColor(1.0, 1.0, 1.0)
+        light.SetSpecularColor(1.0, 1.0, 1.0)
+        self.ren.AutomaticLightCreationOff()
+        self.ren.AddLight(light)
+        self.ren.TwoSidedLightingOn()
         self.win = vtk.vtkRenderWindow()
         self.win.SetOffScreenRendering(1)
         self.win.SetMultiSamples(0)

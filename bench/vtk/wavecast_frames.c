@@ -20,7 +20,8 @@
  *
  * Output lines: "result MODE median_ms MIN_MS setup_ms SAMPLES_PER_FRAME" and
  * "dump MODE FRAME PATH" for each frame written as raw RGBA8 (row 0 at the
- * top). Exit status 0 on success; any library error is printed and gives 1.
+ * top); a mode that fails prints "failed MODE what: message" and the others
+ * still run. Exit status 0 when every mode ran, else 1.
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -92,6 +93,14 @@ static int fail(const char *what, const wcast_error *err)
 {
     fprintf(stderr, "wavecast_frames: %s: %s (%s)\n", what, err->message,
             wcast_status_string(err->status));
+    return 1;
+}
+
+/* A mode that cannot run is reported on stdout and the others still run. */
+static int mode_failed(const char *mode, const char *what, const wcast_error *err)
+{
+    printf("failed %s %s: %s (%s)\n", mode, what, err->message, wcast_status_string(err->status));
+    fflush(stdout);
     return 1;
 }
 
@@ -249,7 +258,8 @@ static int run_mode(const scene *s, const wcast_volume *vol, const wcast_analysi
         wcast_index_options_init(&xo);
         xo.error_bound = m->error_bound;
         xo.guard_step_voxels = s->step_voxels;
-        if (wcast_index_create(an, &xo, &idx, &err) != WCAST_OK) return fail("index", &err);
+        if (wcast_index_create(an, &xo, &idx, &err) != WCAST_OK)
+            return mode_failed(m->name, "index", &err);
     }
     wcast_render_options_init(&ro);
     ro.mode = m->mode;
@@ -261,7 +271,7 @@ static int run_mode(const scene *s, const wcast_volume *vol, const wcast_analysi
     ro.shading = s->shading;
     memcpy(ro.background, s->background, sizeof ro.background);
     if (wcast_renderer_create(vol, idx, &ro, &r, &err) != WCAST_OK) {
-        rc = fail("renderer", &err);
+        rc = mode_failed(m->name, "renderer", &err);
         goto done;
     }
     setup_ms = now_ms() - t0;
@@ -272,13 +282,13 @@ static int run_mode(const scene *s, const wcast_volume *vol, const wcast_analysi
     wcast_counters_init(&c);
     /* Warm-up (not timed): first touch of the pixels and the tables. */
     if (wcast_render_image(r, &s->cams[0], &fr, &io, &c, &err) != WCAST_OK) {
-        rc = fail("render", &err);
+        rc = mode_failed(m->name, "render", &err);
         goto done;
     }
     for (f = 0; f < s->frame_count; f++) {
         double start = now_ms();
         if (wcast_render_image(r, &s->cams[f], &fr, &io, &c, &err) != WCAST_OK) {
-            rc = fail("render", &err);
+            rc = mode_failed(m->name, "render", &err);
             goto done;
         }
         times[f] = now_ms() - start;
@@ -350,9 +360,9 @@ int main(int argc, char **argv)
     }
     printf("analysis_ms %.3f\n", now_ms() - t0);
     printf("version %s\n", wcast_version_string());
-    for (i = 0; i < MODE_COUNT; i++)
-        if (run_mode(&s, vol, an, &MODES[i], pixels, times)) goto done;
     rc = 0;
+    for (i = 0; i < MODE_COUNT; i++)
+        if (run_mode(&s, vol, an, &MODES[i], pixels, times)) rc = 1;
 done:
     wcast_analysis_destroy(an);
     wcast_volume_destroy(vol);
