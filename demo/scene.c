@@ -1,0 +1,501 @@
+/*
+ * scene.c -- shared options and pipeline of the demo programs (see scene.h).
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include "scene.h"
+
+#include "builtin.h"
+#include "tf_io.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+const char scene_options_help[] =
+    "Volume:\n"
+    "  --volume FILE        raw, NRRD (.nrrd/.nhdr, raw or gzip), MetaImage (.mhd/.mha)\n"
+    "                       or VolVis .slc; without it the built-in 64^3 potential\n"
+    "  --dims X,Y,Z         raw files: dimensions (default: from a name like\n"
+    "                       neghip_64x64x64_uint8.raw); without --volume: N,N,N sets\n"
+    "                       the built-in volume's size (4..512)\n"
+    "  --type T             raw files: uint8|int16|uint16|float32 (default: from the\n"
+    "                       name, else uint8)\n"
+    "  --endian E           raw files: little|big (default little)\n"
+    "  --spacing SX,SY,SZ   voxel size, overrides the file's (default: file, else 1,1,1)\n"
+    "Method:\n"
+    "  --wavelet W          none|haar|d4|bl33 (default d4); none = uniform reference\n"
+    "  --error-bound E      error bound in data units, >= 0 (default 0)\n"
+    "  --rule R             full|footprint (default full)\n"
+    "  --no-guard           do not shrink levels near rough regions (default: guard on)\n"
+    "  --skip-empty         also skip blocks the TF makes transparent (lossless)\n"
+    "  --no-skip-empty      do not (default)\n"
+    "  --step D             base step in voxels, 1/64..16 (default 0.5)\n"
+    "Image:\n"
+    "  --size WxH           image size (default 512x512)\n"
+    "  --view AZ,EL         azimuth about +z and elevation, degrees (default 30,20)\n"
+    "  --zoom Z             > 1 magnifies (default 1)\n"
+    "  --perspective FOV    perspective camera with this vertical field of view in\n"
+    "                       degrees (default: orthographic)\n"
+    "  --tf FILE|PRESET     transfer function: a file of 'value r g b a' lines, or a\n"
+    "                       preset: " TF_PRESET_NAMES " (default potential)\n"
+    "  --shading            gradient headlight shading\n"
+    "  --threads N          render threads, 1..256 (default: all cores)\n";
+
+void scene_settings_init(scene_settings *s)
+{
+    memset(s, 0, sizeof *s);
+    s->spacing[0] = s->spacing[1] = s->spacing[2] = 1.0f;
+    s->wavelet = WCAST_WAVELET_D4;
+    s->error_bound = 0.0f;
+    s->rule = WCAST_RULE_FULL;
+    s->guard = 1;
+    s->skip_empty = 0;
+    s->step = 0.5f;
+    s->width = 512;
+    s->height = 512;
+    s->azimuth = 30.0f;
+    s->elevation = 20.0f;
+    s->zoom = 1.0f;
+    s->fov = 0.0f;
+    s->tf = "potential";
+}
+
+const char *scene_wavelet_name(uint32_t wavelet)
+{
+    switch (wavelet) {
+    case WCAST_WAVELET_NONE: return "none";
+    case WCAST_WAVELET_HAAR: return "haar";
+    case WCAST_WAVELET_D4: return "d4";
+    case WCAST_WAVELET_BL33: return "bl33";
+    default: return "?";
+    }
+}
+
+#if defined(__GNUC__)
+__attribute__((format(printf, 3, 4)))
+#endif
+static int fail(char *msg, size_t msg_size, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, msg_size, fmt, ap);
+    va_end(ap);
+    return -1;
+}
+
+/* A finite float, the whole string. */
+static int parse_float(const char *s, float *out)
+{
+    char *end;
+    double v;
+    errno = 0;
+    v = strtod(s, &end);
+    if (end == s || *end || errno == ERANGE || !isfinite(v) || fabs(v) > 3.0e38) return -1;
+    *out = (float)v;
+    return 0;
+}
+
+int scene_parse_floats(const char *s, float *out, int n)
+{
+    int k;
+    for (k = 0; k < n; k++) {
+        char buf[64];
+        const char *comma = strchr(s, ',');
+        size_t len = comma ? (size_t)(comma - s) : strlen(s);
+        if ((k < n - 1) != (comma != NULL) || len == 0 || len >= sizeof buf) return -1;
+        memcpy(buf, s, len);
+        buf[len] = '\0';
+        if (parse_float(buf, &out[k])) return -1;
+        s += len + (comma ? 1 : 0);
+    }
+    return 0;
+}
+
+int scene_parse_uints(const char *s, char sep, uint32_t *out, int n)
+{
+    int k;
+    for (k = 0; k < n; k++) {
+        uint64_t v = 0;
+        int digits = 0;
+        while (*s >= '0' && *s <= '9') {
+            v = v * 10 + (uint64_t)(*s - '0');
+            if (v > UINT32_MAX) return -1;
+            s++;
+            digits++;
+        }
+        if (!digits) return -1;
+        out[k] = (uint32_t)v;
+        if (k < n - 1) {
+            if (*s != sep) return -1;
+            s++;
+        }
+    }
+    return *s ? -1 : 0;
+}
+
+int scene_parse_option(scene_settings *s, int argc, char **argv, int *i, char *msg,
+                       size_t msg_size)
+{
+    const char *opt = argv[*i];
+    const char *val = NULL;
+    static const char *const with_value[] = {
+        "--volume", "--dims", "--type", "--endian", "--spacing", "--wavelet", "--error-bound",
+        "--rule", "--step", "--size", "--view", "--zoom", "--perspective", "--tf", "--threads",
+    };
+    size_t k;
+    int takes = 0;
+    for (k = 0; k < sizeof with_value / sizeof *with_value; k++)
+        if (strcmp(opt, with_value[k]) == 0) takes = 1;
+    if (takes) {
+        if (*i + 1 >= argc) return fail(msg, msg_size, "%s needs a value", opt);
+        val = argv[++*i];
+    }
+    if (strcmp(opt, "--volume") == 0) {
+        s->volume_path = val;
+    } else if (strcmp(opt, "--dims") == 0) {
+        if (scene_parse_uints(val, ',', s->hints.dims, 3) || !s->hints.dims[0] ||
+            !s->hints.dims[1] || !s->hints.dims[2])
+            return fail(msg, msg_size, "--dims: expected X,Y,Z (positive integers), got '%s'",
+                        val);
+        s->have_dims = 1;
+    } else if (strcmp(opt, "--type") == 0) {
+        s->hints.type = vio_parse_type(val);
+        if (!s->hints.type)
+            return fail(msg, msg_size,
+                        "--type: expected uint8, int16, uint16 or float32, got '%s'", val);
+        s->have_type = 1;
+    } else if (strcmp(opt, "--endian") == 0) {
+        if (strcmp(val, "little") == 0) s->hints.endian = VIO_ENDIAN_LITTLE;
+        else if (strcmp(val, "big") == 0) s->hints.endian = VIO_ENDIAN_BIG;
+        else return fail(msg, msg_size, "--endian: expected little or big, got '%s'", val);
+        s->have_endian = 1;
+    } else if (strcmp(opt, "--spacing") == 0) {
+        if (scene_parse_floats(val, s->spacing, 3) || !(s->spacing[0] > 0) ||
+            !(s->spacing[1] > 0) || !(s->spacing[2] > 0))
+            return fail(msg, msg_size, "--spacing: expected SX,SY,SZ (positive), got '%s'",
+                        val);
+        s->have_spacing = 1;
+    } else if (strcmp(opt, "--wavelet") == 0) {
+        if (strcmp(val, "none") == 0) s->wavelet = WCAST_WAVELET_NONE;
+        else if (strcmp(val, "haar") == 0) s->wavelet = WCAST_WAVELET_HAAR;
+        else if (strcmp(val, "d4") == 0) s->wavelet = WCAST_WAVELET_D4;
+        else if (strcmp(val, "bl33") == 0) s->wavelet = WCAST_WAVELET_BL33;
+        else
+            return fail(msg, msg_size, "--wavelet: expected none, haar, d4 or bl33, got '%s'",
+                        val);
+    } else if (strcmp(opt, "--error-bound") == 0) {
+        if (parse_float(val, &s->error_bound) || s->error_bound < 0.0f)
+            return fail(msg, msg_size, "--error-bound: expected a number >= 0, got '%s'",
+                        val);
+    } else if (strcmp(opt, "--rule") == 0) {
+        if (strcmp(val, "full") == 0) s->rule = WCAST_RULE_FULL;
+        else if (strcmp(val, "footprint") == 0) s->rule = WCAST_RULE_FOOTPRINT;
+        else return fail(msg, msg_size, "--rule: expected full or footprint, got '%s'", val);
+    } else if (strcmp(opt, "--no-guard") == 0) {
+        s->guard = 0;
+    } else if (strcmp(opt, "--skip-empty") == 0) {
+        s->skip_empty = 1;
+    } else if (strcmp(opt, "--no-skip-empty") == 0) {
+        s->skip_empty = 0;
+    } else if (strcmp(opt, "--step") == 0) {
+        if (parse_float(val, &s->step) || !(s->step >= 1.0f / 64.0f) || !(s->step <= 16.0f))
+            return fail(msg, msg_size, "--step: expected a number in [1/64, 16], got '%s'",
+                        val);
+    } else if (strcmp(opt, "--size") == 0) {
+        uint32_t wh[2];
+        if (scene_parse_uints(val, 'x', wh, 2) || wh[0] < 1 || wh[1] < 1 ||
+            wh[0] > WCAST_MAX_IMAGE_DIM || wh[1] > WCAST_MAX_IMAGE_DIM)
+            return fail(msg, msg_size, "--size: expected WxH, each 1..%u, got '%s'",
+                        WCAST_MAX_IMAGE_DIM, val);
+        s->width = wh[0];
+        s->height = wh[1];
+    } else if (strcmp(opt, "--view") == 0) {
+        float v[2];
+        if (scene_parse_floats(val, v, 2))
+            return fail(msg, msg_size, "--view: expected AZ,EL in degrees, got '%s'", val);
+        s->azimuth = v[0];
+        s->elevation = v[1];
+    } else if (strcmp(opt, "--zoom") == 0) {
+        if (parse_float(val, &s->zoom) || !(s->zoom > 0.0f) || s->zoom > 1e6f)
+            return fail(msg, msg_size, "--zoom: expected a number > 0, got '%s'", val);
+    } else if (strcmp(opt, "--perspective") == 0) {
+        if (parse_float(val, &s->fov) || !(s->fov > 0.0f) || !(s->fov < 180.0f))
+            return fail(msg, msg_size,
+                        "--perspective: expected a field of view in (0, 180) degrees, got "
+                        "'%s'",
+                        val);
+    } else if (strcmp(opt, "--tf") == 0) {
+        s->tf = val;
+    } else if (strcmp(opt, "--shading") == 0) {
+        s->shading = 1;
+    } else if (strcmp(opt, "--threads") == 0) {
+        uint32_t n;
+        if (scene_parse_uints(val, ',', &n, 1) || n < 1 || n > 256)
+            return fail(msg, msg_size, "--threads: expected 1..256, got '%s'", val);
+        s->threads = n;
+    } else {
+        return 0;
+    }
+    return 1;
+}
+
+int scene_check_settings(const scene_settings *s, char *msg, size_t msg_size)
+{
+    const char *fmt = s->volume_path ? vio_detect_format(s->volume_path) : "builtin";
+    if (strcmp(fmt, "raw") != 0) {
+        if (strcmp(fmt, "builtin") == 0) {
+            if (s->have_type || s->have_endian)
+                return fail(msg, msg_size,
+                            "--type and --endian describe raw files; the built-in volume "
+                            "is uint8");
+            if (s->have_dims &&
+                (s->hints.dims[0] != s->hints.dims[1] || s->hints.dims[0] != s->hints.dims[2] ||
+                 s->hints.dims[0] < 4 || s->hints.dims[0] > 512))
+                return fail(msg, msg_size,
+                            "--dims without --volume sets the built-in volume's size: N,N,N "
+                            "with N in 4..512");
+        } else if (s->have_dims || s->have_type || s->have_endian) {
+            return fail(msg, msg_size,
+                        "%s: --dims, --type and --endian are for raw files; this is %s and "
+                        "its header says them",
+                        s->volume_path, fmt);
+        }
+    }
+    return 0;
+}
+
+/* ---- progress bar ---------------------------------------------------------- */
+
+typedef struct progress_state {
+    const char *label;
+    double start;
+    int drawn;
+} progress_state;
+
+/* Draws only once the work has taken 0.3 s, so short runs stay quiet. */
+static int32_t progress_draw(void *user, float fraction)
+{
+    progress_state *p = user;
+    double elapsed = scene_now_ms() - p->start;
+    if (elapsed < 300.0 && fraction < 1.0f) return 0;
+    if (elapsed < 300.0 && !p->drawn) return 0;
+    {
+        char bar[41];
+        int filled = (int)(fraction * 40.0f + 0.5f), k;
+        if (filled < 0) filled = 0;
+        if (filled > 40) filled = 40;
+        for (k = 0; k < 40; k++) bar[k] = k < filled ? '#' : '.';
+        bar[40] = '\0';
+        fprintf(stderr, "\r%-9s [%s] %3d%%", p->label, bar, (int)(fraction * 100.0f + 0.5f));
+        fflush(stderr);
+        p->drawn = 1;
+    }
+    return 0;
+}
+
+static void progress_end(progress_state *p)
+{
+    if (p->drawn) fputc('\n', stderr);
+}
+
+/* ---- pipeline ---------------------------------------------------------------- */
+
+double scene_now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
+}
+
+int scene_load(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
+{
+    wcast_volume_desc vd;
+    wcast_error err;
+    double t0 = scene_now_ms();
+    memset(sc, 0, sizeof *sc);
+    sc->progress = isatty(2);
+    if (s->volume_path) {
+        if (vio_read(s->volume_path, &s->hints, &sc->file, msg, msg_size)) return -1;
+        sc->format = sc->file.format;
+    } else {
+        uint32_t n = s->have_dims ? s->hints.dims[0] : WCAST_BUILTIN_SIZE;
+        size_t bytes = (size_t)n * n * n;
+        sc->file.data = malloc(bytes);
+        if (!sc->file.data) return fail(msg, msg_size, "out of memory for the built-in volume");
+        if (!wcast_builtin_protein(n, sc->file.data)) {
+            free(sc->file.data);
+            sc->file.data = NULL;
+            return fail(msg, msg_size, "built-in volume: bad size %u", n);
+        }
+        sc->file.bytes = bytes;
+        sc->file.dims[0] = sc->file.dims[1] = sc->file.dims[2] = n;
+        sc->file.type = WCAST_SAMPLE_UINT8;
+        sc->file.spacing[0] = sc->file.spacing[1] = sc->file.spacing[2] = 1.0f;
+        sc->format = "builtin";
+    }
+    if (s->have_spacing) memcpy(sc->file.spacing, s->spacing, sizeof s->spacing);
+    wcast_volume_desc_init(&vd);
+    vd.sample_type = sc->file.type;
+    memcpy(vd.dims, sc->file.dims, sizeof vd.dims);
+    memcpy(vd.spacing, sc->file.spacing, sizeof vd.spacing);
+    vd.samples = sc->file.data;
+    vd.ownership = WCAST_BORROW;
+    wcast_error_init(&err);
+    if (wcast_volume_create(&vd, &sc->volume, &err) != WCAST_OK) {
+        fail(msg, msg_size, "%s: %s", s->volume_path ? s->volume_path : "built-in volume",
+             err.message);
+        scene_free(sc);
+        return -1;
+    }
+    wcast_volume_info_init(&sc->info);
+    wcast_volume_get_info(sc->volume, &sc->info, NULL);
+    if (tf_load(s->tf, sc->info.min_value, sc->info.max_value, &sc->tf, &sc->tf_count, msg,
+                msg_size)) {
+        scene_free(sc);
+        return -1;
+    }
+    sc->load_ms = scene_now_ms() - t0;
+    sc->built_wavelet = UINT32_MAX; /* nothing built yet */
+    return 0;
+}
+
+int scene_build(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
+{
+    wcast_error err;
+    int uniform = s->wavelet == WCAST_WAVELET_NONE || s->uniform;
+    int new_analysis = 0, new_index = 0;
+    wcast_error_init(&err);
+    /* The analysis depends on the wavelet only. */
+    if (s->wavelet != WCAST_WAVELET_NONE &&
+        (sc->analysis == NULL || sc->built_wavelet != s->wavelet)) {
+        wcast_analysis_options ao;
+        progress_state ps = {"analysis", 0.0, 0};
+        double t0 = scene_now_ms();
+        wcast_analysis *an;
+        ps.start = t0;
+        wcast_analysis_options_init(&ao);
+        ao.wavelet = s->wavelet;
+        if (sc->progress) {
+            ao.progress = progress_draw;
+            ao.progress_user = &ps;
+        }
+        if (wcast_analysis_create(sc->volume, &ao, &an, &err) != WCAST_OK) {
+            progress_end(&ps);
+            return fail(msg, msg_size, "analysis: %s", err.message);
+        }
+        progress_end(&ps);
+        wcast_analysis_destroy(sc->analysis);
+        sc->analysis = an;
+        sc->analysis_ms = scene_now_ms() - t0;
+        sc->built_wavelet = s->wavelet;
+        new_analysis = 1;
+    }
+    if (s->wavelet != WCAST_WAVELET_NONE &&
+        (new_analysis || sc->index == NULL || sc->built_error_bound != s->error_bound ||
+         sc->built_rule != s->rule || sc->built_guard != s->guard ||
+         sc->built_step != s->step)) {
+        wcast_index_options io;
+        progress_state ps = {"index", 0.0, 0};
+        double t0 = scene_now_ms();
+        wcast_index *idx;
+        ps.start = t0;
+        wcast_index_options_init(&io);
+        io.error_bound = s->error_bound;
+        io.rule = s->rule;
+        io.guard = s->guard;
+        io.guard_step_voxels = s->step;
+        if (sc->progress) {
+            io.progress = progress_draw;
+            io.progress_user = &ps;
+        }
+        if (wcast_index_create(sc->analysis, &io, &idx, &err) != WCAST_OK) {
+            progress_end(&ps);
+            return fail(msg, msg_size, "index: %s", err.message);
+        }
+        progress_end(&ps);
+        /* the renderer points at the index: drop it first */
+        wcast_renderer_destroy(sc->renderer);
+        sc->renderer = NULL;
+        wcast_index_destroy(sc->index);
+        sc->index = idx;
+        sc->index_ms = scene_now_ms() - t0;
+        sc->built_error_bound = s->error_bound;
+        sc->built_rule = s->rule;
+        sc->built_guard = s->guard;
+        new_index = 1;
+    }
+    if (new_index || sc->renderer == NULL || sc->built_uniform != (uint32_t)uniform ||
+        sc->built_shading != s->shading || sc->built_skip != s->skip_empty ||
+        sc->built_step != s->step) {
+        wcast_render_options ro;
+        wcast_renderer *r;
+        wcast_render_options_init(&ro);
+        ro.mode = uniform ? WCAST_MODE_UNIFORM : WCAST_MODE_ADAPTIVE;
+        ro.step_voxels = s->step;
+        ro.tf_points = sc->tf;
+        ro.tf_point_count = sc->tf_count;
+        ro.skip_empty = s->skip_empty;
+        ro.shading = s->shading;
+        if (wcast_renderer_create(sc->volume, uniform ? NULL : sc->index, &ro, &r, &err) !=
+            WCAST_OK)
+            return fail(msg, msg_size, "renderer: %s", err.message);
+        wcast_renderer_destroy(sc->renderer);
+        sc->renderer = r;
+        sc->built_uniform = (uint32_t)uniform;
+        sc->built_shading = s->shading;
+        sc->built_skip = s->skip_empty;
+        sc->built_step = s->step;
+    }
+    return 0;
+}
+
+int scene_render(const scene *sc, const scene_settings *s, float az_offset, uint32_t w,
+                 uint32_t h, uint8_t *rgba, uint32_t *samples, float *mean_level,
+                 wcast_counters *counters, double *ms, char *msg, size_t msg_size)
+{
+    wcast_camera cam;
+    wcast_frame fr;
+    wcast_image_options opts;
+    wcast_error err;
+    progress_state ps = {"render", 0.0, 0};
+    double t0;
+    wcast_status st;
+    wcast_error_init(&err);
+    if (wcast_camera_orbit(sc->volume, s->azimuth + az_offset, s->elevation, s->zoom, s->fov,
+                           &cam, &err) != WCAST_OK)
+        return fail(msg, msg_size, "camera: %s", err.message);
+    wcast_frame_init(&fr, w, h, rgba);
+    fr.samples = samples;
+    fr.mean_level = mean_level;
+    wcast_image_options_init(&opts);
+    opts.threads = s->threads;
+    /* Long renders (big images) get a progress bar on a terminal. */
+    if (sc->progress && (uint64_t)w * h >= 1024u * 1024u) {
+        opts.progress = progress_draw;
+        opts.progress_user = &ps;
+    }
+    t0 = scene_now_ms();
+    ps.start = t0;
+    st = wcast_render_image(sc->renderer, &cam, &fr, &opts, counters, &err);
+    if (ms) *ms = scene_now_ms() - t0;
+    progress_end(&ps);
+    if (st != WCAST_OK) return fail(msg, msg_size, "render: %s", err.message);
+    return 0;
+}
+
+void scene_free(scene *sc)
+{
+    wcast_renderer_destroy(sc->renderer);
+    wcast_index_destroy(sc->index);
+    wcast_analysis_destroy(sc->analysis);
+    wcast_volume_destroy(sc->volume);
+    free(sc->tf);
+    vio_free(&sc->file);
+    memset(sc, 0, sizeof *sc);
+}

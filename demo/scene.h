@@ -1,0 +1,96 @@
+/*
+ * scene.h -- what wavecast-render and wavecast-view share: the volume and
+ * rendering options of the command line, and the pipeline they build
+ * (file -> volume -> analysis -> index -> renderer) with timings.
+ *
+ * Uses only the public API (wavecast.h), the built-in volume (builtin.h)
+ * and the demo's readers.
+ */
+#ifndef WAVECAST_DEMO_SCENE_H
+#define WAVECAST_DEMO_SCENE_H
+
+#include "volume_io.h"
+#include "wavecast.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define SCENE_MSG_SIZE 768
+
+typedef struct scene_settings {
+    const char *volume_path;   /* NULL: the built-in volume */
+    vio_hints hints;           /* --dims, --type, --endian */
+    int have_dims, have_type, have_endian, have_spacing;
+    float spacing[3];          /* --spacing (overrides the file's) */
+    uint32_t wavelet;          /* WCAST_WAVELET_*; NONE: uniform reference */
+    float error_bound;
+    uint32_t rule;
+    uint32_t guard;
+    uint32_t skip_empty;
+    float step;
+    uint32_t width, height;
+    float azimuth, elevation, zoom, fov;
+    const char *tf;            /* file or preset name */
+    uint32_t shading;
+    uint32_t threads;          /* 0: all cores */
+    uint32_t uniform;          /* 1: uniform reference whatever the wavelet */
+} scene_settings;
+
+void scene_settings_init(scene_settings *s);
+
+/* The usage text of the options scene_parse_option knows. */
+extern const char scene_options_help[];
+
+/* If argv[*i] is one of the shared options, parses it (and its value,
+ * advancing *i) and returns 1; returns 0 if it is not ours, -1 with a
+ * message if it is ours but malformed. */
+int scene_parse_option(scene_settings *s, int argc, char **argv, int *i, char *msg,
+                       size_t msg_size);
+
+/* Checks combinations after all options are read. */
+int scene_check_settings(const scene_settings *s, char *msg, size_t msg_size);
+
+/* Names for printing. */
+const char *scene_wavelet_name(uint32_t wavelet);
+
+typedef struct scene {
+    vio_volume file;           /* the samples (file or built-in) */
+    const char *format;        /* "builtin", "raw", "nrrd", ... */
+    wcast_volume *volume;
+    wcast_volume_info info;
+    wcast_tf_point *tf;
+    uint32_t tf_count;
+    wcast_analysis *analysis;
+    wcast_index *index;
+    wcast_renderer *renderer;
+    double load_ms, analysis_ms, index_ms;
+    /* what the current objects were built with */
+    uint32_t built_wavelet, built_rule, built_guard, built_shading, built_skip,
+        built_uniform;
+    float built_error_bound, built_step;
+    int progress;              /* draw a progress bar on stderr (a terminal) */
+} scene;
+
+/* Loads the volume and TF. */
+int scene_load(scene *sc, const scene_settings *s, char *msg, size_t msg_size);
+
+/* (Re)builds analysis, index and renderer as far as the settings changed
+ * since the last call. */
+int scene_build(scene *sc, const scene_settings *s, char *msg, size_t msg_size);
+
+/* Renders w x h into rgba (4*w bytes per row) at the settings' view, with
+ * azimuth offset `az_offset`; samples and mean_level may be NULL. */
+int scene_render(const scene *sc, const scene_settings *s, float az_offset, uint32_t w,
+                 uint32_t h, uint8_t *rgba, uint32_t *samples, float *mean_level,
+                 wcast_counters *counters, double *ms, char *msg, size_t msg_size);
+
+void scene_free(scene *sc);
+
+/* Milliseconds from a monotonic clock. */
+double scene_now_ms(void);
+
+/* Parses "A,B,C" floats / "X,Y,Z" uints / "WxH". */
+int scene_parse_floats(const char *s, float *out, int n);
+int scene_parse_uints(const char *s, char sep, uint32_t *out, int n);
+
+#endif

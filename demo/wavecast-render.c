@@ -1,0 +1,310 @@
+/*
+ * wavecast-render -- renders a volume file (or the built-in volume) to PNG
+ * with wavelet-assisted ray casting; see --help. Uses only wavecast.h.
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include "falsecolor.h"
+#include "png_io.h"
+#include "scene.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: wavecast-render [--volume FILE] [--dims X,Y,Z] "
+            "[--type uint8|int16|uint16|float32]\n"
+            "                       [--endian little|big] [--spacing SX,SY,SZ]\n"
+            "                       [--wavelet none|haar|d4|bl33] [--error-bound E] "
+            "[--rule full|footprint] [--no-guard]\n"
+            "                       [--skip-empty | --no-skip-empty] [--step D] [--size WxH]\n"
+            "                       [--view AZ,EL] [--zoom Z] [--perspective FOV_DEG]\n"
+            "                       [--tf FILE|PRESET] [--shading] [--threads N] [--repeat N] "
+            "[--stats]\n"
+            "                       [--levels-image FILE.png] [--samples-image FILE.png] -o "
+            "OUT.png\n\n"
+            "Renders on the CPU: rays step 2^L times the base step where the index volume\n"
+            "says the data is smooth to within E (wavecast.h). E = 0, or --wavelet none,\n"
+            "gives the uniform reference image.\n\n%s"
+            "Output:\n"
+            "  -o OUT.png           the image (RGBA8, linear values), written to a temporary\n"
+            "                       file and renamed, so a failure leaves no partial file\n"
+            "  --repeat N           render N frames, orbiting 3 degrees per frame (benchmark);\n"
+            "                       OUT.png is the first frame\n"
+            "  --stats              print one JSON object on stdout: settings, rays, samples,\n"
+            "                       samples per level, level histogram, analysis/index/render\n"
+            "                       milliseconds (render: median and minimum over --repeat)\n"
+            "  --levels-image F     false colour of the mean index level along each ray;\n"
+            "                       colour ramp dark blue (level 0) - blue - green - yellow -\n"
+            "                       red (level J, the analysis' number of levels); a legend\n"
+            "                       strip below the image has one block per level 0..J;\n"
+            "                       pixels without samples are dark gray\n"
+            "  --samples-image F    false colour of samples taken per pixel, same ramp from 0\n"
+            "                       to the frame's maximum (printed on stderr and in --stats);\n"
+            "                       the legend strip below has ticks at 0, 1/4, 1/2, 3/4, max\n"
+            "  -h, --help           this text\n\n"
+            "Exit status: 0 on success, 1 if reading, building or writing fails, 2 for bad\n"
+            "options. Progress is shown on stderr when it is a terminal and work is long.\n",
+            scene_options_help);
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Writes s as a JSON string. */
+static void json_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\') fprintf(f, "\\%c", c);
+        else if (c < 0x20) fprintf(f, "\\u%04x", c);
+        else fputc(c, f);
+    }
+    fputc('"', f);
+}
+
+static void json_u64_array(FILE *f, const uint64_t *v, int n)
+{
+    int k;
+    fputc('[', f);
+    for (k = 0; k < n; k++) fprintf(f, "%s%llu", k ? "," : "", (unsigned long long)v[k]);
+    fputc(']', f);
+}
+
+typedef struct outputs {
+    const char *out, *levels, *samples;
+    uint32_t repeat;
+    int stats;
+} outputs;
+
+int main(int argc, char **argv)
+{
+    scene_settings s;
+    scene sc;
+    outputs o = {NULL, NULL, NULL, 1, 0};
+    char msg[SCENE_MSG_SIZE];
+    uint8_t *rgba = NULL, *diag_rgb = NULL, *scratch = NULL;
+    uint32_t *samples = NULL;
+    float *levels = NULL;
+    double *times = NULL;
+    wcast_counters first;
+    uint32_t samples_max = 0, level_scale = 1, k;
+    const char *written[2] = {NULL, NULL};
+    int i, rc = 1;
+    size_t pixels;
+
+    scene_settings_init(&s);
+    for (i = 1; i < argc; i++) {
+        int r = scene_parse_option(&s, argc, argv, &i, msg, sizeof msg);
+        if (r < 0) {
+            fprintf(stderr, "wavecast-render: %s\n", msg);
+            return 2;
+        }
+        if (r > 0) continue;
+        if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) {
+            usage(stdout);
+            return 0;
+        } else if (strcmp(argv[i], "--stats") == 0) {
+            o.stats = 1;
+        } else if (strcmp(argv[i], "-o") == 0 || strcmp(argv[i], "--repeat") == 0 ||
+                   strcmp(argv[i], "--levels-image") == 0 ||
+                   strcmp(argv[i], "--samples-image") == 0) {
+            const char *opt = argv[i];
+            if (i + 1 >= argc) {
+                fprintf(stderr, "wavecast-render: %s needs a value\n", opt);
+                return 2;
+            }
+            i++;
+            if (strcmp(opt, "-o") == 0) o.out = argv[i];
+            else if (strcmp(opt, "--levels-image") == 0) o.levels = argv[i];
+            else if (strcmp(opt, "--samples-image") == 0) o.samples = argv[i];
+            else if (scene_parse_uints(argv[i], ',', &o.repeat, 1) || o.repeat < 1 ||
+                     o.repeat > 100000) {
+                fprintf(stderr, "wavecast-render: --repeat: expected 1..100000, got '%s'\n",
+                        argv[i]);
+                return 2;
+            }
+        } else {
+            fprintf(stderr, "wavecast-render: unknown option '%s' (see --help)\n", argv[i]);
+            return 2;
+        }
+    }
+    if (!o.out) {
+        fprintf(stderr, "wavecast-render: no output: give -o OUT.png (see --help)\n");
+        return 2;
+    }
+    if (scene_check_settings(&s, msg, sizeof msg)) {
+        fprintf(stderr, "wavecast-render: %s\n", msg);
+        return 2;
+    }
+    if (scene_load(&sc, &s, msg, sizeof msg)) {
+        fprintf(stderr, "wavecast-render: %s\n", msg);
+        return 1;
+    }
+    if (scene_build(&sc, &s, msg, sizeof msg)) {
+        fprintf(stderr, "wavecast-render: %s\n", msg);
+        goto done;
+    }
+    pixels = (size_t)s.width * s.height;
+    rgba = malloc(pixels * 4);
+    times = malloc(o.repeat * sizeof *times);
+    if (o.levels || o.samples) {
+        samples = malloc(pixels * sizeof *samples);
+        levels = malloc(pixels * sizeof *levels);
+    }
+    if (!rgba || !times || ((o.levels || o.samples) && (!samples || !levels))) {
+        fprintf(stderr, "wavecast-render: out of memory for a %ux%u image\n", s.width,
+                s.height);
+        goto done;
+    }
+    if (o.repeat > 1) {
+        scratch = malloc(pixels * 4); /* frames after the first only time the orbit */
+        if (!scratch) {
+            fprintf(stderr, "wavecast-render: out of memory\n");
+            goto done;
+        }
+    }
+    for (k = 0; k < o.repeat; k++) {
+        wcast_counters c;
+        wcast_counters_init(&c);
+        if (scene_render(&sc, &s, 3.0f * (float)k, s.width, s.height, k ? scratch : rgba,
+                         k ? NULL : samples, k ? NULL : levels, &c, &times[k], msg,
+                         sizeof msg)) {
+            fprintf(stderr, "wavecast-render: %s\n", msg);
+            goto done;
+        }
+        if (k == 0) first = c;
+    }
+    if (sc.analysis) {
+        wcast_analysis_info ai;
+        wcast_analysis_info_init(&ai);
+        if (wcast_analysis_get_info(sc.analysis, &ai, NULL) == WCAST_OK && ai.levels > 0)
+            level_scale = ai.levels;
+    }
+    if (o.levels) {
+        uint32_t hh;
+        diag_rgb = falsecolor_levels(levels, samples, s.width, s.height, level_scale, &hh);
+        if (!diag_rgb ||
+            demo_png_write(o.levels, diag_rgb, s.width, hh, 3 * (size_t)s.width, 3, msg,
+                           sizeof msg)) {
+            fprintf(stderr, "wavecast-render: %s\n", diag_rgb ? msg : "out of memory");
+            goto done;
+        }
+        written[0] = o.levels;
+        fprintf(stderr,
+                "levels image %s: ramp over levels 0..%u (legend: one block per level)\n",
+                o.levels, level_scale);
+        free(diag_rgb);
+        diag_rgb = NULL;
+    }
+    if (o.samples) {
+        uint32_t hh;
+        diag_rgb = falsecolor_samples(samples, s.width, s.height, &samples_max, &hh);
+        if (!diag_rgb ||
+            demo_png_write(o.samples, diag_rgb, s.width, hh, 3 * (size_t)s.width, 3, msg,
+                           sizeof msg)) {
+            fprintf(stderr, "wavecast-render: %s\n", diag_rgb ? msg : "out of memory");
+            goto done;
+        }
+        written[1] = o.samples;
+        fprintf(stderr,
+                "samples image %s: ramp over 0..%u samples per pixel (legend ticks at "
+                "quarters)\n",
+                o.samples, samples_max);
+        free(diag_rgb);
+        diag_rgb = NULL;
+    }
+    if (demo_png_write(o.out, rgba, s.width, s.height, 4 * (size_t)s.width, 4, msg,
+                       sizeof msg)) {
+        fprintf(stderr, "wavecast-render: %s\n", msg);
+        goto done;
+    }
+    written[0] = written[1] = NULL;
+    if (o.stats) {
+        double *sorted = malloc(o.repeat * sizeof *sorted);
+        double median, minimum;
+        wcast_index_info ii;
+        FILE *f = stdout;
+        if (!sorted) {
+            fprintf(stderr, "wavecast-render: out of memory\n");
+            goto done;
+        }
+        memcpy(sorted, times, o.repeat * sizeof *sorted);
+        qsort(sorted, o.repeat, sizeof *sorted, cmp_double);
+        median = o.repeat % 2 ? sorted[o.repeat / 2]
+                              : 0.5 * (sorted[o.repeat / 2 - 1] + sorted[o.repeat / 2]);
+        minimum = sorted[0];
+        free(sorted);
+        wcast_index_info_init(&ii);
+        fprintf(f, "{\"settings\":{\"volume\":");
+        if (s.volume_path) json_string(f, s.volume_path);
+        else fprintf(f, "null");
+        fprintf(f, ",\"format\":\"%s\",\"dims\":[%u,%u,%u],\"type\":\"%s\","
+                   "\"spacing\":[%g,%g,%g],\"value_range\":[%g,%g],",
+                sc.format, sc.info.dims[0], sc.info.dims[1], sc.info.dims[2],
+                vio_type_name(sc.info.sample_type), (double)sc.info.spacing[0],
+                (double)sc.info.spacing[1], (double)sc.info.spacing[2], sc.info.min_value,
+                sc.info.max_value);
+        fprintf(f, "\"wavelet\":\"%s\",\"mode\":\"%s\",\"error_bound\":%g,\"rule\":\"%s\","
+                   "\"guard\":%s,\"skip_empty\":%s,\"step\":%g,\"size\":[%u,%u],"
+                   "\"view\":[%g,%g],\"zoom\":%g,\"perspective\":%g,\"tf\":",
+                scene_wavelet_name(s.wavelet), sc.built_uniform ? "uniform" : "adaptive",
+                (double)s.error_bound, s.rule == WCAST_RULE_FULL ? "full" : "footprint",
+                s.guard ? "true" : "false", s.skip_empty ? "true" : "false", (double)s.step,
+                s.width, s.height, (double)s.azimuth, (double)s.elevation, (double)s.zoom,
+                (double)s.fov);
+        json_string(f, s.tf);
+        fprintf(f, ",\"tf_points\":%u,\"shading\":%s,\"threads\":%u,\"repeat\":%u},",
+                sc.tf_count, s.shading ? "true" : "false", s.threads, o.repeat);
+        fprintf(f, "\"rays\":%llu,\"rays_hit\":%llu,\"rays_terminated\":%llu,"
+                   "\"grid_points\":%llu,\"samples\":%llu,\"skipped_empty\":%llu,"
+                   "\"skipped_adaptive\":%llu,\"samples_per_level\":",
+                (unsigned long long)first.rays, (unsigned long long)first.rays_hit,
+                (unsigned long long)first.rays_terminated,
+                (unsigned long long)first.grid_points, (unsigned long long)first.samples,
+                (unsigned long long)first.skipped_empty,
+                (unsigned long long)first.skipped_adaptive);
+        json_u64_array(f, first.samples_per_level, WCAST_LEVEL_COUNT);
+        fprintf(f, ",\"samples_fraction_of_grid\":%.6f,",
+                first.grid_points ? (double)first.samples / (double)first.grid_points : 0.0);
+        if (sc.index && wcast_index_get_info(sc.index, &ii, NULL) == WCAST_OK) {
+            fprintf(f, "\"levels_histogram\":");
+            json_u64_array(f, ii.histogram, WCAST_LEVEL_COUNT);
+            fprintf(f, ",\"max_level\":%u,", ii.max_level);
+        } else {
+            fprintf(f, "\"levels_histogram\":null,\"max_level\":null,");
+        }
+        fprintf(f, "\"load_ms\":%.3f,\"analysis_ms\":%.3f,\"index_ms\":%.3f,"
+                   "\"render_ms\":{\"median\":%.3f,\"min\":%.3f,\"frames\":%u}",
+                sc.load_ms, sc.analysis ? sc.analysis_ms : 0.0, sc.index ? sc.index_ms : 0.0,
+                median, minimum, o.repeat);
+        if (o.levels) fprintf(f, ",\"levels_image_scale\":[0,%u]", level_scale);
+        if (o.samples) fprintf(f, ",\"samples_image_max\":%u", samples_max);
+        fprintf(f, "}\n");
+        if (fflush(f) != 0 || ferror(f)) {
+            fprintf(stderr, "wavecast-render: writing the stats failed\n");
+            goto done;
+        }
+    }
+    rc = 0;
+done:
+    /* a failure after diagnostics were written takes them back */
+    for (k = 0; k < 2; k++)
+        if (written[k]) unlink(written[k]);
+    free(diag_rgb);
+    free(scratch);
+    free(rgba);
+    free(samples);
+    free(levels);
+    free(times);
+    scene_free(&sc);
+    return rc;
+}

@@ -1,0 +1,511 @@
+/*
+ * wavecast-view -- shows CPU-rendered wavecast images through OpenGL: in a
+ * GLFW window (interactive, or --frames N for scripts), or headless through
+ * EGL (Mesa's surfaceless platform) or OSMesa, reading the pixels back to a
+ * PNG. Rendering stays on the CPU (wavecast.h); GL only displays. See --help.
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include "falsecolor.h"
+#include "gl_context.h"
+#include "gl_present.h"
+#include "png_io.h"
+#include "scene.h"
+
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: wavecast-view [volume and rendering options of wavecast-render]\n"
+            "                     [--headless egl|osmesa -o OUT.png] [--frames N -o OUT.png]\n\n"
+            "Renders on the CPU and shows the image as a GL texture on a full-screen quad.\n\n"
+            "%s"
+            "Presenting:\n"
+            "  (default)            a GLFW window of --size; needs a display\n"
+            "  --headless egl       no window: EGL surfaceless pbuffer, read back to -o\n"
+            "  --headless osmesa    no window: OSMesa buffer, read back to -o\n"
+            "  --frames N           GLFW window: present N frames, read the last one back\n"
+            "                       to -o and exit (for scripts and CI under xvfb-run)\n"
+            "  -o OUT.png           where the read-back image goes (headless, --frames);\n"
+            "                       in the window, 'p' saves there (default wavecast-view.png)\n"
+            "  -h, --help           this text\n\n"
+            "Window controls:\n"
+            "  left drag orbit        scroll zoom            1/2/3 wavelet haar/d4/bl33\n"
+            "  + / -   raise/lower E  u  uniform reference   d  difference to the reference\n"
+            "  l  levels image        s  samples image       g  shading\n"
+            "  p  save PNG            q / Esc  quit\n"
+            "The title shows ms per frame, samples as %% of the uniform grid points, and E.\n"
+            "While dragging, frames render at 1/4 resolution; they refine when still.\n",
+            scene_options_help);
+}
+
+/* ---- headless contexts ------------------------------------------------------- */
+
+static glp_proc glfw_loader(const char *name)
+{
+    return (glp_proc)glfwGetProcAddress(name);
+}
+
+/* Shows `rgba` through GL in a headless context and reads it back to out. */
+static int present_headless(const char *which, const uint8_t *rgba, uint32_t w, uint32_t h,
+                            uint8_t *out, char *msg, size_t msg_size)
+{
+    char glmsg[256];
+    glp_loader loader;
+    glc *c = glc_open_headless(which, w, h, &loader, msg, msg_size);
+    glp *g;
+    int rc = -1;
+    if (!c) return -1;
+    g = glp_create(loader, glmsg, sizeof glmsg);
+    if (!g) {
+        snprintf(msg, msg_size, "%s: %s", which, glmsg);
+    } else {
+        fprintf(stderr, "wavecast-view: %s: %s, %s\n", which, glp_renderer(g), glp_version(g));
+        if (glp_present(g, rgba, w, h, 4 * (size_t)w, w, h, glmsg, sizeof glmsg) ||
+            glp_read(g, out, w, h, glmsg, sizeof glmsg))
+            snprintf(msg, msg_size, "%s: %s", which, glmsg);
+        else rc = 0;
+        glp_destroy(g);
+    }
+    glc_close(c);
+    return rc;
+}
+
+/* ---- the window ---------------------------------------------------------------- */
+
+/* E steps for + and -, in units of (value range / 255), so that for uint8
+ * data they are the E values of the paper's discussion. */
+static const float e_steps[] = {0, 0.5f, 1, 2, 3, 5, 7, 10, 15, 20, 30, 50, 75, 100};
+#define E_STEP_COUNT (sizeof e_steps / sizeof *e_steps)
+
+#define VIEW_NORMAL 0
+#define VIEW_DIFF 1
+#define VIEW_LEVELS 2
+#define VIEW_SAMPLES 3
+
+typedef struct viewer {
+    scene_settings s;
+    scene sc;
+    const char *save_path;
+    int e_step;
+    float e_unit;
+    int view;
+    int dirty;                 /* settings or view changed: rebuild/re-render */
+    int refine;                /* a coarse frame is on screen */
+    int dragging;
+    double last_x, last_y, last_move;
+    int saves;
+    int quit;
+    /* the displayed picture */
+    uint8_t *shown;
+    uint32_t shown_w, shown_h;
+    uint32_t last_w, last_h;
+} viewer;
+
+static void on_char(GLFWwindow *win, unsigned int cp)
+{
+    viewer *v = glfwGetWindowUserPointer(win);
+    switch (cp) {
+    case '1': v->s.wavelet = WCAST_WAVELET_HAAR; break;
+    case '2': v->s.wavelet = WCAST_WAVELET_D4; break;
+    case '3': v->s.wavelet = WCAST_WAVELET_BL33; break;
+    case '+':
+    case '=':
+        if (v->e_step + 1 < (int)E_STEP_COUNT) v->e_step++;
+        break;
+    case '-':
+        if (v->e_step > 0) v->e_step--;
+        break;
+    case 'u': v->s.uniform = !v->s.uniform; break;
+    case 'd': v->view = v->view == VIEW_DIFF ? VIEW_NORMAL : VIEW_DIFF; break;
+    case 'l': v->view = v->view == VIEW_LEVELS ? VIEW_NORMAL : VIEW_LEVELS; break;
+    case 's': v->view = v->view == VIEW_SAMPLES ? VIEW_NORMAL : VIEW_SAMPLES; break;
+    case 'g': v->s.shading = !v->s.shading; break;
+    case 'p': v->saves++; return;
+    case 'q': v->quit = 1; return;
+    default: return;
+    }
+    v->s.error_bound = e_steps[v->e_step] * v->e_unit;
+    v->dirty = 1;
+}
+
+static void on_key(GLFWwindow *win, int key, int scancode, int action, int mods)
+{
+    viewer *v = glfwGetWindowUserPointer(win);
+    (void)scancode;
+    (void)mods;
+    if (key == GLFW_KEY_ESCAPE && action == GLFW_PRESS) v->quit = 1;
+}
+
+static void on_button(GLFWwindow *win, int button, int action, int mods)
+{
+    viewer *v = glfwGetWindowUserPointer(win);
+    (void)mods;
+    if (button != GLFW_MOUSE_BUTTON_LEFT) return;
+    if (action == GLFW_PRESS) {
+        v->dragging = 1;
+        glfwGetCursorPos(win, &v->last_x, &v->last_y);
+    } else {
+        v->dragging = 0;
+        v->dirty = 1; /* refine */
+    }
+}
+
+static void on_cursor(GLFWwindow *win, double x, double y)
+{
+    viewer *v = glfwGetWindowUserPointer(win);
+    if (!v->dragging) return;
+    v->s.azimuth -= (float)(x - v->last_x) * 0.4f;
+    v->s.elevation += (float)(y - v->last_y) * 0.4f;
+    if (v->s.elevation > 89.0f) v->s.elevation = 89.0f;
+    if (v->s.elevation < -89.0f) v->s.elevation = -89.0f;
+    v->last_x = x;
+    v->last_y = y;
+    v->last_move = glfwGetTime();
+    v->dirty = 1;
+}
+
+static void on_scroll(GLFWwindow *win, double dx, double dy)
+{
+    viewer *v = glfwGetWindowUserPointer(win);
+    (void)dx;
+    v->s.zoom *= (float)pow(1.1, dy);
+    if (v->s.zoom < 0.05f) v->s.zoom = 0.05f;
+    if (v->s.zoom > 100.0f) v->s.zoom = 100.0f;
+    v->last_move = glfwGetTime();
+    v->dirty = 1;
+}
+
+/* RGB -> RGBA (alpha 255) into a new buffer. */
+static uint8_t *rgb_to_rgba(const uint8_t *rgb, size_t pixels)
+{
+    uint8_t *out = malloc(pixels * 4);
+    size_t i;
+    if (!out) return NULL;
+    for (i = 0; i < pixels; i++) {
+        out[4 * i] = rgb[3 * i];
+        out[4 * i + 1] = rgb[3 * i + 1];
+        out[4 * i + 2] = rgb[3 * i + 2];
+        out[4 * i + 3] = 255;
+    }
+    return out;
+}
+
+/* Renders the current state at w x h into v->shown; fills the title. */
+static int viewer_render(viewer *v, uint32_t w, uint32_t h, int coarse, char *title,
+                         size_t title_size, char *msg, size_t msg_size)
+{
+    size_t pixels = (size_t)w * h;
+    uint8_t *rgba = malloc(pixels * 4);
+    uint32_t *samples = malloc(pixels * sizeof *samples);
+    float *levels = malloc(pixels * sizeof *levels);
+    wcast_counters c;
+    double ms = 0.0;
+    uint8_t *shown = NULL;
+    uint32_t shown_h = h;
+    int rc = -1;
+    if (!rgba || !samples || !levels) {
+        snprintf(msg, msg_size, "out of memory");
+        goto done;
+    }
+    if (scene_build(&v->sc, &v->s, msg, msg_size)) goto done;
+    wcast_counters_init(&c);
+    if (scene_render(&v->sc, &v->s, 0.0f, w, h, rgba, samples, levels, &c, &ms, msg,
+                     msg_size))
+        goto done;
+    if (v->view == VIEW_NORMAL) {
+        shown = rgba;
+        rgba = NULL;
+    } else if (v->view == VIEW_DIFF) {
+        /* the same view through the uniform reference renderer */
+        uint8_t *ref = malloc(pixels * 4), *rgb;
+        uint32_t maxd = 0;
+        uint32_t saved = v->s.uniform;
+        if (!ref) {
+            snprintf(msg, msg_size, "out of memory");
+            goto done;
+        }
+        v->s.uniform = 1;
+        if (scene_build(&v->sc, &v->s, msg, msg_size) ||
+            scene_render(&v->sc, &v->s, 0.0f, w, h, ref, NULL, NULL, NULL, NULL, msg,
+                         msg_size)) {
+            v->s.uniform = saved;
+            free(ref);
+            goto done;
+        }
+        v->s.uniform = saved;
+        rgb = falsecolor_difference(rgba, ref, w, h, 8, &maxd);
+        free(ref);
+        shown = rgb ? rgb_to_rgba(rgb, pixels) : NULL;
+        free(rgb);
+    } else {
+        uint32_t smax = 0, level_scale = 1;
+        uint8_t *rgb;
+        wcast_analysis_info ai;
+        wcast_analysis_info_init(&ai);
+        if (v->sc.analysis && wcast_analysis_get_info(v->sc.analysis, &ai, NULL) == WCAST_OK &&
+            ai.levels > 0)
+            level_scale = ai.levels;
+        rgb = v->view == VIEW_LEVELS
+                  ? falsecolor_levels(levels, samples, w, h, level_scale, &shown_h)
+                  : falsecolor_samples(samples, w, h, &smax, &shown_h);
+        shown = rgb ? rgb_to_rgba(rgb, (size_t)w * shown_h) : NULL;
+        free(rgb);
+    }
+    if (!shown) {
+        snprintf(msg, msg_size, "out of memory");
+        goto done;
+    }
+    free(v->shown);
+    v->shown = shown;
+    v->shown_w = w;
+    v->shown_h = shown_h;
+    snprintf(title, title_size,
+             "wavecast-view  %s  E=%g  %.1f ms/frame  samples %.1f%% of reference%s%s%s",
+             v->s.uniform || v->s.wavelet == WCAST_WAVELET_NONE ? "uniform"
+                                                                 : scene_wavelet_name(v->s.wavelet),
+             (double)v->s.error_bound, ms,
+             c.grid_points ? 100.0 * (double)c.samples / (double)c.grid_points : 0.0,
+             v->s.shading ? "  shaded" : "",
+             v->view == VIEW_DIFF      ? "  [difference x8]"
+             : v->view == VIEW_LEVELS  ? "  [levels]"
+             : v->view == VIEW_SAMPLES ? "  [samples]"
+                                       : "",
+             coarse ? "  (coarse)" : "");
+    rc = 0;
+done:
+    free(rgba);
+    free(samples);
+    free(levels);
+    return rc;
+}
+
+static int run_window(viewer *v, uint32_t frames, const char *out, char *msg, size_t msg_size)
+{
+    GLFWwindow *win;
+    glp *g;
+    char glmsg[256], title[256];
+    uint32_t n = 0;
+    int rc = -1;
+    if (!glfwInit()) {
+        const char *desc = NULL;
+        glfwGetError(&desc);
+        snprintf(msg, msg_size, "GLFW: cannot initialise (%s); no display? try xvfb-run -a",
+                 desc ? desc : "unknown error");
+        return -1;
+    }
+    glfwWindowHint(GLFW_RESIZABLE, frames ? GLFW_FALSE : GLFW_TRUE);
+    glfwWindowHint(GLFW_ALPHA_BITS, 8);
+    glfwWindowHint(GLFW_SRGB_CAPABLE, GLFW_FALSE);
+    glfwWindowHint(GLFW_DOUBLEBUFFER, GLFW_TRUE);
+    win = glfwCreateWindow((int)v->s.width, (int)v->s.height, "wavecast-view", NULL, NULL);
+    if (!win) {
+        const char *desc = NULL;
+        glfwGetError(&desc);
+        snprintf(msg, msg_size, "GLFW: cannot create a window (%s)",
+                 desc ? desc : "unknown error");
+        glfwTerminate();
+        return -1;
+    }
+    glfwMakeContextCurrent(win);
+    glfwSwapInterval(frames ? 0 : 1);
+    g = glp_create(glfw_loader, glmsg, sizeof glmsg);
+    if (!g) {
+        snprintf(msg, msg_size, "GLFW: %s", glmsg);
+        glfwDestroyWindow(win);
+        glfwTerminate();
+        return -1;
+    }
+    fprintf(stderr, "wavecast-view: GLFW %s, %s\n", glp_renderer(g), glp_version(g));
+    glfwSetWindowUserPointer(win, v);
+    glfwSetCharCallback(win, on_char);
+    glfwSetKeyCallback(win, on_key);
+    glfwSetMouseButtonCallback(win, on_button);
+    glfwSetCursorPosCallback(win, on_cursor);
+    glfwSetScrollCallback(win, on_scroll);
+    v->dirty = 1;
+    while (!glfwWindowShouldClose(win) && !v->quit) {
+        int fw, fh;
+        glfwGetFramebufferSize(win, &fw, &fh);
+        if (fw < 1 || fh < 1) {
+            glfwWaitEvents();
+            continue;
+        }
+        if ((uint32_t)fw != v->last_w || (uint32_t)fh != v->last_h) v->dirty = 1;
+        if (v->dirty || v->refine) {
+            /* coarse while the user moves, full when still */
+            int coarse = v->dragging || (glfwGetTime() - v->last_move < 0.15 && !frames);
+            uint32_t rw = coarse ? ((uint32_t)fw + 3) / 4 : (uint32_t)fw;
+            uint32_t rh = coarse ? ((uint32_t)fh + 3) / 4 : (uint32_t)fh;
+            if (frames && ((uint32_t)fw != v->s.width || (uint32_t)fh != v->s.height)) {
+                snprintf(msg, msg_size, "GLFW: framebuffer is %dx%d, asked for %ux%u", fw, fh,
+                         v->s.width, v->s.height);
+                goto done;
+            }
+            if (viewer_render(v, rw, rh, coarse, title, sizeof title, msg, msg_size))
+                goto done;
+            glfwSetWindowTitle(win, title);
+            v->dirty = 0;
+            v->refine = coarse;
+            v->last_w = (uint32_t)fw;
+            v->last_h = (uint32_t)fh;
+        }
+        if (glp_present(g, v->shown, v->shown_w, v->shown_h, 4 * (size_t)v->shown_w,
+                        (uint32_t)fw, (uint32_t)fh, glmsg, sizeof glmsg)) {
+            snprintf(msg, msg_size, "GLFW: %s", glmsg);
+            goto done;
+        }
+        if (frames && ++n == frames) {
+            /* read the back buffer before the swap makes it undefined */
+            uint8_t *px = malloc(4 * (size_t)fw * (size_t)fh);
+            if (!px || glp_read(g, px, (uint32_t)fw, (uint32_t)fh, glmsg, sizeof glmsg)) {
+                snprintf(msg, msg_size, "GLFW: %s", px ? glmsg : "out of memory");
+                free(px);
+                goto done;
+            }
+            if (demo_png_write(out, px, (uint32_t)fw, (uint32_t)fh, 4 * (size_t)fw, 4, msg,
+                               msg_size)) {
+                free(px);
+                goto done;
+            }
+            free(px);
+            fprintf(stderr, "wavecast-view: presented %u frames, wrote %s\n", frames, out);
+            rc = 0;
+            goto done;
+        }
+        if (v->saves) {
+            uint8_t *px = malloc(4 * (size_t)fw * (size_t)fh);
+            v->saves = 0;
+            if (px && glp_read(g, px, (uint32_t)fw, (uint32_t)fh, glmsg, sizeof glmsg) == 0 &&
+                demo_png_write(v->save_path, px, (uint32_t)fw, (uint32_t)fh, 4 * (size_t)fw,
+                               4, glmsg, sizeof glmsg) == 0)
+                fprintf(stderr, "wavecast-view: saved %s\n", v->save_path);
+            else fprintf(stderr, "wavecast-view: save failed: %s\n", px ? glmsg : "no memory");
+            free(px);
+        }
+        glfwSwapBuffers(win);
+        if (frames || v->refine || v->dirty) glfwPollEvents();
+        else glfwWaitEventsTimeout(0.25);
+    }
+    rc = 0;
+done:
+    glp_destroy(g);
+    glfwDestroyWindow(win);
+    glfwTerminate();
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    viewer v;
+    const char *headless = NULL, *out = NULL;
+    uint32_t frames = 0;
+    char msg[SCENE_MSG_SIZE];
+    int i, rc = 1;
+    memset(&v, 0, sizeof v);
+    scene_settings_init(&v.s);
+    for (i = 1; i < argc; i++) {
+        int r = scene_parse_option(&v.s, argc, argv, &i, msg, sizeof msg);
+        if (r < 0) {
+            fprintf(stderr, "wavecast-view: %s\n", msg);
+            return 2;
+        }
+        if (r > 0) continue;
+        if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) {
+            usage(stdout);
+            return 0;
+        } else if (strcmp(argv[i], "--headless") == 0 || strcmp(argv[i], "-o") == 0 ||
+                   strcmp(argv[i], "--frames") == 0) {
+            const char *opt = argv[i];
+            if (i + 1 >= argc) {
+                fprintf(stderr, "wavecast-view: %s needs a value\n", opt);
+                return 2;
+            }
+            i++;
+            if (strcmp(opt, "-o") == 0) out = argv[i];
+            else if (strcmp(opt, "--headless") == 0) {
+                headless = argv[i];
+                if (strcmp(headless, "egl") != 0 && strcmp(headless, "osmesa") != 0) {
+                    fprintf(stderr, "wavecast-view: --headless: expected egl or osmesa, got "
+                                    "'%s'\n",
+                            headless);
+                    return 2;
+                }
+            } else if (scene_parse_uints(argv[i], ',', &frames, 1) || frames < 1 ||
+                       frames > 100000) {
+                fprintf(stderr, "wavecast-view: --frames: expected 1..100000, got '%s'\n",
+                        argv[i]);
+                return 2;
+            }
+        } else {
+            fprintf(stderr, "wavecast-view: unknown option '%s' (see --help)\n", argv[i]);
+            return 2;
+        }
+    }
+    if ((headless || frames) && !out) {
+        fprintf(stderr, "wavecast-view: %s needs -o OUT.png\n",
+                headless ? "--headless" : "--frames");
+        return 2;
+    }
+    if (headless && frames) {
+        fprintf(stderr, "wavecast-view: --frames is for the window, not --headless\n");
+        return 2;
+    }
+    if (scene_check_settings(&v.s, msg, sizeof msg)) {
+        fprintf(stderr, "wavecast-view: %s\n", msg);
+        return 2;
+    }
+    if (scene_load(&v.sc, &v.s, msg, sizeof msg)) {
+        fprintf(stderr, "wavecast-view: %s\n", msg);
+        return 1;
+    }
+    v.save_path = out ? out : "wavecast-view.png";
+    v.e_unit = (float)((v.sc.info.max_value - v.sc.info.min_value) / 255.0);
+    if (!(v.e_unit > 0.0f)) v.e_unit = 1.0f;
+    /* start at the E step nearest the one asked for */
+    {
+        size_t k;
+        float best = INFINITY;
+        for (k = 0; k < E_STEP_COUNT; k++) {
+            float d = fabsf(e_steps[k] * v.e_unit - v.s.error_bound);
+            if (d < best) {
+                best = d;
+                v.e_step = (int)k;
+            }
+        }
+    }
+    if (headless) {
+        size_t bytes = 4 * (size_t)v.s.width * v.s.height;
+        uint8_t *cpu = malloc(bytes), *gl = malloc(bytes);
+        if (!cpu || !gl) {
+            fprintf(stderr, "wavecast-view: out of memory\n");
+        } else if (scene_build(&v.sc, &v.s, msg, sizeof msg) ||
+                   scene_render(&v.sc, &v.s, 0.0f, v.s.width, v.s.height, cpu, NULL, NULL,
+                                NULL, NULL, msg, sizeof msg) ||
+                   present_headless(headless, cpu, v.s.width, v.s.height, gl, msg,
+                                    sizeof msg) ||
+                   demo_png_write(out, gl, v.s.width, v.s.height, 4 * (size_t)v.s.width, 4,
+                                  msg, sizeof msg)) {
+            fprintf(stderr, "wavecast-view: %s\n", msg);
+        } else {
+            fprintf(stderr, "wavecast-view: read back %ux%u from %s, wrote %s\n", v.s.width,
+                    v.s.height, headless, out);
+            rc = 0;
+        }
+        free(cpu);
+        free(gl);
+    } else {
+        if (run_window(&v, frames, out, msg, sizeof msg)) fprintf(stderr, "wavecast-view: %s\n", msg);
+        else rc = 0;
+    }
+    free(v.shown);
+    scene_free(&v.sc);
+    return rc;
+}
