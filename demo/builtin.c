@@ -27,21 +27,21 @@ int wcast_builtin_protein(uint32_t n, uint8_t *out)
 {
     double ax[ATOMS], ay[ATOMS], az[ATOMS], q[ATOMS];
     uint32_t seed = 19980101u;
-    const double lambda = 0.16, soft = 0.02, scale = 900.0;
+    const double lambda = 0.2, soft = 0.02, scale = 1500.0;
     uint32_t x, y, z;
     int i;
 
     if (n < 4 || n > 512 || !out) return 0;
     for (i = 0; i < ATOMS; i++) {
         /* Positions in the unit cube's middle, a lumpy ball of radius ~0.3. */
-        double r = 0.30 * cbrt(uniform01(&seed));
+        double r = 0.42 * cbrt(uniform01(&seed));
         double u = 2.0 * uniform01(&seed) - 1.0, t = 6.283185307179586 * uniform01(&seed);
         double s = sqrt(1.0 - u * u);
         ax[i] = 0.5 + r * s * cos(t);
         ay[i] = 0.5 + r * s * sin(t) * 0.85;
         az[i] = 0.5 + r * u * 0.9;
         /* Two in three charges positive; negative ones sit nearer the surface. */
-        q[i] = (next_random(&seed) % 2u) ? 1.0 : -0.95 * (0.5 + r / 0.3);
+        q[i] = (next_random(&seed) % 2u) ? 1.0 : -0.95 * (0.5 + r / 0.42);
     }
     for (z = 0; z < n; z++)
         for (y = 0; y < n; y++)
