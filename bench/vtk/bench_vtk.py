@@ -160,20 +160,28 @@ def main():
     ap.add_argument("--driver", required=True, help="the wavecast_frames program")
     ap.add_argument("--frames", type=int, default=30, help="frames per orbit (3 degrees each)")
     ap.add_argument("--quick", action="store_true", help="5 frames, neghip only: a smoke run")
+    ap.add_argument("--repeat", type=int, default=2,
+                    help="runs of each case per renderer; the fastest median counts")
+    ap.add_argument("--only", choices=["neghip", "protein256"], help="one volume only")
     ap.add_argument("--report", default=os.path.join(REPO, "bench", "vtk.md"))
     ap.add_argument("--docs", default=os.path.join(REPO, "docs"))
     ap.add_argument("--data", default=os.environ.get("WCAST_SHARED_DATA",
                                                      os.path.join(REPO, "..", "shared", "data")))
     args = ap.parse_args()
     frames = 5 if args.quick else args.frames
+    if args.quick:
+        args.repeat = 1
+    load_before = os.getloadavg()
     dump_frames = sorted({0, frames // 2})
     tmp = tempfile.mkdtemp(prefix="wcast-bench-vtk-")
 
     neghip_path = os.path.join(args.data, "neghip_64x64x64_uint8.raw")
     if not os.path.exists(neghip_path):
         sys.exit("bench-vtk: %s is missing (shared datasets)" % neghip_path)
-    volumes = [("neghip 64^3", "neghip", neghip_path, (64, 64, 64), [150, 512])]
-    if not args.quick:
+    volumes = []
+    if args.only != "protein256":
+        volumes.append(("neghip 64^3", "neghip", neghip_path, (64, 64, 64), [150, 512]))
+    if not args.quick and args.only != "neghip":
         protein_path = os.path.join(tmp, "protein256.raw")
         p = subprocess.run([args.driver, "--builtin", "256", protein_path],
                            capture_output=True, text=True)
@@ -194,23 +202,36 @@ def main():
                     label = "%s %dx%d %dT shading %s" % (title, size, size, threads,
                                                          "on" if shading else "off")
                     print("bench-vtk: %s ..." % label, flush=True)
-                    v = vtk_frames.render_frames(samples, dims, spacing, size, size, shading,
-                                                 threads, frames, dump_frames)
-                    window_class = v["window_class"]
                     scene_path = os.path.join(tmp, "%s_%d_%d_%d.scene" % (key, size, shading, threads))
                     prefix = os.path.join(tmp, "%s_%d_%d_%d" % (key, size, shading, threads))
                     scene.write_scene_file(scene_path, path, dims, spacing, size, size, shading,
                                            threads, frames, dump_frames, prefix)
+                    # VTK, then wavecast, `repeat` times alternating; each
+                    # side keeps its fastest median (the machine is shared:
+                    # the minimum is the run least disturbed by others).
+                    v, res, dumps, failures, error = None, {}, {}, {}, None
+                    for rep in range(args.repeat):
+                        vr = vtk_frames.render_frames(samples, dims, spacing, size, size, shading,
+                                                      threads, frames, dump_frames if rep == 0 else [])
+                        if v is None:
+                            v = vr
+                        else:
+                            v["median_ms"] = min(v["median_ms"], vr["median_ms"])
+                            v["median_wall_ms"] = min(v["median_wall_ms"], vr["median_wall_ms"])
+                        try:
+                            rr, dd, _, driver_version, failures = run_driver(args.driver, scene_path)
+                        except RuntimeError as e:
+                            error = str(e)
+                            print("  wavecast: %s" % e, flush=True)
+                            break
+                        dumps.update(dd)
+                        for mode, m in rr.items():
+                            if mode not in res or m["median_ms"] < res[mode]["median_ms"]:
+                                res[mode] = m
+                    window_class = v["window_class"]
                     row = {"volume": title, "key": key, "size": size, "threads": threads,
                            "shading": shading, "vtk_ms": v["median_ms"],
-                           "vtk_wall_ms": v["median_wall_ms"], "modes": {}, "error": None}
-                    try:
-                        res, dumps, analysis_ms, driver_version, failures = run_driver(
-                            args.driver, scene_path)
-                    except RuntimeError as e:
-                        row["error"] = str(e)
-                        print("  wavecast: %s" % e, flush=True)
-                        res, dumps, failures = {}, {}, {}
+                           "vtk_wall_ms": v["median_wall_ms"], "modes": {}, "error": error}
                     row["failures"] = failures
                     for mode, why in failures.items():
                         print("  %-13s failed: %s" % (mode, why), flush=True)
@@ -272,11 +293,13 @@ def main():
             save_png(out, picture)
             picture_files.append(os.path.relpath(out, REPO))
 
-    write_report(args, rows, frames, dump_frames, driver_version, window_class, picture_files)
+    load = (load_before, os.getloadavg())
+    write_report(args, rows, frames, dump_frames, driver_version, window_class, picture_files, load)
     print("bench-vtk: wrote %s and %s" % (os.path.relpath(args.report, REPO), ", ".join(picture_files)))
 
 
-def write_report(args, rows, frames, dump_frames, driver_version, window_class, picture_files):
+def write_report(args, rows, frames, dump_frames, driver_version, window_class, picture_files,
+                 load):
     out = []
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     out.append("# wavecast vs VTK's CPU ray caster (vtkFixedPointVolumeRayCastMapper)\n")
@@ -297,6 +320,10 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
                % (scene.START_AZIMUTH, scene.DEGREES_PER_FRAME, scene.ELEVATION, scene.ZOOM, frames,
                   scene.STEP_VOXELS, scene.OPACITY_UNIT_DISTANCE,
                   "; ".join("%g: %g %g %g %g" % p for p in scene.TF_POINTS)))
+    out.append("- Each case ran %d time(s) per renderer, alternating VTK and wavecast; each keeps its "
+               "fastest median. The machine is shared: 1-minute load average %.2f at the start, "
+               "%.2f at the end (2 means both cores busy with other work)."
+               % (args.repeat, load[0][0], load[1][0]))
     out.append("- VTK ms is the mapper's own GetTimeToDraw() (its per-image set-up, the ray casting and "
                "showing the image); the wall time of the whole Render() is in the last table. "
                "Ours is wcast_render_image alone. Threads: VTK SetNumberOfThreads, ours "
