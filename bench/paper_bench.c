@@ -245,6 +245,7 @@ typedef struct row {
     uint32_t index_max_level;
     double mse_ref, mse_conv;
     int maxdiff;
+    int extended;              /* from --extra-errors: beyond the sweep */
     uint8_t *image;            /* kept for the contact sheet's size only */
 } row;
 
@@ -444,6 +445,7 @@ static float match_step(probe_cache *pc, const dataset *ds, uint32_t size, uint3
 typedef struct sweep_index {
     uint32_t wavelet, rule;
     float E;
+    int extended;
     wcast_index *index;
     double analysis_ms, rethreshold_ms;
     uint32_t max_level;
@@ -562,8 +564,10 @@ static int baseline_for(bench *b, int dsi, const dataset *ds, probe_cache *pc, i
     return add_row(b, &r);
 }
 
+/* errors[0..error_count) is the sweep; errors[error_count..total) the
+ * extended bounds, run with skipping only. */
 static void run_dataset(bench *b, int dsi, const dataset *ds, const float *errors,
-                        int error_count)
+                        int error_count, int total_errors)
 {
     sweep_index *idx;
     wcast_analysis *an[3];
@@ -572,19 +576,20 @@ static void run_dataset(bench *b, int dsi, const dataset *ds, const float *error
     size_t max_pixels = 0;
     uint8_t *img, *scratch, *ref_img, *conv_img;
 
-    idx = (sweep_index *)xmalloc(sizeof *idx * 3 * 2 * (size_t)error_count);
+    idx = (sweep_index *)xmalloc(sizeof *idx * 3 * 2 * (size_t)total_errors);
     for (w = 0; w < 3; w++) {
         analysis_ms[w] = time_analysis(ds, wavelets[w], &an[w]);
         fprintf(stderr, "  %s: %s analysis %.1f ms\n", ds->name, wavelet_names[wavelets[w]],
                 analysis_ms[w]);
         for (rule = 0; rule < 2; rule++)
-            for (e = 0; e < error_count; e++) {
+            for (e = 0; e < total_errors; e++) {
                 sweep_index *s = &idx[n_idx++];
                 wcast_index_info info;
                 wcast_error err;
                 s->wavelet = wavelets[w];
                 s->rule = (uint32_t)rule;
                 s->E = errors[e];
+                s->extended = e >= error_count;
                 s->analysis_ms = analysis_ms[w];
                 s->index = build_index(b, ds, an[w], (uint32_t)rule, errors[e], &s->rethreshold_ms);
                 wcast_error_init(&err);
@@ -644,7 +649,7 @@ static void run_dataset(bench *b, int dsi, const dataset *ds, const float *error
         first_wavelet_row = b->count;
         for (i = 0; i < n_idx; i++) {
             uint32_t skip;
-            for (skip = 0; skip < 2; skip++) {
+            for (skip = idx[i].extended ? 1 : 0; skip < 2; skip++) {
                 wcast_renderer *cand = make_renderer(ds, idx[i].index, WCAST_MODE_ADAPTIVE,
                                                      BASE_STEP, skip);
                 row_init(&r, dsi, size, K_WAVELET);
@@ -652,6 +657,7 @@ static void run_dataset(bench *b, int dsi, const dataset *ds, const float *error
                 r.rule = idx[i].rule;
                 r.skip = skip;
                 r.E = idx[i].E;
+                r.extended = idx[i].extended;
                 r.analysis_ms = idx[i].analysis_ms;
                 r.rethreshold_ms = idx[i].rethreshold_ms;
                 r.index_max_level = idx[i].max_level;
@@ -743,11 +749,28 @@ static void fmt_psnr(char *out, size_t n, double mse)
 
 /* ---- Contact sheet ---------------------------------------------------------- */
 
+/* A one-pixel frame just outside a size x size square at (x0, y0), so
+ * black images do not run into each other. */
+static void frame_square(uint8_t *sheet, uint32_t sw, uint32_t sh, int x0, int y0, uint32_t size)
+{
+    static const uint8_t edge[3] = {70, 70, 70};
+    long i, n = (long)size + 2;
+    for (i = 0; i < n; i++) {
+        long xs[4] = {x0 - 1 + i, x0 - 1 + i, x0 - 1, x0 + (long)size};
+        long ys[4] = {y0 - 1, y0 + (long)size, y0 - 1 + i, y0 - 1 + i};
+        int k;
+        for (k = 0; k < 4; k++)
+            if (xs[k] >= 0 && ys[k] >= 0 && xs[k] < (long)sw && ys[k] < (long)sh)
+                memcpy(sheet + ((size_t)ys[k] * sw + (size_t)xs[k]) * 3, edge, 3);
+    }
+}
+
 static void blit(uint8_t *sheet, uint32_t sw, uint32_t sh, int x0, int y0, const uint8_t *rgba,
                  uint32_t size, const uint8_t *ref, int gain)
 {
     uint32_t x, y;
     int c;
+    frame_square(sheet, sw, sh, x0, y0, size);
     for (y = 0; y < size; y++)
         for (x = 0; x < size; x++) {
             long px = x0 + (long)x, py = y0 + (long)y;
@@ -776,9 +799,9 @@ static void write_contact_sheet(const bench *b, int dsi, const dataset *ds, uint
                                 const char *path)
 {
     const uint32_t size = b->fig_size;
-    const int margin = 48, gap = 6, label_h = 22, title_h = 30, foot_h = 16;
+    const int margin = 48, gap = 6, label_h = 22, title_h = 32, foot_h = 16, inner = 3;
     const int cols = (error_count < 5 ? error_count : 5) + 1;
-    const int cell_w = (int)size + gap, cell_h = 2 * (int)size + label_h + gap;
+    const int cell_w = (int)size + gap, cell_h = 2 * (int)size + inner + label_h + gap;
     const uint32_t sw = (uint32_t)(margin + cols * cell_w);
     const uint32_t sh = (uint32_t)(title_h + 3 * cell_h + foot_h);
     static const uint8_t white[3] = {235, 235, 235}, grey[3] = {150, 150, 150};
@@ -810,22 +833,22 @@ static void write_contact_sheet(const bench *b, int dsi, const dataset *ds, uint
             int x0 = margin + e * cell_w;
             if (!r || !r->image) continue;
             blit(sheet, sw, sh, x0, y0, r->image, size, NULL, 1);
-            blit(sheet, sw, sh, x0, y0 + (int)size, r->image, size, ref->image, DIFF_GAIN);
+            blit(sheet, sw, sh, x0, y0 + (int)size + inner, r->image, size, ref->image, DIFF_GAIN);
             fmt_mse(mse, sizeof mse, r->mse_ref);
             snprintf(text, sizeof text, "E=%g  %.1f%%", (double)r->E, r->samples_pct);
-            bench_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + 3, text, 1, white);
+            bench_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + inner + 3, text, 1, white);
             snprintf(text, sizeof text, "MSE %s", mse);
-            bench_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + 12, text, 1, white);
+            bench_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + inner + 12, text, 1, white);
         }
     }
     {
         int x0 = margin + (cols - 1) * cell_w, y0 = title_h;
         blit(sheet, sw, sh, x0, y0, ref->image, size, NULL, 1);
-        blit(sheet, sw, sh, x0, y0 + (int)size, ref->image, size, conv->image, DIFF_GAIN);
-        bench_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + 3, "REFERENCE d=0.5", 1, white);
+        blit(sheet, sw, sh, x0, y0 + (int)size + inner, ref->image, size, conv->image, DIFF_GAIN);
+        bench_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + inner + 3, "REFERENCE d=0.5", 1, white);
         fmt_mse(mse, sizeof mse, ref->mse_conv);
         snprintf(text, sizeof text, "VS d/4: MSE %s", mse);
-        bench_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + 12, text, 1, white);
+        bench_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + inner + 12, text, 1, white);
     }
     bench_font_draw(sheet, sw, sh, margin, (int)sh - foot_h + 4,
                     "WAVECAST PAPER_BENCH (FIG. 4 OF HE 1998, REPRODUCED)", 1, grey);
@@ -845,8 +868,8 @@ static int cmp_row_ratio(const void *a, const void *b)
 
 /* gnuplot data: one block per curve (two blank lines apart), each opening
  * with its title; columns time ratio, MSE, samples %. */
-static void write_plot_data(const bench *b, int dsi, uint32_t size, const char *path,
-                            int paper_points)
+static int write_plot_data(const bench *b, int dsi, uint32_t size, const char *path,
+                           int paper_points)
 {
     FILE *f = fopen(path, "w");
     const row **sel = (const row **)xmalloc(sizeof *sel * (size_t)(b->count + 1));
@@ -893,8 +916,9 @@ static void write_plot_data(const bench *b, int dsi, uint32_t size, const char *
                 fprintf(f, "%.5f %.6g -1\n", paper_seconds[i][w] / paper_ref_seconds,
                         paper_mse[i][w]);
         }
-    fclose(f);
+    if (fclose(f) != 0) die("%s: write failed", path);
     free(sel);
+    return blocks;
 }
 
 /* ---- CSV ---------------------------------------------------------------------- */
@@ -940,6 +964,72 @@ typedef struct target_result {
     char text[1400];
 } target_result;
 
+static int has_extended(const bench *b, int dsi, uint32_t size)
+{
+    int i;
+    for (i = 0; i < b->count; i++)
+        if (b->rows[i].ds == dsi && b->rows[i].size == size && b->rows[i].extended) return 1;
+    return 0;
+}
+
+/* Least squares ms ~ c0 + c1 samples + c2 skipped_empty + c3 skipped_adaptive
+ * over the timed rows of (dataset, size), by the normal equations (4x4,
+ * Gaussian elimination with partial pivoting). Returns the row count, 0 if
+ * the system is singular. */
+static int fit_time(const bench *b, int dsi, uint32_t size, double c[4], double *r2)
+{
+    double a[4][5], mean = 0.0, ss_tot = 0.0, ss_res = 0.0;
+    int i, j, k, n = 0;
+    memset(a, 0, sizeof a);
+    for (i = 0; i < b->count; i++) {
+        const row *r = &b->rows[i];
+        double x[4], y = r->ms;
+        if (r->ds != dsi || r->size != size || !r->timed) continue;
+        x[0] = 1.0;
+        x[1] = (double)r->samples;
+        x[2] = (double)r->skipped_empty;
+        x[3] = (double)r->skipped_adaptive;
+        for (j = 0; j < 4; j++) {
+            for (k = 0; k < 4; k++) a[j][k] += x[j] * x[k];
+            a[j][4] += x[j] * y;
+        }
+        mean += y;
+        n++;
+    }
+    if (n < 4) return 0;
+    mean /= n;
+    for (j = 0; j < 4; j++) {
+        int piv = j;
+        for (k = j + 1; k < 4; k++)
+            if (fabs(a[k][j]) > fabs(a[piv][j])) piv = k;
+        if (fabs(a[piv][j]) < 1e-300) return 0;
+        for (k = 0; k < 5; k++) {
+            double t = a[j][k];
+            a[j][k] = a[piv][k];
+            a[piv][k] = t;
+        }
+        for (k = 0; k < 4; k++) {
+            double f;
+            int m;
+            if (k == j) continue;
+            f = a[k][j] / a[j][j];
+            for (m = j; m < 5; m++) a[k][m] -= f * a[j][m];
+        }
+    }
+    for (j = 0; j < 4; j++) c[j] = a[j][4] / a[j][j];
+    for (i = 0; i < b->count; i++) {
+        const row *r = &b->rows[i];
+        double pred;
+        if (r->ds != dsi || r->size != size || !r->timed) continue;
+        pred = c[0] + c[1] * (double)r->samples + c[2] * (double)r->skipped_empty +
+               c[3] * (double)r->skipped_adaptive;
+        ss_res += (r->ms - pred) * (r->ms - pred);
+        ss_tot += (r->ms - mean) * (r->ms - mean);
+    }
+    *r2 = ss_tot > 0.0 ? 1.0 - ss_res / ss_tot : 1.0;
+    return n;
+}
+
 /* Target 1: E = 0, guard, skipping: max channel difference <= 1 and
  * time <= 45 % of the reference, for every wavelet and rule. */
 static void target_e0(const bench *b, int dsi, uint32_t size, target_result *t)
@@ -979,7 +1069,8 @@ static void target_d4(const bench *b, int dsi, uint32_t size, target_result *t)
              fabs(30.0 - 100.0 * r->ratio), r->samples_pct);
 }
 
-static void target_headline(const bench *b, int dsi, uint32_t size, target_result *t)
+static void target_headline(const bench *b, int dsi, uint32_t size, int with_extended,
+                            target_result *t)
 {
     const row *fastest_ok = NULL, *best_fast = NULL;
     char d1[96], d2[96];
@@ -987,6 +1078,7 @@ static void target_headline(const bench *b, int dsi, uint32_t size, target_resul
     for (i = 0; i < b->count; i++) {
         const row *r = &b->rows[i];
         if (r->ds != dsi || r->size != size || r->kind != K_WAVELET) continue;
+        if (r->extended && !with_extended) continue;
         if (r->mse_ref <= 11.0 && (!fastest_ok || r->ratio < fastest_ok->ratio)) fastest_ok = r;
         if (r->ratio <= 0.12 && (!best_fast || r->mse_ref < best_fast->mse_ref)) best_fast = r;
     }
@@ -1027,18 +1119,20 @@ static void target_budgets(const bench *b, int dsi, uint32_t size, FILE *md, tar
         const row *r = &b->rows[i], *best = NULL, *u, *s;
         char d[96], m1[32], m2[32], m3[32];
         int win;
-        if (r->ds != dsi || r->size != size || r->kind != K_WAVELET || r->uniform_row < 0)
+        if (r->ds != dsi || r->size != size || r->kind != K_WAVELET || r->uniform_row < 0 ||
+            r->extended)
             continue;
         /* One line per distinct budget: skip a row whose budget an earlier row has. */
         for (j = 0; j < i; j++) {
             const row *q = &b->rows[j];
-            if (q->ds == dsi && q->size == size && q->kind == K_WAVELET && q->samples == r->samples)
+            if (q->ds == dsi && q->size == size && q->kind == K_WAVELET && !q->extended &&
+                q->samples == r->samples)
                 break;
         }
         if (j < i) continue;
         for (j = 0; j < b->count; j++) {
             const row *q = &b->rows[j];
-            if (q->ds != dsi || q->size != size || q->kind != K_WAVELET) continue;
+            if (q->ds != dsi || q->size != size || q->kind != K_WAVELET || q->extended) continue;
             if ((double)q->samples > (1.0 + MATCH_TOLERANCE) * (double)r->samples) continue;
             if (!best || q->mse_ref < best->mse_ref) best = q;
         }
@@ -1090,10 +1184,10 @@ static void md_table_rows(FILE *md, const bench *b, int dsi, uint32_t size)
         else snprintf(mu, sizeof mu, "-");
         if (r->skip_row >= 0) fmt_mse(ms, sizeof ms, b->rows[r->skip_row].mse_ref);
         else snprintf(ms, sizeof ms, "-");
-        fprintf(md, "| %s | %s | %s | %g | %.1f | %.2f | %.3f | %s | %s | %d | %s | %s | %s | "
+        fprintf(md, "| %s | %s | %s | %g%s | %.1f | %.2f | %.3f | %s | %s | %d | %s | %s | %s | "
                     "%.1f | %.2f | %u |\n",
                 wavelet_names[r->wavelet], rule_names[r->rule], r->skip ? "on" : "off",
-                (double)r->E, r->samples_pct, r->ms, r->ratio, m1, p1, r->maxdiff, m2, mu, ms,
+                (double)r->E, r->extended ? " (ext)" : "", r->samples_pct, r->ms, r->ratio, m1, p1, r->maxdiff, m2, mu, ms,
                 r->analysis_ms, r->rethreshold_ms, (unsigned)r->index_max_level);
     }
 }
@@ -1257,12 +1351,35 @@ static void write_report(const bench *b, const dataset *dss, int ds_count, const
             "every sample budget: best wavelet setting below both baselines in MSE"};
         target_e0(b, 0, size, &tr[0]);
         target_d4(b, 0, size, &tr[1]);
-        target_headline(b, 0, size, &tr[2]);
+        target_headline(b, 0, size, 0, &tr[2]);
         target_budgets(b, 0, size, NULL, &tr[3]);
         for (t = 0; t < 4; t++)
             fprintf(md, "| %ux%u | %s | %s | %s |\n", (unsigned)size, (unsigned)size, names[t],
                     tr[t].met ? "**met**" : "**missed**", tr[t].text);
+        if (has_extended(b, 0, size)) {
+            target_headline(b, 0, size, 1, &tr[2]);
+            fprintf(md, "| %ux%u | (not a target) the headline again, allowing the extended E "
+                        "bounds | %s | %s |\n",
+                    (unsigned)size, (unsigned)size, tr[2].met ? "met" : "missed", tr[2].text);
+        }
     }
+    fprintf(md, "\nWhere the time goes: a least-squares fit of the single-thread median ms of "
+                "every timed row, ms = fixed + a * samples + b * grid points skipped in empty "
+                "blocks + c * grid points skipped by long steps. `fixed / reference` is the time "
+                "ratio no setting can go below, however few samples it takes.\n\n"
+                "| dataset | size | fixed ms | fixed / reference | ns per sample | ns per "
+                "empty-skipped point | ns per adaptively skipped point | R^2 | rows |\n"
+                "|---|---|---|---|---|---|---|---|---|\n");
+    for (d = 0; d < ds_count; d++)
+        for (si = 0; si < dss[d].size_count; si++) {
+            double c[4], r2;
+            int n = fit_time(b, d, dss[d].sizes[si], c, &r2);
+            const row *ref = find_row(b, d, dss[d].sizes[si], K_REF, 0, 0, 0, 0.0f);
+            if (n < 8 || !ref) continue;
+            fprintf(md, "| %s | %ux%u | %.2f | %.1f %% | %.2f | %.2f | %.2f | %.4f | %d |\n",
+                    dss[d].name, (unsigned)dss[d].sizes[si], (unsigned)dss[d].sizes[si], c[0],
+                    100.0 * c[0] / ref->ms, c[1] * 1e6, c[2] * 1e6, c[3] * 1e6, r2, n);
+        }
     fprintf(md, "\n");
     copy_file(md, ro->discussion_path, "");
 
@@ -1303,6 +1420,8 @@ static void usage(void)
           "  --volume FILE --dims X,Y,Z  raw uint8 volume (default: ../shared/data/"
           "neghip_64x64x64_uint8.raw, else the built-in protein)\n"
           "  --errors E1,E2,...          error bounds (default 0,1,3,5,10)\n"
+          "  --extra-errors LIST|none    extended bounds, skipping on only, main dataset only,\n"
+          "                              kept out of the targets (default 20,40,80)\n"
           "  --sizes N1,N2               image sizes (default 150,512)\n"
           "  --reps N                    timing pairs per setting (default 9 at <= 256, 5 above)\n"
           "  --threads N                 threads per timed render (default 1)\n"
@@ -1341,9 +1460,11 @@ int main(int argc, char **argv)
     const char *plot_prefix = "bench/plot", *plot_png = "docs/quality_speed.png";
     const char *machine_path = NULL, *discussion_path = NULL;
     const char *default_neghip = "../shared/data/neghip_64x64x64_uint8.raw";
-    float errors[MAX_ERRORS] = {0.0f, 1.0f, 3.0f, 5.0f, 10.0f}, sizes_f[MAX_SIZES], dims_f[3];
+    float errors[2 * MAX_ERRORS] = {0.0f, 1.0f, 3.0f, 5.0f, 10.0f}, sizes_f[MAX_SIZES], dims_f[3];
+    float extra[MAX_ERRORS] = {20.0f, 40.0f, 80.0f};
+    int extra_count = 3;
     uint32_t sizes[MAX_SIZES] = {150, 512}, dims[3] = {64, 64, 64};
-    int error_count = 5, size_count = 2, reps = 0, quick = 0, ml = 1, have_dims = 0, i, d;
+    int error_count = 5, size_count = 2, reps = 0, quick = 0, ml = 1, have_dims = 0, i, d, total;
     uint32_t threads = 1;
     dataset dss[MAX_DATASETS];
     int ds_count = 0;
@@ -1374,7 +1495,7 @@ int main(int argc, char **argv)
                          !strcmp(a, "--md") || !strcmp(a, "--csv") || !strcmp(a, "--fig4") ||
                          !strcmp(a, "--fig4-footprint") || !strcmp(a, "--plot-data") ||
                          !strcmp(a, "--plot-png") || !strcmp(a, "--machine") ||
-                         !strcmp(a, "--discussion"))) {
+                         !strcmp(a, "--discussion") || !strcmp(a, "--extra-errors"))) {
             if (len < sizeof command)
                 len += (size_t)snprintf(command + len, sizeof command - len, " %s", v);
             i++;
@@ -1394,6 +1515,13 @@ int main(int argc, char **argv)
                 if (error_count <= 0) die("--errors wants a list like 0,1,3,5,10");
                 for (k = 0; k < error_count; k++)
                     if (errors[k] < 0.0f) die("--errors: E must be >= 0");
+            } else if (!strcmp(a, "--extra-errors")) {
+                int k;
+                if (!strcmp(v, "none")) extra_count = 0;
+                else if ((extra_count = parse_list(v, extra, MAX_ERRORS)) <= 0)
+                    die("--extra-errors wants a list like 20,40,80 or none");
+                for (k = 0; k < extra_count; k++)
+                    if (extra[k] < 0.0f) die("--extra-errors: E must be >= 0");
             } else if (!strcmp(a, "--sizes")) {
                 int k;
                 size_count = parse_list(v, sizes_f, MAX_SIZES);
@@ -1426,6 +1554,7 @@ int main(int argc, char **argv)
         static const float quick_errors[3] = {0.0f, 3.0f, 10.0f};
         memcpy(errors, quick_errors, sizeof quick_errors);
         error_count = 3;
+        extra_count = 0;
         size_count = 1;
         sizes[0] = 150;
         if (!reps) reps = 3;
@@ -1494,7 +1623,17 @@ int main(int argc, char **argv)
         dataset_open(&dss[d]);
         fprintf(stderr, "dataset %s (%ux%ux%u)\n", dss[d].name, (unsigned)dss[d].dims[0],
                 (unsigned)dss[d].dims[1], (unsigned)dss[d].dims[2]);
-        run_dataset(&b, d, &dss[d], errors, error_count);
+        /* The extended bounds (beyond the sweep) on the main dataset only. */
+        total = error_count;
+        if (d == 0) {
+            int k;
+            for (k = 0; k < extra_count; k++) {
+                int e, dup = 0;
+                for (e = 0; e < total; e++) dup |= errors[e] == extra[k];
+                if (!dup) errors[total++] = extra[k];
+            }
+        }
+        run_dataset(&b, d, &dss[d], errors, error_count, total);
     }
 
     write_csv(&b, dss, csv_path);
@@ -1503,15 +1642,18 @@ int main(int argc, char **argv)
                         fig4_fp_path);
     /* One data file per panel, and PREFIX.gp naming them for bench/plot.gp. */
     {
-        char path[4096], files[4096] = "", titles[4096] = "";
-        size_t fl = 0, tl = 0;
+        char path[4096], files[4096] = "", titles[4096] = "", blocks[256] = "";
+        size_t fl = 0, tl = 0, bl = 0;
         FILE *f;
         for (d = 0; d < ds_count; d++)
             for (i = 0; i < dss[d].size_count; i++) {
                 if (strlen(plot_prefix) > 3000) die("--plot-data: prefix too long");
                 snprintf(path, sizeof path, "%.3000s_%.60s_%u.dat", plot_prefix, dss[d].name,
                          (unsigned)dss[d].sizes[i]);
-                write_plot_data(&b, d, dss[d].sizes[i], path, d == 0 && dss[0].paper_data);
+                int nb = write_plot_data(&b, d, dss[d].sizes[i], path, d == 0 && dss[0].paper_data);
+                if (bl < sizeof blocks)
+                    bl += (size_t)snprintf(blocks + bl, sizeof blocks - bl, "%s%d", bl ? " " : "",
+                                           nb);
                 if (fl < sizeof files)
                     fl += (size_t)snprintf(files + fl, sizeof files - fl, "%s%s", fl ? " " : "",
                                            path);
@@ -1524,8 +1666,8 @@ int main(int argc, char **argv)
         f = fopen(path, "w");
         if (!f) die("%s: %s", path, strerror(errno));
         fprintf(f, "# written by paper_bench: the panels of bench/plot.gp\n"
-                   "panel_files = \"%s\"\npanel_titles = \"%s\"\n",
-                files, titles);
+                   "panel_files = \"%s\"\npanel_titles = \"%s\"\npanel_blocks = \"%s\"\n",
+                files, titles, blocks);
         if (fclose(f) != 0) die("%s: write failed", path);
     }
     ro.command = command;
