@@ -99,7 +99,6 @@ $(B)/tests/ffi_reference: tests/ffi_reference.c tests/ffi_scene.h $(STATIC)
 	@mkdir -p $(@D)
 	$(Q)$(CC) $(ALL_CPPFLAGS) -Itests $(ALL_CFLAGS) $< $(STATIC) $(LDFLAGS) $(LIBS) -o $@
 
-tests: $(TEST_BIN)
 
 # The demo programs of demo/ (CLI, GL viewer) bring their own rules, and so
 # do the benchmarks (make bench, not part of make check).
@@ -108,12 +107,14 @@ tests: $(TEST_BIN)
 -include bench/vtk/vtk.mk
 include tests/fuzz/fuzz.mk
 
+tests: $(TEST_BIN) $(B)/tests/ffi_reference $(FUZZ_REPLAY)
+
 demo: $(B)/wavecast-demo
 	$(B)/wavecast-demo --out $(B)/demo-out
 
 # Unit tests, then the ABI, the demo programs' scripts, and the same tests
 # under ASan+UBSan, valgrind and (threads) TSan.
-CHECK_SCRIPTS := tests/abi.sh $(DEMO_CHECK_SCRIPTS) tests/sanitize.sh tests/valgrind.sh tests/tsan.sh
+CHECK_SCRIPTS := tests/abi.sh tests/ffi.sh tests/fuzz/replay.sh $(DEMO_CHECK_SCRIPTS) tests/sanitize.sh tests/valgrind.sh tests/tsan.sh
 check: lib tests $(DEMO_CHECK_DEPS)
 	$(Q)B=$(B) sh tests/run.sh $(TEST_BIN) $(CHECK_SCRIPTS)
 

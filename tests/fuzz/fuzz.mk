@@ -37,3 +37,8 @@ fuzz: $(patsubst %,$(B)/fuzz/libfuzzer_%,$(FUZZ_TARGETS))
 	done
 
 .PHONY: fuzz fuzz-replay
+
+# Seed writers (run by hand; their output is committed).
+$(B)/fuzz/make_index_seeds: tests/fuzz/make_index_seeds.c $(STATIC)
+	@mkdir -p $(@D)
+	$(Q)$(CC) $(ALL_CPPFLAGS) $(ALL_CFLAGS) $< $(STATIC) $(LDFLAGS) $(LIBS) -o $@
