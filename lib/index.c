@@ -473,3 +473,266 @@ fail:
     wcast_index_destroy(ix);
     return st;
 }
+
+/* ---- The index file ------------------------------------------------------
+ *
+ * Little-endian, version 1:
+ *   offset  size  field
+ *        0     8  magic "WCASTIDX"
+ *        8     4  version (1)
+ *       12     4  header size in bytes (80)
+ *       16    12  dims x, y, z
+ *       28     4  wavelet          32  4  rule         36  4  guard
+ *       40     4  max_level (largest level present, <= 15)
+ *       44     4  error bound E, IEEE-754 binary32
+ *       48     4  guard step in voxels, binary32
+ *       52     4  reserved, 0
+ *       56     8  volume fingerprint
+ *       64     8  packed bytes = ceil(voxels / 2)
+ *       72     8  FNV-1a 64 of bytes 0..71 (so a damaged header is told
+ *                 apart from another volume's index before anything is
+ *                 allocated)
+ *       80     -  packed levels (low nibble = even voxel)
+ *   then       8  FNV-1a 64 of header and packed levels
+ */
+#define INDEX_MAGIC "WCASTIDX"
+#define INDEX_VERSION 1u
+#define INDEX_HEADER_BYTES 80u
+
+static void put_u32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+
+static void put_u64(uint8_t *p, uint64_t v)
+{
+    put_u32(p, (uint32_t)v);
+    put_u32(p + 4, (uint32_t)(v >> 32));
+}
+
+static uint32_t get_u32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+
+static uint64_t get_u64(const uint8_t *p) { return (uint64_t)get_u32(p) | ((uint64_t)get_u32(p + 4) << 32); }
+
+static uint32_t float_bits(float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    return u;
+}
+
+static float bits_float(uint32_t u)
+{
+    float f;
+    memcpy(&f, &u, sizeof f);
+    return f;
+}
+
+wcast_status wcast_index_save(const wcast_index *index, const char *path, wcast_error *err)
+{
+    uint8_t header[INDEX_HEADER_BYTES], tail[8];
+    char *tmp = NULL;
+    size_t tmp_size;
+    FILE *f = NULL;
+    uint64_t sum;
+    int saved_errno = 0;
+    const char *step = "";
+    if (!index || !path)
+        return wcast__fail(err, WCAST_ERR_NULL, "wcast_index_save: %s is NULL", index ? "path" : "index");
+    if (!path[0]) return wcast__fail(err, WCAST_ERR_INVALID, "wcast_index_save: empty path");
+    memset(header, 0, sizeof header);
+    memcpy(header, INDEX_MAGIC, 8);
+    put_u32(header + 8, INDEX_VERSION);
+    put_u32(header + 12, INDEX_HEADER_BYTES);
+    put_u32(header + 16, index->dims[0]);
+    put_u32(header + 20, index->dims[1]);
+    put_u32(header + 24, index->dims[2]);
+    put_u32(header + 28, index->wavelet);
+    put_u32(header + 32, index->rule);
+    put_u32(header + 36, index->guard);
+    put_u32(header + 40, index->max_level);
+    put_u32(header + 44, float_bits(index->error_bound));
+    put_u32(header + 48, float_bits(index->guard_step_voxels));
+    put_u64(header + 56, index->volume_fingerprint);
+    put_u64(header + 64, (uint64_t)index->packed_bytes);
+    put_u64(header + 72, wcast__fnv1a(WCAST__FNV_OFFSET, header, 72));
+    sum = wcast__fnv1a(wcast__fnv1a(WCAST__FNV_OFFSET, header, sizeof header), index->packed,
+                       index->packed_bytes);
+    put_u64(tail, sum);
+
+    /* path + ".tmp." + pid, in the same directory so rename() is atomic */
+    tmp_size = strlen(path) + 32;
+    tmp = (char *)wcast__malloc(&index->alloc, tmp_size);
+    if (!tmp) return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for a file name");
+    snprintf(tmp, tmp_size, "%s.tmp.%ld", path, (long)getpid());
+    f = fopen(tmp, "wb");
+    if (!f) {
+        saved_errno = errno;
+        wcast__fail(err, WCAST_ERR_IO, "cannot create %s: %s", tmp, strerror(saved_errno));
+        wcast__free(&index->alloc, tmp);
+        return WCAST_ERR_IO;
+    }
+    if (fwrite(header, 1, sizeof header, f) != sizeof header ||
+        fwrite(index->packed, 1, index->packed_bytes, f) != index->packed_bytes ||
+        fwrite(tail, 1, sizeof tail, f) != sizeof tail) {
+        saved_errno = errno;
+        step = "write";
+    } else if (fflush(f) != 0 || fsync(fileno(f)) != 0) {
+        saved_errno = errno;
+        step = "flush";
+    }
+    if (fclose(f) != 0 && !step[0]) {
+        saved_errno = errno;
+        step = "close";
+    }
+    if (!step[0] && rename(tmp, path) != 0) {
+        saved_errno = errno;
+        step = "rename";
+    }
+    if (step[0]) {
+        remove(tmp);
+        wcast__fail(err, WCAST_ERR_IO, "cannot save the index to %s (%s): %s", path, step,
+                    strerror(saved_errno ? saved_errno : EIO));
+        wcast__free(&index->alloc, tmp);
+        return WCAST_ERR_IO;
+    }
+    wcast__free(&index->alloc, tmp);
+    return wcast__ok(err);
+}
+
+wcast_status wcast_index_load(const wcast_volume *volume, const char *path,
+                              const wcast_allocator *allocator, wcast_index **out, wcast_error *err)
+{
+    uint8_t header[INDEX_HEADER_BYTES], tail[8];
+    wcast__alloc alloc;
+    wcast_index *ix = NULL;
+    wcast_status st;
+    FILE *f;
+    size_t got, i;
+    uint32_t version, dims[3], wavelet, rule, guard, max_level;
+    uint64_t fingerprint, packed_bytes, expected_bytes;
+    uint64_t histogram[WCAST_LEVEL_COUNT];
+    float error_bound, guard_step;
+    int a;
+
+    if (out) *out = NULL;
+    if (!volume || !path || !out)
+        return wcast__fail(err, WCAST_ERR_NULL, "wcast_index_load: %s is NULL",
+                           !volume ? "volume" : !path ? "path" : "out");
+    if ((st = wcast__alloc_from(&alloc, allocator, err)) != WCAST_OK) return st;
+    f = fopen(path, "rb");
+    if (!f) return wcast__fail(err, WCAST_ERR_IO, "cannot open %s: %s", path, strerror(errno));
+
+    got = fread(header, 1, 12, f);
+    if (got < 8 || memcmp(header, INDEX_MAGIC, 8) != 0) {
+        st = wcast__fail(err, WCAST_ERR_FORMAT, "%s is not a wavecast index (%s)", path,
+                         got < 8 ? "shorter than the magic" : "bad magic");
+        goto fail;
+    }
+    if (got < 12) {
+        st = wcast__fail(err, WCAST_ERR_FORMAT, "%s: truncated header (%zu of %u bytes)", path,
+                         got, INDEX_HEADER_BYTES);
+        goto fail;
+    }
+    version = get_u32(header + 8);
+    if (version != INDEX_VERSION) {
+        st = wcast__fail(err, WCAST_ERR_FORMAT,
+                         "%s: index file version %u, this library reads version %u", path,
+                         (unsigned)version, INDEX_VERSION);
+        goto fail;
+    }
+    got = fread(header + 12, 1, sizeof header - 12, f);
+    if (got != sizeof header - 12) {
+        st = wcast__fail(err, WCAST_ERR_FORMAT, "%s: truncated header (%zu of %u bytes)", path,
+                         got + 12, INDEX_HEADER_BYTES);
+        goto fail;
+    }
+    if (get_u64(header + 72) != wcast__fnv1a(WCAST__FNV_OFFSET, header, 72)) {
+        st = wcast__fail(err, WCAST_ERR_FORMAT, "%s: header checksum mismatch (corrupt file)", path);
+        goto fail;
+    }
+    for (a = 0; a < 3; a++) dims[a] = get_u32(header + 16 + 4 * a);
+    wavelet = get_u32(header + 28);
+    rule = get_u32(header + 32);
+    guard = get_u32(header + 36);
+    max_level = get_u32(header + 40);
+    error_bound = bits_float(get_u32(header + 44));
+    guard_step = bits_float(get_u32(header + 48));
+    fingerprint = get_u64(header + 56);
+    packed_bytes = get_u64(header + 64);
+    if (get_u32(header + 12) != INDEX_HEADER_BYTES || get_u32(header + 52) != 0 ||
+        wavelet > WCAST_WAVELET_BL33 || rule > WCAST_RULE_FOOTPRINT || guard > 1 ||
+        max_level > WCAST_MAX_LEVEL || !isfinite(error_bound) || error_bound < 0.0f ||
+        !isfinite(guard_step) || guard_step < 1.0f / 64.0f || guard_step > 16.0f) {
+        st = wcast__fail(err, WCAST_ERR_FORMAT,
+                         "%s: header field out of range (wavelet %u, rule %u, guard %u, max level %u)",
+                         path, (unsigned)wavelet, (unsigned)rule, (unsigned)guard, (unsigned)max_level);
+        goto fail;
+    }
+    if (dims[0] != volume->dims[0] || dims[1] != volume->dims[1] || dims[2] != volume->dims[2]) {
+        st = wcast__fail(err, WCAST_ERR_MISMATCH, "%s is an index of %ux%ux%u, the volume is %ux%ux%u",
+                         path, (unsigned)dims[0], (unsigned)dims[1], (unsigned)dims[2],
+                         (unsigned)volume->dims[0], (unsigned)volume->dims[1], (unsigned)volume->dims[2]);
+        goto fail;
+    }
+    if (fingerprint != volume->fingerprint) {
+        st = wcast__fail(err, WCAST_ERR_MISMATCH,
+                         "%s was built for another volume (fingerprint %016llx, volume %016llx)", path,
+                         (unsigned long long)fingerprint, (unsigned long long)volume->fingerprint);
+        goto fail;
+    }
+    expected_bytes = (uint64_t)(volume->voxels / 2 + (volume->voxels & 1));
+    if (packed_bytes != expected_bytes) {
+        st = wcast__fail(err, WCAST_ERR_FORMAT, "%s: %llu packed bytes, %llu expected", path,
+                         (unsigned long long)packed_bytes, (unsigned long long)expected_bytes);
+        goto fail;
+    }
+    /* The header is valid and belongs to this volume: now allocate. */
+    if ((st = index_alloc(dims, &alloc, &ix, err)) != WCAST_OK) goto fail;
+    got = fread(ix->packed, 1, ix->packed_bytes, f);
+    if (got != ix->packed_bytes || fread(tail, 1, sizeof tail, f) != sizeof tail) {
+        st = wcast__fail(err, WCAST_ERR_FORMAT, "%s: truncated (levels or checksum missing)", path);
+        goto fail;
+    }
+    if (fgetc(f) != EOF) {
+        st = wcast__fail(err, WCAST_ERR_FORMAT, "%s: unexpected bytes after the checksum", path);
+        goto fail;
+    }
+    if (get_u64(tail) != wcast__fnv1a(wcast__fnv1a(WCAST__FNV_OFFSET, header, sizeof header),
+                                      ix->packed, ix->packed_bytes)) {
+        st = wcast__fail(err, WCAST_ERR_FORMAT, "%s: checksum mismatch (corrupt file)", path);
+        goto fail;
+    }
+    fclose(f);
+    f = NULL;
+    /* histogram and max_level from the levels themselves; they must agree
+     * with the header, and an odd voxel count leaves the last high nibble 0 */
+    memset(histogram, 0, sizeof histogram);
+    for (i = 0; i < ix->voxels; i++) histogram[wcast__index_level_at(ix, i)]++;
+    memcpy(ix->histogram, histogram, sizeof histogram);
+    ix->max_level = 0;
+    for (i = 0; i < WCAST_LEVEL_COUNT; i++)
+        if (histogram[i]) ix->max_level = (uint32_t)i;
+    if (ix->max_level != max_level || ((ix->voxels & 1) && (ix->packed[ix->packed_bytes - 1] >> 4))) {
+        st = wcast__fail(err, WCAST_ERR_FORMAT, "%s: levels disagree with the header", path);
+        goto fail;
+    }
+    ix->wavelet = wavelet;
+    ix->rule = rule;
+    ix->guard = guard;
+    ix->error_bound = error_bound;
+    ix->guard_step_voxels = guard_step;
+    ix->volume_fingerprint = fingerprint;
+    *out = ix;
+    return wcast__ok(err);
+fail:
+    if (f) fclose(f);
+    wcast_index_destroy(ix);
+    return st;
+}
