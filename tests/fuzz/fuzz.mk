@@ -31,9 +31,13 @@ fuzz: $(patsubst %,$(B)/fuzz/libfuzzer_%,$(FUZZ_TARGETS))
 	@for t in $(FUZZ_TARGETS); do \
 	    mkdir -p $(B)/fuzz/corpus_$$t && cp -n fixtures/fuzz/$$t/* $(B)/fuzz/corpus_$$t/ 2>/dev/null; \
 	    echo "== fuzzing $$t for $(FUZZ_SECONDS) s"; \
-	    (cd $(B)/fuzz && ./libfuzzer_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=10 \
+	    if (cd $(B)/fuzz && ./libfuzzer_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=10 \
 	        -rss_limit_mb=2048 -malloc_limit_mb=1024 -max_len=8192 -print_final_stats=1 \
-	        corpus_$$t) 2>&1 | grep -E "stat::|Done|ERROR|SUMMARY|crash" || exit 1; \
+	        corpus_$$t > fuzz_$$t.log 2>&1); then \
+	        grep -E "^Done|number_of_executed_units|peak_rss" $(B)/fuzz/fuzz_$$t.log; \
+	    else \
+	        grep -E -A30 "ERROR|SUMMARY|crash-|leak-|timeout-" $(B)/fuzz/fuzz_$$t.log | head -60; exit 1; \
+	    fi; \
 	done
 
 .PHONY: fuzz fuzz-replay

@@ -97,16 +97,25 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     vd.ownership = next(&r) % 3u; /* 2 is invalid */
     ssize = vd.sample_type == WCAST_SAMPLE_UINT8 ? 1 : vd.sample_type == WCAST_SAMPLE_FLOAT32 ? 4 : 2;
     voxel_count = (size_t)vd.dims[0] * vd.dims[1] * vd.dims[2];
-    /* Only small volumes get real samples; big dims must be refused before
-     * the library touches them, so a 1-byte buffer is enough to pass. */
-    bytes = voxel_count <= 4096 ? voxel_count * ssize : 1;
-    voxels = calloc(bytes ? bytes : 1, 1);
-    if (!voxels) return 0;
-    for (i = 0; i < bytes && r.n; i++) ((uint8_t *)voxels)[i] = next(&r);
-    vd.samples = next(&r) == 7 ? NULL : voxels;
-    st = wcast_volume_create(&vd, &vol, &err);
-    check_status(st, vol);
-    if (st == WCAST_OK && voxel_count > 4096) fuzz_fail("huge volume accepted from a tiny buffer");
+    /* Small volumes get real samples. Dims the library must refuse (zero,
+     * above a cap) get a 1-byte buffer, which it must never read. Legal but
+     * large volumes are not built: they would only make the fuzzer slow. */
+    {
+        int refused = vd.dims[0] == 0 || vd.dims[1] == 0 || vd.dims[2] == 0 ||
+                      vd.dims[0] > WCAST_MAX_DIM || vd.dims[1] > WCAST_MAX_DIM ||
+                      vd.dims[2] > WCAST_MAX_DIM || voxel_count > WCAST_MAX_VOXELS;
+        int small = voxel_count <= 4096;
+        bytes = small && !refused ? voxel_count * ssize : 1;
+        voxels = calloc(bytes, 1);
+        if (!voxels) return 0;
+        for (i = 0; i < bytes && r.n; i++) ((uint8_t *)voxels)[i] = next(&r);
+        vd.samples = next(&r) == 7 ? NULL : voxels;
+        if (small || refused) {
+            st = wcast_volume_create(&vd, &vol, &err);
+            check_status(st, vol);
+            if (st == WCAST_OK && refused) fuzz_fail("dims above a cap accepted");
+        }
+    }
 
     wcast_analysis_options_init(&ao);
     ao.wavelet = next(&r) % 5u;
