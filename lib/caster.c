@@ -150,14 +150,17 @@ static wcast_status check_index(const wcast_volume *volume, const wcast_index *i
 }
 
 /* The conservative table-entry range of data values in [lo, hi]: widened
- * by float rounding of trilinear interpolation and by one entry each side,
- * so the empty test can only err towards "not empty". */
+ * by the float rounding of trilinear interpolation (a few ulps of the
+ * largest magnitude) and of the entry formula (a few ulps of its terms),
+ * and by two entries each side, so the empty test can only err towards
+ * "not empty". */
 static void entry_range(const wcast__tf_tables *t, double lo, double hi, double max_abs,
                         int64_t *first, int64_t *last)
 {
-    double margin = 16.0 * FLT_EPSILON * max_abs;
-    *first = (int64_t)floor((lo - margin - t->value_min) * t->value_scale + 0.5) - 1;
-    *last = (int64_t)floor((hi + margin - t->value_min) * t->value_scale + 0.5) + 1;
+    double margin = 32.0 * FLT_EPSILON * max_abs;
+    double slack = 8.0 * FLT_EPSILON * (max_abs * fabs(t->value_scale) + fabs(t->value_offset));
+    *first = (int64_t)floor((lo - margin) * t->value_scale + t->value_offset - slack) - 2;
+    *last = (int64_t)floor((hi + margin) * t->value_scale + t->value_offset + slack) + 2;
 }
 
 static wcast_status build_blocks(wcast_renderer *r, wcast_error *err)
@@ -295,7 +298,7 @@ typedef struct march_ctx {
     size_t block_dx, block_dy;  /* blocks along x and y */
     float pmax[3];              /* dims - 1: the box of voxel centres */
     int32_t cell_max[3];        /* last trilinear cell per axis */
-    float value_min, value_scale, entry_top;
+    float value_scale, value_offset, entry_top;
     float stop_transmittance;   /* early termination: stop at or below this */
     float gradient_scale[3];    /* 1 / (2 * spacing): voxel differences to world gradient */
     int adaptive, skip_empty, shading;
@@ -316,7 +319,12 @@ typedef struct ray_out {
     int terminated;
 } ray_out;
 
-static inline float clampf(float x, float lo, float hi) { return x < lo ? lo : x > hi ? hi : x; }
+/* In the shape of maxss/minss; NaN becomes lo. */
+static inline float clampf(float x, float lo, float hi)
+{
+    x = x > lo ? x : lo;
+    return x < hi ? x : hi;
+}
 
 /* Voxel coordinate of grid point i along one axis. The one formula used
  * for sampling and for the skip test. */
@@ -378,10 +386,10 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
         float c010 = (float)v[c + ny], c110 = (float)v[c + ny + nx];                       \
         float c001 = (float)v[c + nz], c101 = (float)v[c + nz + nx];                       \
         float c011 = (float)v[c + nz + ny], c111 = (float)v[c + nz + ny + nx];             \
-        float x00 = c000 + fx * (c100 - c000), x10 = c010 + fx * (c110 - c010);            \
-        float x01 = c001 + fx * (c101 - c001), x11 = c011 + fx * (c111 - c011);            \
-        float y0 = x00 + fy * (x10 - x00), y1 = x01 + fy * (x11 - x01);                    \
-        return y0 + fz * (y1 - y0);                                                        \
+        float gx = 1.0f - fx, gy = 1.0f - fy, gz = 1.0f - fz;                              \
+        float x00 = c000 * gx + c100 * fx, x10 = c010 * gx + c110 * fx;                    \
+        float x01 = c001 * gx + c101 * fx, x11 = c011 * gx + c111 * fx;                    \
+        return (x00 * gy + x10 * fy) * gz + (x01 * gy + x11 * fy) * fz;                    \
     }                                                                                      \
     /* The interpolated value at any point (clamped into the box). */                      \
     static inline float value_at_##SUFFIX(const TYPE *v, const march_ctx *m, float px,     \
@@ -430,29 +438,43 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
 
 /* The per-ray loop, one per sample type. Per grid point: position, cell,
  * (empty block? skip the run), trilinear value, table entry, (level from
- * the index), table lookup, (shading), composite. */
+ * the index), table lookup, (shading), composite. Everything the loop
+ * reads is copied into locals first, so it stays in registers. */
 #define DEFINE_MARCH(SUFFIX, TYPE)                                                         \
     static void march_##SUFFIX(const march_ctx *m, const ray_in *ray, ray_out *out,        \
                                uint64_t *per_level)                                        \
     {                                                                                      \
         const TYPE *vox = (const TYPE *)m->voxels;                                         \
-        float cr = 0.0f, cg = 0.0f, cb = 0.0f, tr = 1.0f;                                  \
+        const float *tables = m->tables;                                                   \
+        const size_t level_stride = m->level_stride, sy = m->stride_y, sz = m->stride_z;   \
+        const size_t nx = m->next_x, ny = m->next_y, nz = m->next_z;                       \
+        const float bx = ray->base[0], by = ray->base[1], bz = ray->base[2];               \
+        const float dx = ray->step[0], dy = ray->step[1], dz = ray->step[2];               \
+        const float xmax = m->pmax[0], ymax = m->pmax[1], zmax = m->pmax[2];               \
+        const int32_t cxmax = m->cell_max[0], cymax = m->cell_max[1], czmax = m->cell_max[2]; \
+        const float value_offset = m->value_offset, value_scale = m->value_scale;          \
+        const float entry_top = m->entry_top, stop = m->stop_transmittance;                \
+        const int adaptive = m->adaptive, skip_empty = m->skip_empty, shading = m->shading; \
+        float cr = 0.0f, cg = 0.0f, cb = 0.0f, tr = 1.0f, fi = 0.0f;                       \
         int64_t i = 0, n = ray->count, samples = 0, skip_e = 0, skip_a = 0;                \
         uint64_t level_sum = 0;                                                            \
         int terminated = 0;                                                                \
         while (i < n) {                                                                    \
-            float px = clampf(grid_coord(ray->base[0], ray->step[0], i), 0.0f, m->pmax[0]); \
-            float py = clampf(grid_coord(ray->base[1], ray->step[1], i), 0.0f, m->pmax[1]); \
-            float pz = clampf(grid_coord(ray->base[2], ray->step[2], i), 0.0f, m->pmax[2]); \
+            /* fi == (float)i exactly (rays are shorter than 2^24 points), so this   */    \
+            /* is grid_coord() bit for bit.                                           */    \
+            float px = clampf(bx + fi * dx, 0.0f, xmax);                                   \
+            float py = clampf(by + fi * dy, 0.0f, ymax);                                   \
+            float pz = clampf(bz + fi * dz, 0.0f, zmax);                                   \
             int32_t vx = (int32_t)px, vy = (int32_t)py, vz = (int32_t)pz;                  \
-            int32_t cx = vx < m->cell_max[0] ? vx : m->cell_max[0];                        \
-            int32_t cy = vy < m->cell_max[1] ? vy : m->cell_max[1];                        \
-            int32_t cz = vz < m->cell_max[2] ? vz : m->cell_max[2];                        \
-            float value, e, rgb[3], alpha;                                                 \
+            int32_t cx = vx < cxmax ? vx : cxmax;                                          \
+            int32_t cy = vy < cymax ? vy : cymax;                                          \
+            int32_t cz = vz < czmax ? vz : czmax;                                          \
+            float fx = px - (float)cx, fy = py - (float)cy, fz = pz - (float)cz;           \
+            float value, rgb[3], alpha;                                                    \
             const float *entry;                                                            \
             uint32_t level = 0;                                                            \
             int64_t stride;                                                                \
-            if (m->skip_empty) {                                                           \
+            if (skip_empty) {                                                              \
                 int32_t block[3];                                                          \
                 block[0] = cx >> WCAST__BLOCK_SHIFT;                                       \
                 block[1] = cy >> WCAST__BLOCK_SHIFT;                                       \
@@ -463,39 +485,48 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
                     int64_t last = block_run_end(m, ray, i, block);                        \
                     skip_e += last - i + 1;                                                \
                     i = last + 1;                                                          \
+                    fi = (float)i;                                                         \
                     continue;                                                              \
                 }                                                                          \
             }                                                                              \
-            value = trilinear_##SUFFIX(vox, m,                                             \
-                                       (size_t)cx + m->stride_y * (size_t)cy +             \
-                                           m->stride_z * (size_t)cz,                       \
-                                       px - (float)cx, py - (float)cy, pz - (float)cz);    \
-            e = clampf((value - m->value_min) * m->value_scale + 0.5f, 0.0f, m->entry_top); \
-            if (m->adaptive)                                                               \
-                level = m->level_cap[wcast__index_level_at(                                \
-                    m->index, (size_t)vx + m->stride_y * (size_t)vy +                      \
-                                  m->stride_z * (size_t)vz)];                              \
-            entry = m->tables + m->level_stride * level + 4u * (uint32_t)e;                \
+            {                                                                              \
+                const TYPE *c = vox + (size_t)cx + sy * (size_t)cy + sz * (size_t)cz;      \
+                float gx = 1.0f - fx, gy = 1.0f - fy, gz = 1.0f - fz;                      \
+                float x00 = (float)c[0] * gx + (float)c[nx] * fx;                          \
+                float x10 = (float)c[ny] * gx + (float)c[ny + nx] * fx;                    \
+                float x01 = (float)c[nz] * gx + (float)c[nz + nx] * fx;                    \
+                float x11 = (float)c[nz + ny] * gx + (float)c[nz + ny + nx] * fx;          \
+                value = (x00 * gy + x10 * fy) * gz + (x01 * gy + x11 * fy) * fz;           \
+            }                                                                              \
+            if (adaptive) {                                                                \
+                level = m->level_cap[wcast__index_level_at(                               \
+                    m->index, (size_t)vx + sy * (size_t)vy + sz * (size_t)vz)];            \
+                per_level[level]++;                                                        \
+                level_sum += level;                                                        \
+            }                                                                              \
+            entry = tables + level_stride * level +                                        \
+                    4u * (uint32_t)clampf(value * value_scale + value_offset, 0.0f,        \
+                                          entry_top);                                      \
             rgb[0] = entry[0];                                                             \
             rgb[1] = entry[1];                                                             \
             rgb[2] = entry[2];                                                             \
             alpha = entry[3];                                                              \
-            if (m->shading && alpha > 0.0f) shade_##SUFFIX(vox, m, ray, px, py, pz, alpha, rgb); \
+            if (shading && alpha > 0.0f) shade_##SUFFIX(vox, m, ray, px, py, pz, alpha, rgb); \
             cr += tr * rgb[0];                                                             \
             cg += tr * rgb[1];                                                             \
             cb += tr * rgb[2];                                                             \
             tr -= tr * alpha;                                                              \
             samples++;                                                                     \
-            per_level[level]++;                                                            \
-            level_sum += level;                                                            \
-            if (tr <= m->stop_transmittance) {                                             \
+            if (tr <= stop) {                                                              \
                 terminated = 1;                                                            \
                 break;                                                                     \
             }                                                                              \
             stride = (int64_t)1 << level;                                                  \
             skip_a += stride - 1 < n - 1 - i ? stride - 1 : n - 1 - i;                     \
             i += stride;                                                                   \
+            fi += (float)stride;                                                           \
         }                                                                                  \
+        if (!adaptive) per_level[0] += (uint64_t)samples;                                  \
         out->rgb[0] = cr;                                                                  \
         out->rgb[1] = cg;                                                                  \
         out->rgb[2] = cb;                                                                  \
@@ -576,7 +607,7 @@ static void march_setup(const wcast_renderer *r, march_ctx *m)
         m->cell_max[a] = v->dims[a] > 1 ? (int32_t)v->dims[a] - 2 : 0;
         m->gradient_scale[a] = 0.5f / v->spacing[a];
     }
-    m->value_min = r->tf.value_min;
+    m->value_offset = r->tf.value_offset;
     m->value_scale = r->tf.value_scale;
     m->entry_top = (float)(r->tf.entries - 1);
     /* early_termination 1 disables: transmittance never drops below 0. */

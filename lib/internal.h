@@ -229,6 +229,8 @@ typedef struct wcast__tf_tables {
     uint32_t levels;           /* tables exist for step levels 0..levels-1 */
     float value_min;           /* data value of entry 0 */
     float value_scale;         /* entries per data unit (0 for a constant volume) */
+    float value_offset;        /* 0.5 - value_min * value_scale: entry = trunc(value *
+                                  value_scale + value_offset), nearest entry, clamped */
     /* levels * entries * 4 floats: for level l and entry e,
      * (r*alpha_l, g*alpha_l, b*alpha_l, alpha_l) with
      * alpha_l = 1 - (1 - opacity)^(2^l * step / unit_distance). */
@@ -250,7 +252,7 @@ WCAST_HIDDEN void wcast__tf_tables_free(const wcast__alloc *alloc, wcast__tf_tab
  * clamped to the table. The ray caster inlines the same formula. */
 static inline uint32_t wcast__tf_entry(const wcast__tf_tables *t, float value)
 {
-    float e = (value - t->value_min) * t->value_scale + 0.5f;
+    float e = value * t->value_scale + t->value_offset;
     float top = (float)(t->entries - 1);
     e = e < 0.0f ? 0.0f : e > top ? top : e;
     return (uint32_t)e;

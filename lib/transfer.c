@@ -100,6 +100,7 @@ wcast_status wcast__tf_tables_build(const wcast_tf_point *points, uint32_t count
     out->levels = levels;
     out->value_min = (float)value_min;
     out->value_scale = range > 0.0 ? (float)((n - 1) / range) : 0.0f;
+    out->value_offset = (float)(0.5 - value_min * (double)out->value_scale);
 
     prefix[0] = 0;
     for (e = 0; e < n; e++) {
