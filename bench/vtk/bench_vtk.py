@@ -18,6 +18,7 @@ import datetime
 import math
 import os
 import platform
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -162,6 +163,7 @@ def main():
     ap.add_argument("--quick", action="store_true", help="5 frames, neghip only: a smoke run")
     ap.add_argument("--repeat", type=int, default=2,
                     help="runs of each case per renderer; the fastest median counts")
+    ap.add_argument("--keep", action="store_true", help="keep the temporary frames and scenes")
     ap.add_argument("--only", choices=["neghip", "protein256"], help="one volume only")
     ap.add_argument("--report", default=os.path.join(REPO, "bench", "vtk.md"))
     ap.add_argument("--docs", default=os.path.join(REPO, "docs"))
@@ -295,6 +297,10 @@ def main():
 
     load = (load_before, os.getloadavg())
     write_report(args, rows, frames, dump_frames, driver_version, window_class, picture_files, load)
+    if args.keep:
+        print("bench-vtk: frames and scenes kept in %s" % tmp)
+    else:
+        shutil.rmtree(tmp, ignore_errors=True)
     print("bench-vtk: wrote %s and %s" % (os.path.relpath(args.report, REPO), ", ".join(picture_files)))
 
 
@@ -334,21 +340,21 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
 
     out.append("## Ratios against the targets of issue 5\n")
     out.append("| volume | image | threads | shading | VTK ms | mode | ours ms | ours/VTK | target | "
-               "PSNR vs VTK dB (fg) | MSE vs ref (max abs) |")
-    out.append("|---|---|---|---|---|---|---|---|---|---|---|")
+               "PSNR vs VTK dB (fg) | MSE vs ref (max abs) | our samples/frame |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     met = missed = 0
     agree_fail = []
     for r in rows:
         head = "| %s | %dx%d | %d | %s | %.1f " % (r["volume"], r["size"], r["size"], r["threads"],
                                                   "on" if r["shading"] else "off", r["vtk_ms"])
         if r["error"]:
-            out.append(head + "| wavecast failed: %s | | | | | |" % r["error"].replace("|", "/"))
+            out.append(head + "| wavecast failed: %s | | | | | | |" % r["error"].replace("|", "/"))
             continue
         for mode in MODES:
             m = r["modes"].get(mode)
             if not m:
                 if mode in r.get("failures", {}):
-                    out.append(head + "| %s | failed: %s | | | | |" % (
+                    out.append(head + "| %s | failed: %s | | | | | |" % (
                         MODE_TITLES[mode], r["failures"][mode].replace("|", "/")))
                 continue
             target = TARGETS.get(mode)
@@ -364,9 +370,10 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
             mse_cell = "-" if mode == "reference" else "%.3f (%d)" % (m["mse_ref"], m["max_abs_ref"])
             if mode == "d4_e10":
                 mse_cell += " %s" % ("ok" if m["mse_ref"] <= E10_MSE_MAX else "**> 1.5**")
-            out.append(head + "| %s | %.2f | %.3f | %s | %s (%s)%s | %s |" % (
+            out.append(head + "| %s | %.2f | %.3f | %s | %s (%s)%s | %s | %.0f |" % (
                 MODE_TITLES[mode], m["median_ms"], m["ratio"], tcell, fmt_db(m["psnr"]),
-                fmt_db(m["psnr_fg"]), "" if m["psnr"] >= PSNR_MIN_DB else " **< 30**", mse_cell))
+                fmt_db(m["psnr_fg"]), "" if m["psnr"] >= PSNR_MIN_DB else " **< 30**", mse_cell,
+                m["samples"]))
     out.append("")
     if met + missed:
         out.append("Targets met: %d of %d.%s\n" % (
