@@ -48,9 +48,10 @@ static wcast_status index_alloc(const uint32_t dims[3], const wcast__alloc *allo
     ix->packed_bytes = voxels / 2 + (voxels & 1);
     ix->packed = (uint8_t *)wcast__calloc(alloc, ix->packed_bytes, 1);
     if (!ix->packed) {
+        size_t bytes = ix->packed_bytes;
         wcast__free(alloc, ix);
         return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for %zu bytes of index",
-                           ix->packed_bytes);
+                           bytes);
     }
     *out = ix;
     return WCAST_OK;
