@@ -104,6 +104,18 @@ def machine_description():
     return ", ".join(parts)
 
 
+def source_description():
+    """The commit measured, and whether lib/ had uncommitted changes."""
+    try:
+        head = subprocess.run(["git", "-C", REPO, "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", REPO, "status", "--porcelain", "--", "lib", "include"],
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "source revision unknown"
+    return "commit %s%s" % (head, " with uncommitted changes in lib/ or include/" if dirty else "")
+
+
 def compiler_description():
     cc = os.environ.get("CC", "cc")
     try:
@@ -315,8 +327,10 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
     out.append("- VTK %s from PyPI in a private venv, rendering offscreen with %s "
                "(Mesa llvmpipe; OpenGL only shows the finished image, the ray casting is VTK's CPU code)."
                % (vtk.vtkVersion.GetVTKVersion(), window_class))
-    out.append("- wavecast %s, %s, `-O2` (the project's default CFLAGS unless overridden)." %
-               (driver_version, compiler_description()))
+    out.append("- wavecast %s (%s), %s, the project's CFLAGS (default `-O2 -g`)." %
+               (driver_version, source_description(), compiler_description()))
+    out.append("- Command: `make bench-vtk` (bench/vtk/vtk.mk; `VTK_BENCH_ARGS=\"--frames N --repeat R\"` "
+               "to change the run; `--quick` for a smoke run).")
     out.append("- Scene (bench/vtk/scene.py): orthographic orbit, azimuth from %g deg in %g-degree "
                "steps, elevation %g deg, zoom %g; %d frames per case, times are the **median per "
                "frame** after one untimed warm-up frame; sample distance %g voxel for both "
