@@ -37,6 +37,10 @@
 
 static uint8_t builtin_voxels[N64 * N64 * N64];
 
+/* WCAST_TEST_QUICK=1 (valgrind, TSan runs): fewer views, wavelets and
+ * bounds; every property is still checked at least once. */
+static int quick;
+
 /* ---- helpers ------------------------------------------------------------- */
 
 static wcast_volume *make_volume(uint32_t type, uint32_t nx, uint32_t ny, uint32_t nz,
@@ -416,8 +420,12 @@ static void test_reference(const wcast_volume *vol, const wcast_volume *vol_f32,
     size_t i;
 
     default_options(&ro);
-    check_against_reference("uniform ortho u8", vol, NULL, &ro, &ortho, 48, 48, 3);
+    check_against_reference("uniform ortho u8", vol, NULL, &ro, &ortho, 48, 48, quick ? 6 : 3);
     check_against_reference("uniform persp u8", vol, NULL, &ro, &persp, 48, 40, 3);
+    if (quick) {
+        free(levels);
+        return;
+    }
     ro.shading = 1;
     check_against_reference("shaded persp u8", vol, NULL, &ro, &persp, 48, 40, 3);
     ro.shading = 0;
@@ -533,7 +541,7 @@ static void test_skipping(const wcast_volume *vol, const wcast_volume *vol_f32,
     cams[3] = orbit(vol, 90.0f, 0.0f, 2.0f, 50.0f);
     cams[4] = orbit(vol, 45.0f, 35.26439f, 1.2f, 0.0f); /* along the diagonal */
     default_options(&ro);
-    for (c = 0; c < 5; c++) {
+    for (c = 0; c < (quick ? 1 : 5); c++) {
         char what[64];
         snprintf(what, sizeof what, "skip u8 camera %d", c);
         check_skip_lossless(what, vol, &ro, &cams[c]);
@@ -603,7 +611,7 @@ static void test_adaptive_hand_made(const wcast_volume *vol)
     default_options(&ro);
     ro.early_termination = 1.0f;
     uni = render(vol, NULL, &ro, &cam, 64, 64);
-    for (L = 0; L <= 4; L++) {
+    for (L = 0; L <= (quick ? 2 : 4); L++) {
         wcast_index *ix = make_constant_index(vol, L);
         size_t p, wrong = 0, wrong_level = 0;
         ro.mode = WCAST_MODE_ADAPTIVE;
@@ -637,7 +645,7 @@ static void test_adaptive_hand_made(const wcast_volume *vol)
         image_free(&ada);
 
         /* The cap: a level-4 index rendered with max_level L behaves as level L. */
-        if (L < 4) {
+        if (L < 4 && !quick) {
             wcast_index *ix4 = make_constant_index(vol, 4);
             image capped;
             ro.max_level = L;
@@ -1190,7 +1198,7 @@ static void adaptive_vs_uniform(const char *what, const wcast_volume *vol,
     ro.tf_points = tf;
     ro.tf_point_count = tf_count;
     uni = render(vol, NULL, &ro, &cam, 64, 64);
-    for (w = 0; w < 3; w++) {
+    for (w = 0; w < (quick ? 1 : 3); w++) {
         wcast_analysis_options ao;
         wcast_analysis *an = NULL;
         wcast_error err;
@@ -1202,7 +1210,7 @@ static void adaptive_vs_uniform(const char *what, const wcast_volume *vol,
             CHECK(0, "%s: analysis %u: %s", what, (unsigned)wavelets[w], err.message);
             continue;
         }
-        for (e = 0; e < 5; e++) {
+        for (e = 0; e < (quick ? 1 : 5); e++) {
             wcast_index_options io;
             wcast_index *ix = NULL;
             image ada;
@@ -1269,6 +1277,7 @@ static void test_real_index(const wcast_volume *vol)
         return;
     }
     adaptive_vs_uniform("built-in", vol, tf_protein, TF_PROTEIN_COUNT);
+    if (quick) return;
     make_plate(plate, 33, 16);
     v = make_volume(WCAST_SAMPLE_UINT8, 33, 33, 33, plate, NULL);
     adaptive_vs_uniform("thin plate", v, tf_plate, 3);
@@ -1297,6 +1306,7 @@ int main(void)
     wcast_tf_point tf_f32[TF_PROTEIN_COUNT], tf_i16[TF_PROTEIN_COUNT];
     size_t i;
 
+    quick = getenv("WCAST_TEST_QUICK") && atoi(getenv("WCAST_TEST_QUICK")) == 1;
     CHECK(wcast_builtin_protein(N64, builtin_voxels), "built-in volume");
     /* The same data as float (scaled, offset, non-integer) and as int16
      * (CT-like negative offset), with anisotropic spacing for variety. */

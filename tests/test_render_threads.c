@@ -28,6 +28,8 @@ static const wcast_tf_point tf[] = {{0.0f, 0.0f, 0.0f, 0.0f, 0.0f},
                                     {120.0f, 1.0f, 0.8f, 0.2f, 0.6f},
                                     {255.0f, 1.0f, 0.2f, 0.1f, 1.0f}};
 
+static int quick;
+
 typedef struct buffers {
     uint8_t rgba[W * H * 4];
     uint32_t samples[W * H];
@@ -123,8 +125,11 @@ static void run_scene(const char *what, const wcast_renderer *r, const wcast_cam
     CHECK(cref.rays == W * H && cref.samples > 1000, "%s: reference rendered %llu samples", what,
           (unsigned long long)cref.samples);
 
+    /* WCAST_TEST_QUICK=1 (valgrind, TSan): threads/tiles 1/1, 3/64, 8/7 only. */
     for (t = 0; t < 4; t++)
         for (s = 0; s < 4; s++) {
+            if (quick && !((t == 0 && s == 0) || (t == 2 && s == 3) || (t == 3 && s == 1)))
+                continue;
             frame_for(&fr, &got);
             wcast_image_options_init(&io);
             io.threads = threads[t];
@@ -291,16 +296,20 @@ int main(void)
     wcast_camera ortho, persp;
     wcast_error err;
     size_t i;
+    uint32_t n;
 
     wcast_error_init(&err);
-    CHECK(wcast_builtin_protein(N, voxels), "built-in volume");
+    quick = getenv("WCAST_TEST_QUICK") && atoi(getenv("WCAST_TEST_QUICK")) == 1;
+    /* Quick runs use the 32^3 version: an eighth of the voxels to generate. */
+    n = quick ? N / 2 : N;
+    CHECK(wcast_builtin_protein(n, voxels), "built-in volume");
     wcast_volume_desc_init(&vd);
-    vd.dims[0] = vd.dims[1] = vd.dims[2] = N;
+    vd.dims[0] = vd.dims[1] = vd.dims[2] = n;
     vd.samples = voxels;
     CHECK(wcast_volume_create(&vd, &vol, &err) == WCAST_OK, "volume: %s", err.message);
     if (!vol) return check_summary("test_render_threads");
     /* A varied hand-made index, levels 0..3. */
-    for (i = 0; i < N * N * N; i++) levels[i] = (uint8_t)((i / 5 + i / (N * 3)) % 4);
+    for (i = 0; i < (size_t)n * n * n; i++) levels[i] = (uint8_t)((i / 5 + i / (n * 3)) % 4);
     wcast__alloc_from(&alloc, NULL, NULL);
     CHECK(wcast__index_from_levels(levels, vol->dims, &alloc, &ix, &err) == WCAST_OK, "index");
     ix->volume_fingerprint = vol->fingerprint;
@@ -319,7 +328,7 @@ int main(void)
     wcast_camera_orbit(vol, 30.0f, 20.0f, 1.4f, 0.0f, &ortho, NULL);
     wcast_camera_orbit(vol, -60.0f, 40.0f, 1.2f, 45.0f, &persp, NULL);
     if (uniform && adaptive) {
-        run_scene("uniform shaded skip, ortho", uniform, &ortho);
+        if (!quick) run_scene("uniform shaded skip, ortho", uniform, &ortho);
         run_scene("adaptive skip, perspective", adaptive, &persp);
         test_progress_and_cancel(uniform, &persp);
         test_bad_options(uniform, &ortho);
