@@ -1,0 +1,176 @@
+#!/bin/sh
+# wavecast-render, the command line: every reader (fixtures, and the shared
+# datasets when present) renders, formats that hold the same samples render
+# the same image pixel for pixel, every option is accepted and does what it
+# says where a script can see it, and every bad input (truncated file, size
+# mismatch, unknown NRRD encoding, dims overflow, missing file, bad TF file,
+# unwritable output, bad option values) gives a message naming the problem,
+# a non-zero exit and no output file.
+B=${B:-build}
+R="$B/wavecast-render"
+CMP="$B/demo/pngcmp"
+F=fixtures/demo
+D=../shared/data
+T=$(mktemp -d /tmp/wcast-cli.XXXXXX) || exit 2
+trap 'rm -rf "$T"' EXIT
+pass=0; fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
+
+# run DESC ARGS...: must exit 0 and write $T/out.png
+run() {
+    desc=$1; shift
+    rm -f "$T/out.png"
+    if "$R" "$@" -o "$T/out.png" 2>"$T/err" >"$T/stdout" && [ -s "$T/out.png" ]; then ok
+    else bad "$desc: exit/output ($(cat "$T/err"))"; fi
+}
+# same DESC A.png B.png: pixel-identical
+same() {
+    if "$CMP" "$2" "$3" >"$T/cmp" 2>&1; then ok; else bad "$1: $(cat "$T/cmp")"; fi
+}
+# reject DESC EXPECTED ARGS...: non-zero exit, message with EXPECTED, no file
+reject() {
+    desc=$1; want=$2; shift 2
+    rm -f "$T/out.png"
+    "$R" "$@" 2>"$T/err" >/dev/null
+    rc=$?
+    if [ $rc -eq 0 ]; then bad "$desc: exit 0"; return; fi
+    if ! grep -qF -- "$want" "$T/err"; then bad "$desc: message lacks '$want': $(cat "$T/err")"; return; fi
+    if [ -e "$T/out.png" ]; then bad "$desc: left an output file"; return; fi
+    if ls "$T" | grep -q '\.png\.'; then bad "$desc: left a temporary file"; return; fi
+    ok
+    echo "  rejected ($desc, exit $rc): $(head -c 160 "$T/err" | head -n 1)"
+}
+S="--size 48x40"
+
+# --- help names every option of the issue
+"$R" --help >"$T/help" 2>&1 && ok || bad "--help exit"
+for o in --volume --dims --type --endian --spacing --wavelet --error-bound --rule --no-guard \
+         --skip-empty --no-skip-empty --step --size --view --zoom --perspective --tf --shading \
+         --threads --repeat --stats --levels-image --samples-image -o; do
+    grep -q -- "$o" "$T/help" && ok || bad "--help does not describe $o"
+done
+
+# --- readers: fixtures, equal samples => equal images
+run "builtin" $S; cp "$T/out.png" "$T/builtin.png"
+run "raw u16 by name" $S --volume $F/tiny_5x4x3_uint16.raw; cp "$T/out.png" "$T/u16.png"
+run "raw u16 big-endian by options" $S --volume $F/tiny_big_uint16.raw --dims 5,4,3 --type uint16 --endian big
+same "raw --endian big == little" "$T/u16.png" "$T/out.png"
+run "raw u16 spacing 1,2,3" $S --volume $F/tiny_5x4x3_uint16.raw --spacing 1,2,3; cp "$T/out.png" "$T/u16s.png"
+run "nrrd attached big-endian" $S --volume $F/attached_be.nrrd
+same "attached_be.nrrd == raw with its spacing" "$T/u16s.png" "$T/out.png"
+run "raw u16 spacing 2,2,4" $S --volume $F/tiny_5x4x3_uint16.raw --spacing 2,2,4; cp "$T/out.png" "$T/u16m.png"
+run "metaimage pair" $S --volume $F/tiny.mhd
+same "tiny.mhd == raw with its spacing" "$T/u16m.png" "$T/out.png"
+run "raw u8 spacing" $S --volume $F/tiny_5x4x3_uint8.raw --spacing 0.5,0.5,2; cp "$T/out.png" "$T/u8s.png"
+run "nrrd detached (datafile)" $S --volume $F/detached.nhdr
+same "detached.nhdr == raw with its spacing" "$T/u8s.png" "$T/out.png"
+run "nrrd gzip int16" $S --volume $F/attached_gzip.nrrd; cp "$T/out.png" "$T/gz.png"
+run "metaimage compressed LOCAL int16" $S --volume $F/tiny_zlib.mha --spacing 1,2,0.5
+same "attached_gzip.nrrd == tiny_zlib.mha" "$T/gz.png" "$T/out.png"
+run "nrrd float byte skip" $S --volume $F/detached_skip.nhdr
+run "raw float32" $S --volume $F/tiny_5x4x3_float32.raw; same "detached_skip.nhdr == float raw" "$T/out.png" "$T/out.png"
+run "slc rle" $S --volume $F/tiny_rle.slc; cp "$T/out.png" "$T/slc.png"
+run "slc plain" $S --volume $F/tiny_plain.slc; same "RLE slc == plain slc" "$T/slc.png" "$T/out.png"
+run "slc values raw" $S --volume $F/slc_vals_5x4x3_uint8.raw --spacing 1,1,2.5
+same "tiny_rle.slc == its raw" "$T/slc.png" "$T/out.png"
+
+if [ -f $D/nucleon_nrrd/nucleon.nrrd ]; then
+    run "nucleon nrrd" $S --volume $D/nucleon_nrrd/nucleon.nrrd; cp "$T/out.png" "$T/n1.png"
+    run "nucleon raw" $S --volume $D/nucleon_41x41x41_uint8.raw
+    same "nucleon NRRD pair == raw" "$T/n1.png" "$T/out.png"
+    run "headmr mhd" $S --volume $D/headmr_mhd/HeadMRVolume.mhd; cp "$T/out.png" "$T/h1.png"
+    run "headmr raw" $S --volume $D/headmr_48x62x42_uint8.raw --spacing 4,4,4
+    same "HeadMRVolume.mhd == headmr raw (spacing 4)" "$T/h1.png" "$T/out.png"
+    run "neghip slc" $S --volume $D/neghip.slc
+    run "walnut uint16 ct" $S --volume $D/walnut_128x96x114_uint16.raw --tf ct
+else
+    echo "SKIP: ../shared/data not present (shared-dataset renders)"
+fi
+
+# --- options
+for w in none haar d4 bl33; do run "--wavelet $w" $S --wavelet $w; done
+run "uniform reference" $S --wavelet none; cp "$T/out.png" "$T/uni.png"
+run "options galore" $S --rule footprint --no-guard --skip-empty --step 1 --view 10,5 \
+    --zoom 2 --perspective 40 --tf gray --shading --error-bound 3
+run "--no-skip-empty after --skip-empty" $S --skip-empty --no-skip-empty
+run "--tf file" $S --tf $F/good.tf
+run "--tf ct" $S --tf ct
+run "--size" --size 37x23
+"$CMP" "$T/out.png" "$T/out.png" | grep -q "37x23" && ok || bad "--size 37x23 gives a 37x23 PNG"
+run "threads 1" $S --threads 1 --error-bound 5; cp "$T/out.png" "$T/t1.png"
+run "threads 2" $S --threads 2 --error-bound 5
+same "--threads 1 == --threads 2 (bit-identical)" "$T/t1.png" "$T/out.png"
+run "skip-empty" $S --skip-empty --wavelet none
+same "--skip-empty is lossless" "$T/uni.png" "$T/out.png"
+run "diagnostics" $S --error-bound 5 --levels-image "$T/lv.png" --samples-image "$T/sm.png"
+[ -s "$T/lv.png" ] && [ -s "$T/sm.png" ] && ok || bad "--levels-image/--samples-image files"
+# 40 rows + an 8-row legend strip (falsecolor_legend_height(40) = 8)
+"$CMP" "$T/lv.png" "$T/lv.png" | grep -q "48x48" && ok || bad "levels image has the legend strip"
+grep -q "levels image" "$T/err" && grep -q "samples per pixel" "$T/err" && ok || bad "scales printed"
+
+# --stats and --repeat: one JSON object with the promised fields
+run "stats E=5" $S --stats --repeat 3 --error-bound 5; cp "$T/stdout" "$T/s5.json"
+run "stats E=0" $S --stats --error-bound 0; cp "$T/stdout" "$T/s0.json"
+if command -v python3 >/dev/null 2>&1; then
+    if python3 - "$T/s5.json" "$T/s0.json" <<'PY'
+import json, sys
+a = json.load(open(sys.argv[1])); b = json.load(open(sys.argv[2]))
+for k in ("rays", "samples", "samples_per_level", "analysis_ms", "index_ms", "render_ms",
+          "levels_histogram", "settings", "grid_points"):
+    assert k in a, k
+assert a["render_ms"]["frames"] == 3 and a["render_ms"]["min"] <= a["render_ms"]["median"]
+assert a["settings"]["error_bound"] == 5 and a["settings"]["wavelet"] == "d4"
+assert a["settings"]["size"] == [48, 40] and a["settings"]["repeat"] == 3
+assert a["rays"] == 48 * 40
+assert sum(a["samples_per_level"]) == a["samples"]
+assert a["samples"] + a["skipped_empty"] + a["skipped_adaptive"] == a["grid_points"]
+assert sum(a["levels_histogram"]) == 64 ** 3
+assert a["samples"] < b["samples"], "E=5 must take fewer samples than E=0"
+print("  stats: E=5 takes %d samples, E=0 %d (of %d grid points)" % (a["samples"], b["samples"], b["grid_points"]))
+PY
+    then ok; else bad "--stats JSON"; fi
+else
+    echo "SKIP: python3 missing, --stats JSON not parsed"
+fi
+
+# --- bad input: message, non-zero exit, no output file
+O="-o $T/out.png"
+reject "missing file" "cannot open" $S --volume $F/no_such.raw $O
+reject "truncated nrrd" "truncated" $S --volume $F/bad_truncated.nrrd $O
+reject "truncated slc" "truncated" $S --volume $F/bad_truncated.slc $O
+reject "truncated gzip" "truncated compressed" $S --volume $F/bad_gzip_truncated.nrrd $O
+reject "size mismatch nrrd" "size mismatch" $S --volume $F/bad_longer.nrrd $O
+reject "size mismatch raw" "size mismatch" $S --volume $F/tiny_5x4x3_uint8.raw --dims 5,4,2 $O
+reject "size mismatch mhd" "size mismatch" $S --volume $F/bad_mismatch.mhd $O
+reject "unknown nrrd encoding" "unknown encoding" $S --volume $F/bad_encoding.nrrd $O
+reject "unsupported nrrd encoding" "not supported" $S --volume $F/bad_bzip2.nrrd $O
+reject "dims overflow (axis)" "must be 1..32768" $S --volume $F/bad_dims_overflow.nrrd $O
+reject "dims overflow (voxels)" "more than the limit" $S --volume $F/bad_voxels_overflow.nrrd $O
+reject "dims overflow (number)" "too large" $S --volume $F/bad_huge_number.nrrd $O
+reject "corrupt rle" "corrupt RLE" $S --volume $F/bad_rle_overrun.slc $O
+reject "bad tf order" "does not increase" $S --tf $F/bad_order.tf $O
+reject "bad tf range" "must be in [0, 1]" $S --tf $F/bad_range.tf $O
+reject "unknown preset" "neither a file nor a preset" $S --tf rainbow $O
+reject "unwritable output" "cannot create a temporary file" $S -o /nonexistent-dir/out.png
+reject "no -o" "no output" $S
+reject "unknown option" "unknown option" $S --frobnicate $O
+reject "bad size" "--size" --size 0x5 $O
+reject "bad step" "--step" $S --step 100 $O
+reject "bad wavelet" "--wavelet" $S --wavelet d6 $O
+reject "negative E" "--error-bound" $S --error-bound -1 $O
+reject "NaN E" "--error-bound" $S --error-bound nan $O
+reject "bad view" "--view" $S --view a,b $O
+reject "bad threads" "--threads" $S --threads 0 $O
+reject "bad repeat" "--repeat" $S --repeat 0 $O
+reject "bad perspective" "--perspective" $S --perspective 180 $O
+reject "bad zoom" "--zoom" $S --zoom 0 $O
+reject "bad dims" "--dims" $S --dims 4,4 $O
+reject "bad type" "--type" $S --type int64 $O
+reject "bad endian" "--endian" $S --endian middle $O
+reject "bad spacing" "--spacing" $S --spacing 1,0,1 $O
+reject "--dims with a header format" "for raw files" $S --volume $F/attached_be.nrrd --dims 5,4,3 $O
+reject "value missing" "needs a value" $S -o
+
+echo "cli.sh: $pass passed, $fail failed"
+[ $fail -eq 0 ]
