@@ -268,6 +268,9 @@ static void test_cancel(const wcast_volume *vol)
     wcast_frame_init(&fr, 32, 32, want);
     CHECK(wcast_render_image(r, &cam, &fr, &imo, NULL, NULL) == WCAST_OK, "render");
     fr.rgba = got;
+    /* One thread: the caller renders every tile and reports after each, so
+     * every call is visited whatever the scheduler does. */
+    imo.threads = 1;
     for (s = 1; s < 10000; s++) {
         memset(&k, 0, sizeof k);
         k.stop_at = s;
@@ -278,8 +281,15 @@ static void test_cancel(const wcast_volume *vol)
         CHECK(st == WCAST_ERR_CANCELLED, "render cancelled at %ld: status %d", s, st);
         if (st != WCAST_ERR_CANCELLED) break;
     }
-    CHECK(s > 2, "render reports progress more than once (%ld)", s);
+    CHECK(s > 16, "single-thread render reports progress per tile (%ld calls)", s);
     CHECK(memcmp(want, got, sizeof want) == 0, "render after cancels equals the first");
+    /* Two threads: the first call (fraction 0) can always cancel. */
+    memset(&k, 0, sizeof k);
+    k.stop_at = 1;
+    imo.threads = 2;
+    CHECK(wcast_render_image(r, &cam, &fr, &imo, NULL, NULL) == WCAST_ERR_CANCELLED,
+          "two-thread render cancels at its first progress call");
+    CHECK(memcmp(want, got, sizeof want) == 0, "a cancelled render leaves the frame as it was");
     wcast_renderer_destroy(r);
     wcast_index_destroy(ref);
     wcast_analysis_destroy(an);
