@@ -111,6 +111,15 @@ static double now_ms(void)
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
 }
 
+/* CPU time of the whole process (all threads): unlike wall time it does not
+ * count the time the scheduler gives to other processes on a shared box. */
+static double cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -239,7 +248,10 @@ typedef struct row {
     int uniform_row, skip_row; /* wavelet rows: the matched baselines */
     uint64_t samples, grid_points, skipped_empty, skipped_adaptive;
     double samples_pct;        /* of the reference's samples */
-    double ms, ref_ms, ratio;  /* medians; ratio = median of per-pair ratios */
+    double ms, ref_ms;         /* wall medians */
+    double cpu, ref_cpu;       /* CPU-time medians */
+    double ratio;              /* median of per-pair CPU-time ratios (the headline) */
+    double wall_ratio;         /* median of per-pair wall-time ratios */
     int timed;
     double analysis_ms, rethreshold_ms;
     uint32_t index_max_level;
@@ -301,50 +313,65 @@ static wcast_renderer *make_renderer(const dataset *ds, const wcast_index *idx, 
     return r;
 }
 
-/* Renders size x size RGBA into rgba; returns the wall time in ms. */
-static double render(const wcast_renderer *r, const dataset *ds, uint32_t size, uint8_t *rgba,
-                     uint32_t threads, wcast_counters *counters)
+/* Renders size x size RGBA into rgba; returns the wall time in ms and, if
+ * cpu is not NULL, the CPU time in *cpu. */
+static double render_cpu(const wcast_renderer *r, const dataset *ds, uint32_t size,
+                         uint8_t *rgba, uint32_t threads, wcast_counters *counters, double *cpu)
 {
     wcast_error err;
     wcast_frame fr;
     wcast_image_options io;
     wcast_counters local;
-    double t0, t1;
+    double t0, t1, c0, c1;
     wcast_error_init(&err);
     wcast_frame_init(&fr, size, size, rgba);
     wcast_image_options_init(&io);
     io.threads = threads;
     wcast_counters_init(counters ? counters : &local);
+    c0 = cpu_ms();
     t0 = now_ms();
     if (wcast_render_image(r, &ds->cam, &fr, &io, counters ? counters : &local, &err) != WCAST_OK)
         die("%s: render: %s", ds->name, err.message);
     t1 = now_ms();
+    c1 = cpu_ms();
+    if (cpu) *cpu = c1 - c0;
     return t1 - t0;
+}
+
+static double render(const wcast_renderer *r, const dataset *ds, uint32_t size, uint8_t *rgba,
+                     uint32_t threads, wcast_counters *counters)
+{
+    return render_cpu(r, ds, size, rgba, threads, counters, NULL);
 }
 
 /* Times `cand` against `ref` in `reps` interleaved pairs (the order swapped
  * every other pair, so neither always runs on a warmer cache). */
 static void time_pairs(const bench *b, const dataset *ds, uint32_t size, int reps,
                        const wcast_renderer *ref, const wcast_renderer *cand, uint8_t *scratch,
-                       double *cand_ms, double *ref_ms, double *ratio)
+                       row *out)
 {
-    double rt[64], ct[64], q[64];
+    double rt[64], ct[64], rc[64], cc[64], q[64], qw[64];
     int i;
+    const uint32_t th = b->timing_threads;
     if (reps > 64) reps = 64;
-    render(cand, ds, size, scratch, b->timing_threads, NULL); /* warm-up */
+    render(cand, ds, size, scratch, th, NULL); /* warm-up */
     for (i = 0; i < reps; i++) {
         if (i % 2 == 0) {
-            rt[i] = render(ref, ds, size, scratch, b->timing_threads, NULL);
-            ct[i] = render(cand, ds, size, scratch, b->timing_threads, NULL);
+            rt[i] = render_cpu(ref, ds, size, scratch, th, NULL, &rc[i]);
+            ct[i] = render_cpu(cand, ds, size, scratch, th, NULL, &cc[i]);
         } else {
-            ct[i] = render(cand, ds, size, scratch, b->timing_threads, NULL);
-            rt[i] = render(ref, ds, size, scratch, b->timing_threads, NULL);
+            ct[i] = render_cpu(cand, ds, size, scratch, th, NULL, &cc[i]);
+            rt[i] = render_cpu(ref, ds, size, scratch, th, NULL, &rc[i]);
         }
-        q[i] = ct[i] / rt[i];
+        q[i] = cc[i] / rc[i];
+        qw[i] = ct[i] / rt[i];
     }
-    *ratio = median(q, reps);
-    *cand_ms = median(ct, reps);
-    *ref_ms = median(rt, reps);
+    out->ratio = median(q, reps);
+    out->wall_ratio = median(qw, reps);
+    out->ms = median(ct, reps);
+    out->ref_ms = median(rt, reps);
+    out->cpu = median(cc, reps);
+    out->ref_cpu = median(rc, reps);
 }
 
 /* Samples of a uniform render at `step`, with or without skipping; every
@@ -533,7 +560,7 @@ static void measure_row(bench *b, const dataset *ds, row *r, const wcast_rendere
     if (ref_img) compare_images(img, ref_img, pixels, &r->mse_ref, &r->maxdiff);
     if (conv_img) compare_images(img, conv_img, pixels, &r->mse_conv, &maxdiff_conv);
     if (ref_r && reps > 0) {
-        time_pairs(b, ds, r->size, reps, ref_r, cand, scratch, &r->ms, &r->ref_ms, &r->ratio);
+        time_pairs(b, ds, r->size, reps, ref_r, cand, scratch, r);
         r->timed = 1;
     }
     if (r->size == b->fig_size) {
@@ -929,7 +956,8 @@ static void write_csv(const bench *b, const dataset *dss, const char *path)
     int i;
     if (!f) die("%s: %s", path, strerror(errno));
     fprintf(f, "dataset,size,kind,wavelet,rule,skip,E,step_voxels,samples,samples_pct,"
-               "grid_points,skipped_empty,skipped_adaptive,median_ms,ref_median_ms,time_ratio,"
+               "grid_points,skipped_empty,skipped_adaptive,median_cpu_ms,ref_median_cpu_ms,time_ratio,"
+               "median_wall_ms,ref_median_wall_ms,wall_ratio,"
                "analysis_ms,rethreshold_ms,index_build_ms,index_max_level,mse_ref,psnr_ref,"
                "max_abs_diff_ref,mse_converged,psnr_converged,uniform_match_row,"
                "skip_match_row\n");
@@ -942,8 +970,11 @@ static void write_csv(const bench *b, const dataset *dss, const char *path)
                 (double)r->E, (double)r->step, (unsigned long long)r->samples, r->samples_pct,
                 (unsigned long long)r->grid_points, (unsigned long long)r->skipped_empty,
                 (unsigned long long)r->skipped_adaptive);
-        if (r->timed) fprintf(f, "%.4f,%.4f,%.5f,", r->ms, r->ref_ms, r->ratio);
-        else fprintf(f, ",,,");
+        if (r->timed)
+            fprintf(f, "%.4f,%.4f,%.5f,%.4f,%.4f,%.5f,", r->cpu, r->ref_cpu, r->ratio, r->ms,
+                    r->ref_ms, r->wall_ratio);
+        else
+            fprintf(f, ",,,,,,");
         if (r->kind == K_WAVELET)
             fprintf(f, "%.4f,%.4f,%.4f,%u,", r->analysis_ms, r->rethreshold_ms,
                     r->analysis_ms + r->rethreshold_ms, (unsigned)r->index_max_level);
@@ -983,7 +1014,7 @@ static int fit_time(const bench *b, int dsi, uint32_t size, double c[4], double 
     memset(a, 0, sizeof a);
     for (i = 0; i < b->count; i++) {
         const row *r = &b->rows[i];
-        double x[4], y = r->ms;
+        double x[4], y = r->cpu;
         if (r->ds != dsi || r->size != size || !r->timed) continue;
         x[0] = 1.0;
         x[1] = (double)r->samples;
@@ -1023,8 +1054,8 @@ static int fit_time(const bench *b, int dsi, uint32_t size, double c[4], double 
         if (r->ds != dsi || r->size != size || !r->timed) continue;
         pred = c[0] + c[1] * (double)r->samples + c[2] * (double)r->skipped_empty +
                c[3] * (double)r->skipped_adaptive;
-        ss_res += (r->ms - pred) * (r->ms - pred);
-        ss_tot += (r->ms - mean) * (r->ms - mean);
+        ss_res += (r->cpu - pred) * (r->cpu - pred);
+        ss_tot += (r->cpu - mean) * (r->cpu - mean);
     }
     *r2 = ss_tot > 0.0 ? 1.0 - ss_res / ss_tot : 1.0;
     return n;
@@ -1169,10 +1200,10 @@ static void target_budgets(const bench *b, int dsi, uint32_t size, FILE *md, tar
 static void md_table_rows(FILE *md, const bench *b, int dsi, uint32_t size)
 {
     int i;
-    fprintf(md, "| wavelet | rule | skip | E | samples %% | median ms | time ratio | MSE ref | "
+    fprintf(md, "| wavelet | rule | skip | E | samples %% | CPU ms | time ratio | wall ratio | MSE ref | "
                 "PSNR ref | max diff | MSE d/4 | uniform same samples: MSE | skip-only same "
                 "samples: MSE | transform ms | re-threshold ms | max level |\n"
-                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (i = 0; i < b->count; i++) {
         const row *r = &b->rows[i];
         char m1[32], p1[32], m2[32], mu[32], ms[32];
@@ -1184,10 +1215,10 @@ static void md_table_rows(FILE *md, const bench *b, int dsi, uint32_t size)
         else snprintf(mu, sizeof mu, "-");
         if (r->skip_row >= 0) fmt_mse(ms, sizeof ms, b->rows[r->skip_row].mse_ref);
         else snprintf(ms, sizeof ms, "-");
-        fprintf(md, "| %s | %s | %s | %g%s | %.1f | %.2f | %.3f | %s | %s | %d | %s | %s | %s | "
+        fprintf(md, "| %s | %s | %s | %g%s | %.1f | %.2f | %.3f | %.3f | %s | %s | %d | %s | %s | %s | "
                     "%.1f | %.2f | %u |\n",
                 wavelet_names[r->wavelet], rule_names[r->rule], r->skip ? "on" : "off",
-                (double)r->E, r->extended ? " (ext)" : "", r->samples_pct, r->ms, r->ratio, m1, p1, r->maxdiff, m2, mu, ms,
+                (double)r->E, r->extended ? " (ext)" : "", r->samples_pct, r->cpu, r->ratio, r->wall_ratio, m1, p1, r->maxdiff, m2, mu, ms,
                 r->analysis_ms, r->rethreshold_ms, (unsigned)r->index_max_level);
     }
 }
@@ -1195,8 +1226,9 @@ static void md_table_rows(FILE *md, const bench *b, int dsi, uint32_t size)
 static void md_baselines(FILE *md, const bench *b, int dsi, uint32_t size)
 {
     int i;
-    fprintf(md, "| method | step (voxels) | samples %% | median ms | time ratio | MSE ref | "
-                "PSNR ref | max diff | MSE d/4 |\n|---|---|---|---|---|---|---|---|---|\n");
+    fprintf(md, "| method | step (voxels) | samples %% | CPU ms | wall ms | time ratio | wall "
+                "ratio | MSE ref | PSNR ref | max diff | MSE d/4 |\n"
+                "|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (i = 0; i < b->count; i++) {
         const row *r = &b->rows[i];
         char m1[32], p1[32], m2[32];
@@ -1204,13 +1236,14 @@ static void md_baselines(FILE *md, const bench *b, int dsi, uint32_t size)
         fmt_mse(m1, sizeof m1, r->mse_ref);
         fmt_psnr(p1, sizeof p1, r->mse_ref);
         fmt_mse(m2, sizeof m2, r->mse_conv);
-        fprintf(md, "| %s | %.4f | %.1f | %.2f | %.3f | %s | %s | %d | %s |\n",
+        fprintf(md, "| %s | %.4f | %.1f | %.2f | %.2f | %.3f | %.3f | %s | %s | %d | %s |\n",
                 r->kind == K_REF             ? "uniform reference (d)"
                 : r->kind == K_CONVERGED     ? "uniform converged (d/4)"
                 : r->kind == K_SKIP_AT_D     ? "skipping only, at d"
                 : r->kind == K_UNIFORM_MATCH ? "uniform, matched step"
                                              : "skipping only, matched step",
-                (double)r->step, r->samples_pct, r->ms, r->ratio, m1, p1, r->maxdiff, m2);
+                (double)r->step, r->samples_pct, r->cpu, r->ms, r->ratio, r->wall_ratio, m1, p1,
+                r->maxdiff, m2);
     }
 }
 
@@ -1274,6 +1307,7 @@ static void copy_file(FILE *md, const char *path, const char *fallback)
 }
 
 typedef struct report_opts {
+    char load_start[128], load_end[128];
     const char *command;
     const char *machine_path;
     const char *discussion_path;
@@ -1299,7 +1333,9 @@ static void write_report(const bench *b, const dataset *dss, int ds_count, const
                 "run time %.0f s.\n\nMachine (`lscpu | head`, `date -u`):\n\n```\n",
             ro->command, BENCH_CFLAGS, ro->total_s);
     copy_file(md, ro->machine_path, "(machine description not given: pass --machine FILE)");
-    fprintf(md, "```\n\n## Fixed settings (the same for every method)\n\n"
+    fprintf(md, "```\n\nLoad average (/proc/loadavg) at the start: %s; at the end: %s.\n",
+            ro->load_start, ro->load_end);
+    fprintf(md, "\n## Fixed settings (the same for every method)\n\n"
                 "- View: `wcast_camera_orbit(volume, azimuth %g, elevation %g, zoom 1, "
                 "orthographic)`; background opaque black; shading off.\n"
                 "- Base step d = %g voxel; early ray termination at opacity %g; guard %s, built "
@@ -1307,9 +1343,12 @@ static void write_report(const bench *b, const dataset *dss, int ds_count, const
                 "- Reference: uniform sampling at d, no index, no empty-space skipping. "
                 "Converged: uniform at d/4 = %g.\n"
                 "- Time: %u thread(s) per render; each candidate timed in interleaved pairs with "
-                "the reference (order swapped every other pair); **time ratio = median of the "
-                "per-pair ratios**; median ms given beside it. Images and sample counts come "
-                "from a separate render (bit-identical for any thread count).\n"
+                "the reference (order swapped every other pair, one untimed warm-up render). "
+                "**Time ratio = median of the per-pair ratios of process CPU time** "
+                "(`CLOCK_PROCESS_CPUTIME_ID`), which, unlike wall time, does not count time "
+                "the scheduler gives other processes on a shared machine; the wall-time ratio "
+                "is given beside it. Images and sample counts come from a separate render "
+                "(bit-identical for any thread count).\n"
                 "- MSE: mean of squared differences over R, G, B (0..255) of all pixels; alpha "
                 "is 255 everywhere over the opaque background. PSNR = 10 log10(255^2 / MSE).\n"
                 "- Baselines at the same samples: `step_voxels` found by bracketed bisection "
@@ -1363,8 +1402,8 @@ static void write_report(const bench *b, const dataset *dss, int ds_count, const
                     (unsigned)size, (unsigned)size, tr[2].met ? "met" : "missed", tr[2].text);
         }
     }
-    fprintf(md, "\nWhere the time goes: a least-squares fit of the single-thread median ms of "
-                "every timed row, ms = fixed + a * samples + b * grid points skipped in empty "
+    fprintf(md, "\nWhere the time goes: a least-squares fit over every timed row of its median CPU "
+                "ms (one thread), ms = fixed + a * samples + b * grid points skipped in empty "
                 "blocks + c * grid points skipped by long steps. `fixed / reference` is the time "
                 "ratio no setting can go below, however few samples it takes.\n\n"
                 "| dataset | size | fixed ms | fixed / reference | ns per sample | ns per "
@@ -1378,7 +1417,7 @@ static void write_report(const bench *b, const dataset *dss, int ds_count, const
             if (n < 8 || !ref) continue;
             fprintf(md, "| %s | %ux%u | %.2f | %.1f %% | %.2f | %.2f | %.2f | %.4f | %d |\n",
                     dss[d].name, (unsigned)dss[d].sizes[si], (unsigned)dss[d].sizes[si], c[0],
-                    100.0 * c[0] / ref->ms, c[1] * 1e6, c[2] * 1e6, c[3] * 1e6, r2, n);
+                    100.0 * c[0] / ref->cpu, c[1] * 1e6, c[2] * 1e6, c[3] * 1e6, r2, n);
         }
     fprintf(md, "\n");
     copy_file(md, ro->discussion_path, "");
@@ -1413,6 +1452,16 @@ static void write_report(const bench *b, const dataset *dss, int ds_count, const
 }
 
 /* ---- Command line ---------------------------------------------------------------- */
+
+static void read_loadavg(char *out, size_t n)
+{
+    FILE *f = fopen("/proc/loadavg", "r");
+    snprintf(out, n, "unknown");
+    if (f) {
+        if (fgets(out, (int)n, f)) out[strcspn(out, "\n")] = 0;
+        fclose(f);
+    }
+}
 
 static void usage(void)
 {
@@ -1475,6 +1524,8 @@ int main(int argc, char **argv)
     report_opts ro;
 
     memset(&b, 0, sizeof b);
+    memset(&ro, 0, sizeof ro);
+    read_loadavg(ro.load_start, sizeof ro.load_start);
     b.guard = 1;
     len += (size_t)snprintf(command, sizeof command, "%s", argv[0]);
     for (i = 1; i < argc; i++) {
@@ -1670,6 +1721,7 @@ int main(int argc, char **argv)
                 files, titles, blocks);
         if (fclose(f) != 0) die("%s: write failed", path);
     }
+    read_loadavg(ro.load_end, sizeof ro.load_end);
     ro.command = command;
     ro.machine_path = machine_path;
     ro.discussion_path = discussion_path;
