@@ -333,9 +333,11 @@ static inline float grid_coord(float base, float step, int64_t i)
     return base + (float)i * step;
 }
 
+/* The trilinear cell of a grid coordinate, exactly as the loop finds it
+ * (grid points are within half a voxel of the box, see ray_setup). */
 static inline int32_t cell_of(const march_ctx *m, int axis, float p)
 {
-    int32_t v = (int32_t)clampf(p, 0.0f, m->pmax[axis]);
+    int32_t v = (int32_t)p;
     return v < m->cell_max[axis] ? v : m->cell_max[axis];
 }
 
@@ -440,9 +442,9 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
  * (empty block? skip the run), trilinear value, table entry, (level from
  * the index), table lookup, (shading), composite. Everything the loop
  * reads is copied into locals first, so it stays in registers. */
-#define DEFINE_MARCH(SUFFIX, TYPE)                                                         \
-    static void march_##SUFFIX(const march_ctx *m, const ray_in *ray, ray_out *out,        \
-                               uint64_t *per_level)                                        \
+#define DEFINE_MARCH(SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY)                         \
+    static void march_##SUFFIX##_##VARIANT(const march_ctx *m, const ray_in *ray,          \
+                                           ray_out *out, uint64_t *per_level)              \
     {                                                                                      \
         const TYPE *vox = (const TYPE *)m->voxels;                                         \
         const float *tables = m->tables;                                                   \
@@ -450,21 +452,19 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
         const size_t nx = m->next_x, ny = m->next_y, nz = m->next_z;                       \
         const float bx = ray->base[0], by = ray->base[1], bz = ray->base[2];               \
         const float dx = ray->step[0], dy = ray->step[1], dz = ray->step[2];               \
-        const float xmax = m->pmax[0], ymax = m->pmax[1], zmax = m->pmax[2];               \
         const int32_t cxmax = m->cell_max[0], cymax = m->cell_max[1], czmax = m->cell_max[2]; \
         const float value_offset = m->value_offset, value_scale = m->value_scale;          \
         const float entry_top = m->entry_top, stop = m->stop_transmittance;                \
-        const int adaptive = m->adaptive, skip_empty = m->skip_empty, shading = m->shading; \
+        const int adaptive = ADAPTIVE, skip_empty = SKIP_EMPTY, shading = m->shading;      \
         float cr = 0.0f, cg = 0.0f, cb = 0.0f, tr = 1.0f, fi = 0.0f;                       \
         int64_t i = 0, n = ray->count, samples = 0, skip_e = 0, skip_a = 0;                \
         uint64_t level_sum = 0;                                                            \
         int terminated = 0;                                                                \
         while (i < n) {                                                                    \
             /* fi == (float)i exactly (rays are shorter than 2^24 points), so this   */    \
-            /* is grid_coord() bit for bit.                                           */    \
-            float px = clampf(bx + fi * dx, 0.0f, xmax);                                   \
-            float py = clampf(by + fi * dy, 0.0f, ymax);                                   \
-            float pz = clampf(bz + fi * dz, 0.0f, zmax);                                   \
+            /* is grid_coord() bit for bit; ray_setup() made every point lie within  */    \
+            /* half a voxel of the box, so truncation gives voxels inside it.        */    \
+            float px = bx + fi * dx, py = by + fi * dy, pz = bz + fi * dz;                 \
             int32_t vx = (int32_t)px, vy = (int32_t)py, vz = (int32_t)pz;                  \
             int32_t cx = vx < cxmax ? vx : cxmax;                                          \
             int32_t cy = vy < cymax ? vy : cymax;                                          \
@@ -538,10 +538,14 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
         out->terminated = terminated;                                                      \
     }
 
+/* Per type, one loop per mode, so the uniform loop carries no mode tests. */
 #define DEFINE_SAMPLE_TYPE(SUFFIX, TYPE)                                                   \
     DEFINE_TRILINEAR(SUFFIX, TYPE)                                                         \
     DEFINE_SHADE(SUFFIX, TYPE)                                                             \
-    DEFINE_MARCH(SUFFIX, TYPE)
+    DEFINE_MARCH(SUFFIX, TYPE, uniform, 0, 0)                                              \
+    DEFINE_MARCH(SUFFIX, TYPE, uniform_skip, 0, 1)                                         \
+    DEFINE_MARCH(SUFFIX, TYPE, adaptive, 1, 0)                                             \
+    DEFINE_MARCH(SUFFIX, TYPE, adaptive_skip, 1, 1)
 
 DEFINE_SAMPLE_TYPE(u8, uint8_t)
 DEFINE_SAMPLE_TYPE(i16, int16_t)
@@ -549,6 +553,13 @@ DEFINE_SAMPLE_TYPE(u16, uint16_t)
 DEFINE_SAMPLE_TYPE(f32, float)
 
 typedef void (*march_fn)(const march_ctx *, const ray_in *, ray_out *, uint64_t *);
+
+/* [sample type - 1][adaptive * 2 + skip_empty] */
+static const march_fn march_table[4][4] = {
+    {march_u8_uniform, march_u8_uniform_skip, march_u8_adaptive, march_u8_adaptive_skip},
+    {march_i16_uniform, march_i16_uniform_skip, march_i16_adaptive, march_i16_adaptive_skip},
+    {march_u16_uniform, march_u16_uniform_skip, march_u16_adaptive, march_u16_adaptive_skip},
+    {march_f32_uniform, march_f32_uniform_skip, march_f32_adaptive, march_f32_adaptive_skip}};
 
 /* ---- tiles ------------------------------------------------------------------ */
 
@@ -617,6 +628,17 @@ static void march_setup(const wcast_renderer *r, march_ctx *m)
     m->shading = (int)r->shading;
 }
 
+/* Whether grid point i lies within half a voxel of the box on every axis. */
+static int point_in_window(const wcast_volume *v, const ray_in *ray, int64_t i)
+{
+    int a;
+    for (a = 0; a < 3; a++) {
+        float p = grid_coord(ray->base[a], ray->step[a], i);
+        if (!(p >= -0.5f && p <= (float)(v->dims[a] - 1) + 0.5f)) return 0;
+    }
+    return 1;
+}
+
 /* Clips the pixel's ray against the box of voxel centres and lays the
  * step-d grid on it. Returns 0 if the ray misses the box. */
 static int ray_setup(const wcast_renderer *r, const wcast__view *view, uint32_t x, uint32_t y,
@@ -625,7 +647,7 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, uint32_t 
     const wcast_volume *v = r->volume;
     double origin[3], dir[3], o[3], dv[3], t_enter = -HUGE_VAL, t_exit = HUGE_VAL;
     double d = r->base_step, k0, k1;
-    int a;
+    int a, tries;
     wcast__view_ray(view, x, y, origin, dir);
     for (a = 0; a < 3; a++) {
         double top = (double)(v->dims[a] - 1);
@@ -651,10 +673,30 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, uint32_t 
     k0 = ceil(t_enter / d);
     k1 = floor(t_exit / d);
     ray->count = k1 >= k0 ? (int64_t)(k1 - k0) + 1 : 0;
-    for (a = 0; a < 3; a++) {
-        ray->base[a] = (float)(o[a] + k0 * d * dv[a]);
-        ray->step[a] = (float)(d * dv[a]);
+    for (a = 0; a < 3; a++) ray->step[a] = (float)(d * dv[a]);
+    /* The loop reads voxels without clamping: make sure every grid point,
+     * as the float formula computes it, is within half a voxel of the box.
+     * The formula is monotonic in i, so checking the two ends suffices.
+     * Rounding leaves points ~1e-6 voxel outside at most, so this drops
+     * nothing in practice; it is the guarantee that matters. */
+    for (tries = 0;; tries++) {
+        for (a = 0; a < 3; a++) ray->base[a] = (float)(o[a] + k0 * d * dv[a]);
+        if (ray->count <= 0 || point_in_window(v, ray, 0)) break;
+        if (tries == 3) {
+            ray->count = 0;
+            break;
+        }
+        k0 += 1.0;
+        ray->count--;
     }
+    for (tries = 0; ray->count > 0 && !point_in_window(v, ray, ray->count - 1); tries++) {
+        if (tries == 3) {
+            ray->count = 0;
+            break;
+        }
+        ray->count--;
+    }
+    if (ray->count < 0) ray->count = 0;
     return 1;
 }
 
@@ -684,12 +726,8 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                            "tile %ux%u at (%u, %u) is empty or not inside the %ux%u frame",
                            (unsigned)tile_width, (unsigned)tile_height, (unsigned)tile_x,
                            (unsigned)tile_y, (unsigned)frame->width, (unsigned)frame->height);
-    switch (renderer->volume->sample_type) {
-    case WCAST_SAMPLE_UINT8: march = march_u8; break;
-    case WCAST_SAMPLE_INT16: march = march_i16; break;
-    case WCAST_SAMPLE_UINT16: march = march_u16; break;
-    default: march = march_f32; break;
-    }
+    march = march_table[renderer->volume->sample_type - 1]
+                       [(renderer->mode == WCAST_MODE_ADAPTIVE) * 2 + (renderer->skip_empty != 0)];
     wcast__view_setup(camera, renderer->volume, frame->width, frame->height, &view);
     march_setup(renderer, &m);
     wcast_counters_init(&c);
