@@ -64,10 +64,11 @@ $(SHARED): $(LIB_OBJ)
 	$(Q)ln -sf $(notdir $(SHARED)) $(B)/$(SONAME)
 	$(Q)ln -sf $(notdir $(SHARED)) $(B)/libwavecast.so
 
+PC_SED = sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@LIBDIR@|$(libdir)|' \
+	    -e 's|@INCLUDEDIR@|$(includedir)|' -e 's|@VERSION@|$(VERSION)|'
 $(B)/wavecast.pc: wavecast.pc.in include/wavecast.h
 	@mkdir -p $(@D)
-	$(Q)sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@LIBDIR@|$(libdir)|' \
-	    -e 's|@INCLUDEDIR@|$(includedir)|' -e 's|@VERSION@|$(VERSION)|' $< > $@
+	$(Q)$(PC_SED) $< > $@
 
 $(B)/demo/%.o: demo/%.c include/wavecast.h
 	@mkdir -p $(@D)
@@ -114,7 +115,7 @@ demo: $(B)/wavecast-demo
 
 # Unit tests, then the ABI, the demo programs' scripts, and the same tests
 # under ASan+UBSan, valgrind and (threads) TSan.
-CHECK_SCRIPTS := tests/abi.sh tests/ffi.sh tests/fuzz/replay.sh $(DEMO_CHECK_SCRIPTS) tests/sanitize.sh tests/valgrind.sh tests/tsan.sh
+CHECK_SCRIPTS := tests/abi.sh tests/install.sh tests/ffi.sh tests/fuzz/replay.sh $(DEMO_CHECK_SCRIPTS) tests/sanitize.sh tests/valgrind.sh tests/tsan.sh
 check: lib tests $(DEMO_CHECK_DEPS)
 	$(Q)B=$(B) sh tests/run.sh $(TEST_BIN) $(CHECK_SCRIPTS)
 
@@ -129,7 +130,7 @@ install: lib
 	install -m 755 $(SHARED) $(DESTDIR)$(libdir)/$(notdir $(SHARED))
 	ln -sf $(notdir $(SHARED)) $(DESTDIR)$(libdir)/$(SONAME)
 	ln -sf $(notdir $(SHARED)) $(DESTDIR)$(libdir)/libwavecast.so
-	install -m 644 $(B)/wavecast.pc $(DESTDIR)$(pkgconfigdir)/wavecast.pc
+	$(PC_SED) wavecast.pc.in > $(DESTDIR)$(pkgconfigdir)/wavecast.pc
 
 uninstall:
 	rm -f $(DESTDIR)$(includedir)/wavecast.h $(DESTDIR)$(libdir)/libwavecast.a \
