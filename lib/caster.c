@@ -521,10 +521,15 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
                 terminated = 1;                                                            \
                 break;                                                                     \
             }                                                                              \
-            stride = (int64_t)1 << level;                                                  \
-            skip_a += stride - 1 < n - 1 - i ? stride - 1 : n - 1 - i;                     \
-            i += stride;                                                                   \
-            fi += (float)stride;                                                           \
+            if (adaptive) {                                                                \
+                stride = (int64_t)1 << level;                                              \
+                skip_a += stride - 1 < n - 1 - i ? stride - 1 : n - 1 - i;                 \
+                i += stride;                                                               \
+                fi += (float)stride;                                                       \
+            } else {                                                                       \
+                i++;                                                                       \
+                fi += 1.0f;                                                                \
+            }                                                                              \
         }                                                                                  \
         if (!adaptive) per_level[0] += (uint64_t)samples;                                  \
         out->rgb[0] = cr;                                                                  \
