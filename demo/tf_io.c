@@ -24,15 +24,15 @@ static const preset_point gray_points[] = {
     {1.00f, 1.0f, 1.0f, 1.0f, 0.30f},
 };
 
-/* Narrow opacity peaks make nested iso-shells, as in the paper's figures. */
+/* Soft opacity peaks make nested shells, as in the paper's figures; they
+ * are wide enough (0.1 of the range) not to alias at the default step. */
 static const preset_point potential_points[] = {
-    {0.00f, 0.0f, 0.0f, 0.0f, 0.00f}, {0.10f, 0.1f, 0.3f, 1.0f, 0.00f},
-    {0.15f, 0.1f, 0.3f, 1.0f, 0.06f}, {0.20f, 0.1f, 0.3f, 1.0f, 0.00f},
-    {0.33f, 0.1f, 0.9f, 0.3f, 0.00f}, {0.38f, 0.1f, 0.9f, 0.3f, 0.20f},
-    {0.43f, 0.1f, 0.9f, 0.3f, 0.00f}, {0.58f, 1.0f, 0.8f, 0.1f, 0.00f},
-    {0.63f, 1.0f, 0.8f, 0.1f, 0.45f}, {0.68f, 1.0f, 0.8f, 0.1f, 0.00f},
-    {0.82f, 1.0f, 0.2f, 0.1f, 0.00f}, {0.88f, 1.0f, 0.2f, 0.1f, 0.90f},
-    {1.00f, 1.0f, 0.2f, 0.1f, 0.90f},
+    {0.00f, 0.0f, 0.0f, 0.0f, 0.00f}, {0.08f, 0.1f, 0.3f, 1.0f, 0.00f},
+    {0.16f, 0.1f, 0.3f, 1.0f, 0.05f}, {0.24f, 0.1f, 0.3f, 1.0f, 0.00f},
+    {0.30f, 0.1f, 0.9f, 0.3f, 0.00f}, {0.40f, 0.1f, 0.9f, 0.3f, 0.15f},
+    {0.50f, 0.1f, 0.9f, 0.3f, 0.00f}, {0.55f, 1.0f, 0.8f, 0.1f, 0.00f},
+    {0.65f, 1.0f, 0.8f, 0.1f, 0.30f}, {0.75f, 1.0f, 0.8f, 0.1f, 0.00f},
+    {0.78f, 1.0f, 0.2f, 0.1f, 0.00f}, {1.00f, 1.0f, 0.2f, 0.1f, 0.60f},
 };
 
 static const preset_point ct_points[] = {

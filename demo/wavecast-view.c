@@ -24,7 +24,8 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: wavecast-view [volume and rendering options of wavecast-render]\n"
-            "                     [--headless egl|osmesa -o OUT.png] [--frames N -o OUT.png]\n\n"
+            "                     [--headless egl|osmesa -o OUT.png] [--frames N -o OUT.png]\n"
+            "                     [--keys KEYS]\n\n"
             "Renders on the CPU and shows the image as a GL texture on a full-screen quad.\n\n"
             "%s"
             "Presenting:\n"
@@ -33,6 +34,8 @@ static void usage(FILE *f)
             "  --headless osmesa    no window: OSMesa buffer, read back to -o\n"
             "  --frames N           GLFW window: present N frames, read the last one back\n"
             "                       to -o and exit (for scripts and CI under xvfb-run)\n"
+            "  --keys KEYS          window: act as if these keys were typed before the first\n"
+            "                       frame (e.g. --keys u++d), for scripted tests\n"
             "  -o OUT.png           where the read-back image goes (headless, --frames);\n"
             "                       in the window, 'p' saves there (default wavecast-view.png)\n"
             "  -h, --help           this text\n\n"
@@ -109,9 +112,8 @@ typedef struct viewer {
     uint32_t last_w, last_h;
 } viewer;
 
-static void on_char(GLFWwindow *win, unsigned int cp)
+static void viewer_key(viewer *v, unsigned int cp)
 {
-    viewer *v = glfwGetWindowUserPointer(win);
     switch (cp) {
     case '1': v->s.wavelet = WCAST_WAVELET_HAAR; break;
     case '2': v->s.wavelet = WCAST_WAVELET_D4; break;
@@ -134,6 +136,11 @@ static void on_char(GLFWwindow *win, unsigned int cp)
     }
     v->s.error_bound = e_steps[v->e_step] * v->e_unit;
     v->dirty = 1;
+}
+
+static void on_char(GLFWwindow *win, unsigned int cp)
+{
+    viewer_key(glfwGetWindowUserPointer(win), cp);
 }
 
 static void on_key(GLFWwindow *win, int key, int scancode, int action, int mods)
@@ -287,7 +294,8 @@ done:
     return rc;
 }
 
-static int run_window(viewer *v, uint32_t frames, const char *out, char *msg, size_t msg_size)
+static int run_window(viewer *v, uint32_t frames, const char *out, const char *keys, char *msg,
+                      size_t msg_size)
 {
     GLFWwindow *win;
     glp *g;
@@ -330,6 +338,7 @@ static int run_window(viewer *v, uint32_t frames, const char *out, char *msg, si
     glfwSetMouseButtonCallback(win, on_button);
     glfwSetCursorPosCallback(win, on_cursor);
     glfwSetScrollCallback(win, on_scroll);
+    for (; keys && *keys; keys++) viewer_key(v, (unsigned char)*keys);
     v->dirty = 1;
     while (!glfwWindowShouldClose(win) && !v->quit) {
         int fw, fh;
@@ -405,7 +414,7 @@ done:
 int main(int argc, char **argv)
 {
     viewer v;
-    const char *headless = NULL, *out = NULL;
+    const char *headless = NULL, *out = NULL, *keys = NULL;
     uint32_t frames = 0;
     char msg[SCENE_MSG_SIZE];
     int i, rc = 1;
@@ -422,7 +431,7 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         } else if (strcmp(argv[i], "--headless") == 0 || strcmp(argv[i], "-o") == 0 ||
-                   strcmp(argv[i], "--frames") == 0) {
+                   strcmp(argv[i], "--frames") == 0 || strcmp(argv[i], "--keys") == 0) {
             const char *opt = argv[i];
             if (i + 1 >= argc) {
                 fprintf(stderr, "wavecast-view: %s needs a value\n", opt);
@@ -430,6 +439,7 @@ int main(int argc, char **argv)
             }
             i++;
             if (strcmp(opt, "-o") == 0) out = argv[i];
+            else if (strcmp(opt, "--keys") == 0) keys = argv[i];
             else if (strcmp(opt, "--headless") == 0) {
                 headless = argv[i];
                 if (strcmp(headless, "egl") != 0 && strcmp(headless, "osmesa") != 0) {
@@ -502,7 +512,7 @@ int main(int argc, char **argv)
         free(cpu);
         free(gl);
     } else {
-        if (run_window(&v, frames, out, msg, sizeof msg)) fprintf(stderr, "wavecast-view: %s\n", msg);
+        if (run_window(&v, frames, out, keys, msg, sizeof msg)) fprintf(stderr, "wavecast-view: %s\n", msg);
         else rc = 0;
     }
     free(v.shown);

@@ -22,6 +22,26 @@ check_path() { # NAME CPU.png GL.png
     fi
 }
 
+# glfw_run ARGS...: wavecast-view in a window; 77 (after saying why) when
+# no display can be had and CI is not true.
+glfw_run() {
+    if command -v xvfb-run >/dev/null 2>&1; then
+        xvfb-run -a -s "-screen 0 640x480x24" "$V" "$@" 2>"$T/err"
+    elif [ -n "${DISPLAY:-}" ]; then
+        "$V" "$@" 2>"$T/err"
+    else
+        echo "no X display: xvfb-run not installed and DISPLAY unset" >"$T/err"
+        false
+    fi
+    r=$?
+    if [ $r -ne 0 ] && grep -q "no X display\|cannot initialise\|cannot create a window" "$T/err"; then
+        if [ "${CI:-}" = true ]; then bad "GLFW path not tested (CI=true): $(cat "$T/err")"; return 1; fi
+        echo "SKIP: GLFW path not tested: $(cat "$T/err")"
+        return 77
+    fi
+    return $r
+}
+
 i=0
 for opts in "--size 96x96" "--size 123x77 --shading --perspective 35 --view 120,-30 --error-bound 4"; do
     i=$((i + 1))
@@ -36,28 +56,47 @@ for opts in "--size 96x96" "--size 123x77 --shading --perspective 35 --view 120,
         fi
     done
     # GLFW: a real window, under Xvfb unless a display is already there
-    if command -v xvfb-run >/dev/null 2>&1; then
-        # shellcheck disable=SC2086
-        xvfb-run -a -s "-screen 0 640x480x24" "$V" $opts --frames 3 -o "$T/glfw$i.png" 2>"$T/err"
-        rc=$?
-    elif [ -n "${DISPLAY:-}" ]; then
-        # shellcheck disable=SC2086
-        "$V" $opts --frames 3 -o "$T/glfw$i.png" 2>"$T/err"
-        rc=$?
-    else
-        msg="no X display: xvfb-run not installed and DISPLAY unset; GLFW path not tested"
-        if [ "${CI:-}" = true ]; then bad "$msg (CI=true)"; else echo "SKIP: $msg"; fi
-        continue
-    fi
+    # shellcheck disable=SC2086
+    glfw_run $opts --frames 3 -o "$T/glfw$i.png"
+    rc=$?
     if [ $rc -eq 0 ] && [ -s "$T/glfw$i.png" ]; then
         check_path "glfw, 3 frames ($opts)" "$T/cpu$i.png" "$T/glfw$i.png"
-    elif grep -q "cannot initialise\|cannot create a window" "$T/err"; then
-        msg="GLFW could not get a display: $(cat "$T/err")"
-        if [ "${CI:-}" = true ]; then bad "$msg (CI=true)"; else echo "SKIP: $msg"; fi
+    elif [ $rc -eq 77 ]; then
+        continue
     else
         bad "glfw: exit $rc: $(cat "$T/err")"
     fi
 done
+
+# GLFW window keys (typed through --keys before the first frame) change the
+# picture exactly as the equivalent wavecast-render options do.
+S="--size 80x64 --error-bound 5"
+keys_case() { # KEYS DESCRIPTION RENDER-OPTIONS...
+    k=$1; d=$2; shift 2
+    # shellcheck disable=SC2086
+    "$R" --size 80x64 "$@" -o "$T/kcpu.png" 2>"$T/err" || { bad "render $*: $(cat "$T/err")"; return; }
+    # shellcheck disable=SC2086
+    glfw_run $S --frames 2 --keys "$k" -o "$T/kgl.png"
+    rc=$?
+    [ $rc -eq 77 ] && return
+    [ $rc -eq 0 ] || { bad "glfw --keys $k: $(cat "$T/err")"; return; }
+    check_path "glfw key '$k' ($d)" "$T/kcpu.png" "$T/kgl.png"
+}
+keys_case u "uniform reference" --wavelet none
+keys_case 1 "wavelet haar" --wavelet haar --error-bound 5
+keys_case 3 "wavelet bl33" --wavelet bl33 --error-bound 5
+keys_case ++ "E 5 -> 10" --error-bound 10
+keys_case - "E 5 -> 3" --error-bound 3
+keys_case g "shading" --error-bound 5 --shading
+# 'd' shows |adaptive - uniform| x 8, as pngcmp --diff --gain 8 computes it
+if "$R" --size 80x64 --error-bound 5 -o "$T/a.png" 2>/dev/null &&
+   "$R" --size 80x64 --wavelet none -o "$T/u.png" 2>/dev/null; then
+    "$CMP" --diff "$T/kcpu.png" --gain 8 "$T/a.png" "$T/u.png" >/dev/null
+    glfw_run $S --frames 2 --keys d -o "$T/kgl.png"
+    rc=$?
+    if [ $rc -eq 0 ]; then check_path "glfw key 'd' (difference x8)" "$T/kcpu.png" "$T/kgl.png"
+    elif [ $rc -ne 77 ]; then bad "glfw --keys d: $(cat "$T/err")"; fi
+fi
 
 # bad use: clear message, non-zero exit, no file
 "$V" --headless vulkan -o "$T/x.png" 2>"$T/err"; rc=$?
