@@ -233,6 +233,7 @@ int main(int argc, char **argv)
         double median, minimum;
         wcast_index_info ii;
         FILE *f = stdout;
+        long cores = sysconf(_SC_NPROCESSORS_ONLN); /* what threads = 0 means */
         if (!sorted) {
             fprintf(stderr, "wavecast-render: out of memory\n");
             goto done;
@@ -263,7 +264,8 @@ int main(int argc, char **argv)
                 (double)s.fov);
         json_string(f, s.tf);
         fprintf(f, ",\"tf_points\":%u,\"shading\":%s,\"threads\":%u,\"repeat\":%u},",
-                sc.tf_count, s.shading ? "true" : "false", s.threads, o.repeat);
+                sc.tf_count, s.shading ? "true" : "false",
+                s.threads ? s.threads : (uint32_t)(cores > 0 ? cores : 1), o.repeat);
         fprintf(f, "\"rays\":%llu,\"rays_hit\":%llu,\"rays_terminated\":%llu,"
                    "\"grid_points\":%llu,\"samples\":%llu,\"skipped_empty\":%llu,"
                    "\"skipped_adaptive\":%llu,\"samples_per_level\":",

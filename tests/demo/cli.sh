@@ -122,7 +122,7 @@ for k in ("rays", "samples", "samples_per_level", "analysis_ms", "index_ms", "re
 assert a["render_ms"]["frames"] == 3 and a["render_ms"]["min"] <= a["render_ms"]["median"]
 assert a["settings"]["error_bound"] == 5 and a["settings"]["wavelet"] == "d4"
 assert a["settings"]["size"] == [48, 40] and a["settings"]["repeat"] == 3
-assert a["rays"] == 48 * 40
+assert a["rays"] == 48 * 40 and a["settings"]["threads"] >= 1
 assert sum(a["samples_per_level"]) == a["samples"]
 assert a["samples"] + a["skipped_empty"] + a["skipped_adaptive"] == a["grid_points"]
 assert sum(a["levels_histogram"]) == 64 ** 3
@@ -132,6 +132,18 @@ PY
     then ok; else bad "--stats JSON"; fi
 else
     echo "SKIP: python3 missing, --stats JSON not parsed"
+fi
+
+# --- progress bar: on a terminal for long work, never into a pipe or file
+run "long render, stderr not a terminal" --size 2048x1024 --threads 1
+if grep -q "render *\[" "$T/err"; then bad "progress bar drawn into a file"; else ok; fi
+if command -v script >/dev/null 2>&1; then
+    # script(1) gives the command a pseudo-terminal; the render takes ~1 s, the
+    # bar appears after 0.3 s
+    script -qec "$R --size 2048x1024 --threads 1 -o $T/out.png" /dev/null >"$T/tty" 2>&1
+    if tr '\r' '\n' <"$T/tty" | grep -q "render *\[#*\] 100%"; then ok; else bad "no progress bar on a terminal: $(head -c 200 "$T/tty")"; fi
+else
+    echo "SKIP: script(1) missing, progress bar on a terminal not tested"
 fi
 
 # --- bad input: message, non-zero exit, no output file
