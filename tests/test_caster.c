@@ -2,9 +2,10 @@
  * test_caster.c -- what the ray caster promises, checked on real renders:
  *  - a brute-force reference (double precision, pow() per sample, its own
  *    ray clipping, grid and compositing) agrees with the renderer pixel by
- *    pixel, uniform and adaptive, shaded and not, for every sample type;
+ *    pixel, uniform and adaptive, shaded and not, for every sample type
+ *    (uint8, int16, uint16, float32);
  *  - empty-space skipping is lossless: bit-identical images and the same
- *    grid points, fewer samples (uint8, int16, float32 volumes, several
+ *    grid points, fewer samples (uint8, int16, uint16, float32, several
  *    views including axis-aligned rays that run along block faces); every
  *    block marked empty really is transparent;
  *  - ADAPTIVE with an all-zero index is bit-identical to UNIFORM; a
@@ -408,6 +409,9 @@ static void check_against_reference(const char *what, const wcast_volume *v,
 
 /* ---- the tests -------------------------------------------------------------- */
 
+static void check_skip_lossless(const char *what, const wcast_volume *vol,
+                                const wcast_render_options *base, const wcast_camera *cam);
+
 static void test_reference(const wcast_volume *vol, const wcast_volume *vol_f32,
                            const wcast_volume *vol_i16, const wcast_tf_point *tf_f32,
                            const wcast_tf_point *tf_i16)
@@ -443,6 +447,24 @@ static void test_reference(const wcast_volume *vol, const wcast_volume *vol_f32,
     ro.tf_points = tf_i16;
     ro.shading = 1;
     check_against_reference("shaded ortho i16", vol_i16, NULL, &ro, &ortho, 40, 40, 3);
+
+    {
+        /* uint16, CT-like range: the fourth sample type. */
+        uint16_t *u16 = (uint16_t *)malloc(sizeof(uint16_t) * vol->voxels);
+        wcast_tf_point tf_u16[TF_PROTEIN_COUNT];
+        wcast_volume *vol_u16;
+        for (i = 0; i < vol->voxels; i++) u16[i] = (uint16_t)(builtin_voxels[i] * 200u + 7u);
+        tf_rescaled(tf_u16, 200.0, 7.0);
+        vol_u16 = make_volume(WCAST_SAMPLE_UINT16, N64, N64, N64, u16, NULL);
+        default_options(&ro);
+        ro.tf_points = tf_u16;
+        check_against_reference("uniform ortho u16", vol_u16, NULL, &ro, &ortho, 40, 40, 3);
+        ro.skip_empty = 1;
+        check_against_reference("skip persp u16", vol_u16, NULL, &ro, &persp, 40, 40, 3);
+        check_skip_lossless("skip u16", vol_u16, &ro, &persp);
+        wcast_volume_destroy(vol_u16);
+        free(u16);
+    }
 
     /* Adaptive with a varied hand-made index (levels 0..3 by 4^3 blocks). */
     for (i = 0; i < vol->voxels; i++) {
