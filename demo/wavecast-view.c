@@ -362,7 +362,9 @@ static int run_window(viewer *v, uint32_t frames, const char *out, const char *k
                 goto done;
             glfwSetWindowTitle(win, title);
             v->dirty = 0;
-            v->refine = coarse;
+            /* a coarse frame after a scroll refines by itself; while the
+             * button is held, the release refines */
+            v->refine = coarse && !v->dragging;
             v->last_w = (uint32_t)fw;
             v->last_h = (uint32_t)fh;
         }
