@@ -18,6 +18,11 @@
 int demo_png_write(const char *path, const uint8_t *pixels, uint32_t w, uint32_t h,
                     size_t stride, int channels, char *msg, size_t msg_size);
 
+/* Checks, before long work, that demo_png_write could create its temporary
+ * file beside `path` (creates and removes one). Returns 0, or -1 with the
+ * same message demo_png_write would give. */
+int demo_png_probe(const char *path, char *msg, size_t msg_size);
+
 /* Reads any PNG as 8-bit RGBA, rows tightly packed, row 0 at the top, into
  * a malloc'ed *pixels. Returns 0, or -1 with a message. */
 int demo_png_read(const char *path, uint8_t **pixels, uint32_t *w, uint32_t *h, char *msg,

@@ -17,12 +17,43 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+/* path + ".XXXXXX", malloc'ed. */
+static char *temp_name(const char *path)
+{
+    size_t len = strlen(path);
+    char *tmp = malloc(len + 8);
+    if (!tmp) return NULL;
+    memcpy(tmp, path, len);
+    memcpy(tmp + len, ".XXXXXX", 8);
+    return tmp;
+}
+
+int demo_png_probe(const char *path, char *msg, size_t msg_size)
+{
+    char *tmp = temp_name(path);
+    int fd;
+    if (!tmp) {
+        snprintf(msg, msg_size, "%s: out of memory", path);
+        return -1;
+    }
+    fd = mkstemp(tmp);
+    if (fd < 0) {
+        snprintf(msg, msg_size, "%s: cannot create a temporary file beside it: %s", path,
+                 strerror(errno));
+        free(tmp);
+        return -1;
+    }
+    close(fd);
+    unlink(tmp);
+    free(tmp);
+    return 0;
+}
+
 int demo_png_write(const char *path, const uint8_t *pixels, uint32_t w, uint32_t h,
                     size_t stride, int channels, char *msg, size_t msg_size)
 {
     png_image image;
     char *tmp;
-    size_t len;
     int fd, ok;
     FILE *f;
 
@@ -31,14 +62,11 @@ int demo_png_write(const char *path, const uint8_t *pixels, uint32_t w, uint32_t
         snprintf(msg, msg_size, "%s: invalid image for PNG writing", path ? path : "(null)");
         return -1;
     }
-    len = strlen(path);
-    tmp = malloc(len + 8);
+    tmp = temp_name(path);
     if (!tmp) {
         snprintf(msg, msg_size, "%s: out of memory", path);
         return -1;
     }
-    memcpy(tmp, path, len);
-    memcpy(tmp + len, ".XXXXXX", 8);
     fd = mkstemp(tmp);
     if (fd < 0) {
         snprintf(msg, msg_size, "%s: cannot create a temporary file beside it: %s", path,

@@ -145,6 +145,13 @@ int main(int argc, char **argv)
         fprintf(stderr, "wavecast-render: %s\n", msg);
         return 2;
     }
+    /* find an unwritable output before the long work, not after */
+    if (demo_png_probe(o.out, msg, sizeof msg) ||
+        (o.levels && demo_png_probe(o.levels, msg, sizeof msg)) ||
+        (o.samples && demo_png_probe(o.samples, msg, sizeof msg))) {
+        fprintf(stderr, "wavecast-render: %s\n", msg);
+        return 1;
+    }
     if (scene_load(&sc, &s, msg, sizeof msg)) {
         fprintf(stderr, "wavecast-render: %s\n", msg);
         return 1;

@@ -474,6 +474,10 @@ int main(int argc, char **argv)
         fprintf(stderr, "wavecast-view: %s\n", msg);
         return 2;
     }
+    if (out && (headless || frames) && demo_png_probe(out, msg, sizeof msg)) {
+        fprintf(stderr, "wavecast-view: %s\n", msg);
+        return 1;
+    }
     if (scene_load(&v.sc, &v.s, msg, sizeof msg)) {
         fprintf(stderr, "wavecast-view: %s\n", msg);
         return 1;

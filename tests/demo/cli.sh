@@ -165,6 +165,8 @@ reject "bad tf order" "does not increase" $S --tf $F/bad_order.tf $O
 reject "bad tf range" "must be in [0, 1]" $S --tf $F/bad_range.tf $O
 reject "unknown preset" "neither a file nor a preset" $S --tf rainbow $O
 reject "unwritable output" "cannot create a temporary file" $S -o /nonexistent-dir/out.png
+reject "unwritable levels image" "cannot create a temporary file" $S --levels-image /nonexistent-dir/l.png $O
+reject "unwritable samples image" "cannot create a temporary file" $S --samples-image /nonexistent-dir/s.png $O
 reject "no -o" "no output" $S
 reject "unknown option" "unknown option" $S --frobnicate $O
 reject "bad size" "--size" --size 0x5 $O
@@ -183,6 +185,11 @@ reject "bad endian" "--endian" $S --endian middle $O
 reject "bad spacing" "--spacing" $S --spacing 1,0,1 $O
 reject "--dims with a header format" "for raw files" $S --volume $F/attached_be.nrrd --dims 5,4,3 $O
 reject "value missing" "needs a value" $S -o
+
+# a failing run leaves an existing output file as it was
+echo OLD >"$T/keep.png"
+"$R" $S --volume $F/bad_truncated.nrrd -o "$T/keep.png" 2>/dev/null
+[ $? -ne 0 ] && [ "$(cat "$T/keep.png")" = OLD ] && ok || bad "existing output changed by a failed run"
 
 echo "cli.sh: $pass passed, $fail failed"
 [ $fail -eq 0 ]
