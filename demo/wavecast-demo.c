@@ -47,8 +47,9 @@ struct run {
     wcast_counters counters;
 };
 
-static int render(const wcast_volume *vol, const wcast_index *idx, uint32_t mode, uint32_t threads,
-                  const wcast_camera *cam, uint32_t size, uint8_t *pixels, struct run *out)
+static int render(const wcast_volume *vol, const wcast_index *idx, uint32_t mode, uint32_t skip,
+                  uint32_t threads, const wcast_camera *cam, uint32_t size, uint8_t *pixels,
+                  struct run *out)
 {
     wcast_error err;
     wcast_render_options ro;
@@ -62,7 +63,7 @@ static int render(const wcast_volume *vol, const wcast_index *idx, uint32_t mode
     ro.mode = mode;
     ro.tf_points = protein_tf;
     ro.tf_point_count = (uint32_t)(sizeof protein_tf / sizeof protein_tf[0]);
-    ro.skip_empty = 1;
+    ro.skip_empty = skip;
     if (wcast_renderer_create(vol, idx, &ro, &r, &err) != WCAST_OK) {
         fprintf(stderr, "wavecast-demo: renderer: %s\n", err.message);
         return 0;
@@ -141,14 +142,31 @@ int main(int argc, char **argv)
         fprintf(stderr, "wavecast-demo: %s\n", err.message);
         return 1;
     }
-    printf("wavecast %s demo: built-in protein potential %u^3, image %ux%u, step 0.5 voxel,\n"
-           "empty-space skipping on, guard on, rule full. Reference: uniform sampling.\n\n",
+    printf("wavecast %s demo: built-in protein potential %u^3, image %ux%u, step 0.5 voxel.\n"
+           "Reference: uniform sampling, every step. Wavelet rows: index (rule full, guard on)\n"
+           "plus empty-space skipping.\n\n",
            wcast_version_string(), (unsigned)n, (unsigned)size, (unsigned)size);
-    if (!render(vol, NULL, WCAST_MODE_UNIFORM, threads, &cam, size, ref, &ref_run)) return 1;
+    if (!render(vol, NULL, WCAST_MODE_UNIFORM, 0, threads, &cam, size, ref, &ref_run)) return 1;
     snprintf(path, sizeof path, "%s/reference.ppm", outdir);
     write_ppm(path, ref, size, size);
-    printf("reference: %llu samples, %.1f ms\n\n", (unsigned long long)ref_run.counters.samples,
+    printf("reference: %llu samples, %.1f ms\n", (unsigned long long)ref_run.counters.samples,
            ref_run.ms);
+    {
+        struct run skip_run;
+        double sum = 0.0;
+        int maxerr = 0;
+        if (!render(vol, NULL, WCAST_MODE_UNIFORM, 1, threads, &cam, size, img, &skip_run))
+            return 1;
+        for (i = 0; i < npix * 4; i++) {
+            int d = abs((int)img[i] - (int)ref[i]);
+            if (d > maxerr) maxerr = d;
+            sum += d;
+        }
+        printf("empty-space skipping alone: %.1f%% of the samples, %.1f%% of the time, "
+               "max error %d, mean %.4f\n\n",
+               100.0 * (double)skip_run.counters.samples / (double)ref_run.counters.samples,
+               100.0 * skip_run.ms / ref_run.ms, maxerr, sum / (double)(npix * 4));
+    }
     printf("%-5s %5s %10s %9s %10s %9s %10s %9s\n", "wavelet", "E", "analysis ms", "index ms",
            "samples %", "time %", "max error", "mean err");
     for (w = 0; w < 3; w++) {
@@ -176,7 +194,7 @@ int main(int argc, char **argv)
                 return 1;
             }
             index_ms = now_ms() - t0;
-            if (!render(vol, idx, WCAST_MODE_ADAPTIVE, threads, &cam, size, img, &run)) return 1;
+            if (!render(vol, idx, WCAST_MODE_ADAPTIVE, 1, threads, &cam, size, img, &run)) return 1;
             for (i = 0; i < npix * 4; i++) {
                 int d = abs((int)img[i] - (int)ref[i]);
                 if (d > maxerr) maxerr = d;
