@@ -233,7 +233,7 @@ no_memory:
 /* One separable OR pass. `in` is [outer][cells][inner] flags, `out` gets
  * [outer][n][inner] with out[o][v][w] = OR over k in K(v) of in[o][k][w]. */
 static void range_or_pass(const uint8_t *in, uint8_t *out, size_t outer, size_t cells, size_t n,
-                          size_t inner, const cover_runs *runs, uint32_t *prefix)
+                          size_t inner, const cover_runs *runs, uint16_t *prefix)
 {
     size_t o, b, k, v, w, r;
     for (o = 0; o < outer; o++)
@@ -243,17 +243,17 @@ static void range_or_pass(const uint8_t *in, uint8_t *out, size_t outer, size_t 
             uint8_t *dst = out + o * n * inner + b;
             for (w = 0; w < width; w++) prefix[w] = 0;
             for (k = 0; k < cells; k++) {
-                const uint32_t *p0 = prefix + k * width;
-                uint32_t *p1 = prefix + (k + 1) * width;
+                const uint16_t *p0 = prefix + k * width;
+                uint16_t *p1 = prefix + (k + 1) * width;
                 const uint8_t *row = src + k * inner;
-                for (w = 0; w < width; w++) p1[w] = p0[w] + row[w];
+                for (w = 0; w < width; w++) p1[w] = (uint16_t)(p0[w] + row[w]);
             }
             for (v = 0; v < n; v++) {
                 uint8_t *row = dst + v * inner;
                 for (w = 0; w < width; w++) row[w] = 0;
                 for (r = runs->first[v]; r < runs->first[v + 1]; r++) {
-                    const uint32_t *pb = prefix + (size_t)runs->begin[r] * width;
-                    const uint32_t *pe = prefix + (size_t)runs->end[r] * width;
+                    const uint16_t *pb = prefix + (size_t)runs->begin[r] * width;
+                    const uint16_t *pe = prefix + (size_t)runs->end[r] * width;
                     for (w = 0; w < width; w++) row[w] |= (uint8_t)(pe[w] != pb[w]);
                 }
             }
@@ -267,7 +267,7 @@ static void range_or_pass(const uint8_t *in, uint8_t *out, size_t outer, size_t 
  * voxel holds only levels >= l (the condition is monotone in l because the
  * radius grows with l, so the passes compose). */
 static void guard_pass(const uint8_t *in, uint8_t *out, size_t outer, size_t n, size_t inner,
-                       const int64_t radius[WCAST_LEVEL_COUNT], uint32_t *prefix)
+                       const int64_t radius[WCAST_LEVEL_COUNT], uint16_t *prefix)
 {
     size_t o, b, v, w;
     for (o = 0; o < outer; o++)
@@ -288,19 +288,26 @@ static void guard_pass(const uint8_t *in, uint8_t *out, size_t outer, size_t n, 
                 int64_t rad = radius[l];
                 /* prefix[v][w]: voxels below v (on this line) with level < l */
                 for (w = 0; w < width; w++) prefix[w] = 0;
-                for (v = 0; v < n; v++) {
-                    const uint8_t *row = src + v * inner;
-                    const uint32_t *p0 = prefix + v * width;
-                    uint32_t *p1 = prefix + (v + 1) * width;
-                    for (w = 0; w < width; w++) p1[w] = p0[w] + (row[w] < l);
+                if (width == 1) {
+                    for (v = 0; v < n; v++) prefix[v + 1] = (uint16_t)(prefix[v] + (src[v * inner] < l));
+                } else {
+                    for (v = 0; v < n; v++) {
+                        const uint8_t *row = src + v * inner;
+                        const uint16_t *p0 = prefix + v * width;
+                        uint16_t *p1 = prefix + (v + 1) * width;
+                        for (w = 0; w < width; w++) p1[w] = (uint16_t)(p0[w] + (row[w] < l));
+                    }
                 }
                 for (v = 0; v < n; v++) {
                     int64_t lo = (int64_t)v - rad, hi = (int64_t)v + rad + 1;
-                    const uint32_t *pl = prefix + (size_t)(lo < 0 ? 0 : lo) * width;
-                    const uint32_t *ph = prefix + (size_t)(hi > (int64_t)n ? (int64_t)n : hi) * width;
+                    const uint16_t *pl = prefix + (size_t)(lo < 0 ? 0 : lo) * width;
+                    const uint16_t *ph = prefix + (size_t)(hi > (int64_t)n ? (int64_t)n : hi) * width;
                     uint8_t *orow = dst + v * inner;
-                    for (w = 0; w < width; w++)
-                        if (ph[w] == pl[w]) orow[w] = (uint8_t)l;
+                    if (width == 1) { /* x pass: no inner loop to set up */
+                        if (ph[0] == pl[0]) orow[0] = (uint8_t)l;
+                        continue;
+                    }
+                    for (w = 0; w < width; w++) orow[w] = ph[w] == pl[w] ? (uint8_t)l : orow[w];
                 }
             }
         }
@@ -342,7 +349,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     wcast_index *ix = NULL;
     const wcast_analysis *an = analysis;
     uint8_t *levels = NULL, *rough = NULL, *pass1 = NULL, *pass2 = NULL, *fail = NULL;
-    uint32_t *prefix = NULL;
+    uint16_t *prefix = NULL; /* counts <= WCAST_MAX_DIM fit in 16 bits */
     cover_runs runs[3];
     size_t voxels, n0, n1, n2, i, prefix_rows;
     uint32_t top, j, steps, done = 0;
@@ -379,7 +386,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
             pass2 = (uint8_t *)wcast__malloc(&alloc, n0 * n1 * c[2]);
         }
         prefix_rows = tallest + 1;
-        prefix = (uint32_t *)wcast__malloc(&alloc, prefix_rows * INDEX_BLOCK * sizeof(uint32_t));
+        prefix = (uint16_t *)wcast__malloc(&alloc, prefix_rows * INDEX_BLOCK * sizeof(uint16_t));
         if (!rough || !fail || !prefix || (opts->rule == WCAST_RULE_FULL && (!pass1 || !pass2)))
             goto no_memory;
     }
@@ -411,11 +418,16 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
             range_or_pass(pass2, fail, 1, c[2], n2, n0 * n1, &runs[2], prefix);
             for (a = 0; a < 3; a++) cover_runs_free(&alloc, &runs[a]);
         }
-        for (i = 0; i < voxels; i++)
-            if (levels[i] == j - 1 && !fail[i]) {
-                levels[i] = (uint8_t)j;
-                alive++;
+        {
+            const uint8_t below = (uint8_t)(j - 1);
+            uint8_t any = 0;
+            for (i = 0; i < voxels; i++) {
+                uint8_t advance = (uint8_t)((levels[i] == below) & (fail[i] == 0));
+                levels[i] = (uint8_t)(levels[i] + advance);
+                any |= advance;
             }
+            alive = any;
+        }
         done++;
         if (!alive) break; /* nobody reached level j: no higher level can pass */
     }
