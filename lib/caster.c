@@ -296,12 +296,12 @@ typedef struct march_ctx {
     size_t stride_y, stride_z;  /* voxels between rows and slices */
     size_t next_x, next_y, next_z; /* offsets of the +1 neighbour (0 on a 1-voxel axis) */
     size_t block_dx, block_dy;  /* blocks along x and y */
-    float pmax[3];              /* dims - 1: the box of voxel centres */
+    float pmax[3];              /* dims - 1: the box of voxel centres (shading clamps to it) */
     int32_t cell_max[3];        /* last trilinear cell per axis */
     float value_scale, value_offset, entry_top;
     float stop_transmittance;   /* early termination: stop at or below this */
     float gradient_scale[3];    /* 1 / (2 * spacing): voxel differences to world gradient */
-    int adaptive, skip_empty, shading;
+    int shading;                /* the mode (adaptive, skip_empty) picks the loop */
 } march_ctx;
 
 /* One ray: grid point i at voxel coordinates base + i*step, i < count. */
@@ -628,8 +628,6 @@ static void march_setup(const wcast_renderer *r, march_ctx *m)
     m->entry_top = (float)(r->tf.entries - 1);
     /* early_termination 1 disables: transmittance never drops below 0. */
     m->stop_transmittance = r->early_termination >= 1.0f ? -1.0f : 1.0f - r->early_termination;
-    m->adaptive = r->mode == WCAST_MODE_ADAPTIVE;
-    m->skip_empty = (int)r->skip_empty;
     m->shading = (int)r->shading;
 }
 
