@@ -254,6 +254,7 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
         r->max_level = opts->max_level < index->max_level ? opts->max_level : index->max_level;
     for (l = 0; l < WCAST_LEVEL_COUNT; l++)
         r->level_cap[l] = (uint8_t)(l < r->max_level ? l : r->max_level);
+    for (l = 0; l < 256; l++) r->byte_value[l] = (float)l;
     r->step_voxels = opts->step_voxels;
     r->base_step = (double)opts->step_voxels * min_spacing(volume);
     r->opacity_unit_distance =
@@ -302,6 +303,7 @@ typedef struct march_ctx {
     float stop_transmittance;   /* early termination: stop at or below this */
     float gradient_scale[3];    /* 1 / (2 * spacing): voxel differences to world gradient */
     int shading;                /* the mode (adaptive, skip_empty) picks the loop */
+    const float *byte_value;    /* byte_value[b] == (float)b */
 } march_ctx;
 
 /* One ray: grid point i at voxel coordinates base + i*step, i < count. */
@@ -447,6 +449,7 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
                                            ray_out *out, uint64_t *per_level)              \
     {                                                                                      \
         const TYPE *vox = (const TYPE *)m->voxels;                                         \
+        const float *byte_value = m->byte_value;                                           \
         const float *tables = m->tables;                                                   \
         const size_t level_stride = m->level_stride, sy = m->stride_y, sz = m->stride_z;   \
         const size_t nx = m->next_x, ny = m->next_y, nz = m->next_z;                       \
@@ -492,10 +495,13 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
             {                                                                              \
                 const TYPE *c = vox + (size_t)cx + sy * (size_t)cy + sz * (size_t)cz;      \
                 float gx = 1.0f - fx, gy = 1.0f - fy, gz = 1.0f - fz;                      \
-                float x00 = (float)c[0] * gx + (float)c[nx] * fx;                          \
-                float x10 = (float)c[ny] * gx + (float)c[ny + nx] * fx;                    \
-                float x01 = (float)c[nz] * gx + (float)c[nz + nx] * fx;                    \
-                float x11 = (float)c[nz + ny] * gx + (float)c[nz + ny + nx] * fx;          \
+                float x00 = TO_FLOAT_##SUFFIX(c[0]) * gx + TO_FLOAT_##SUFFIX(c[nx]) * fx;  \
+                float x10 =                                                                \
+                    TO_FLOAT_##SUFFIX(c[ny]) * gx + TO_FLOAT_##SUFFIX(c[ny + nx]) * fx;    \
+                float x01 =                                                                \
+                    TO_FLOAT_##SUFFIX(c[nz]) * gx + TO_FLOAT_##SUFFIX(c[nz + nx]) * fx;    \
+                float x11 = TO_FLOAT_##SUFFIX(c[nz + ny]) * gx +                           \
+                            TO_FLOAT_##SUFFIX(c[nz + ny + nx]) * fx;                       \
                 value = (x00 * gy + x10 * fy) * gz + (x01 * gy + x11 * fy) * fz;           \
             }                                                                              \
             if (adaptive) {                                                                \
@@ -542,6 +548,13 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
         out->level_sum = level_sum;                                                        \
         out->terminated = terminated;                                                      \
     }
+
+/* Sample to float in the loop: bytes through a 256-entry table (a load is
+ * cheaper than an integer conversion), wider types by conversion. */
+#define TO_FLOAT_u8(x) (byte_value[(x)])
+#define TO_FLOAT_i16(x) ((void)byte_value, (float)(x))
+#define TO_FLOAT_u16(x) ((void)byte_value, (float)(x))
+#define TO_FLOAT_f32(x) ((void)byte_value, (x))
 
 /* Per type, one loop per mode, so the uniform loop carries no mode tests. */
 #define DEFINE_SAMPLE_TYPE(SUFFIX, TYPE)                                                   \
@@ -629,6 +642,7 @@ static void march_setup(const wcast_renderer *r, march_ctx *m)
     /* early_termination 1 disables: transmittance never drops below 0. */
     m->stop_transmittance = r->early_termination >= 1.0f ? -1.0f : 1.0f - r->early_termination;
     m->shading = (int)r->shading;
+    m->byte_value = r->byte_value;
 }
 
 /* Whether grid point i lies within half a voxel of the box on every axis. */

@@ -309,6 +309,7 @@ struct wcast_renderer {
     wcast_tf_point *tf_points; /* a copy */
     wcast__tf_tables tf;
     uint8_t level_cap[WCAST_LEVEL_COUNT]; /* min(L, max_level), a table not a branch */
+    float byte_value[256];     /* (float)b: uint8 samples by lookup, not conversion */
     /* skip_empty: blocks along each axis and one byte per block, 1 = the
      * transfer function is transparent over the block's value range. */
     uint32_t block_dims[3];
