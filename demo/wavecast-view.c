@@ -34,8 +34,8 @@ static void usage(FILE *f)
             "  --headless osmesa    no window: OSMesa buffer, read back to -o\n"
             "  --frames N           GLFW window: present N frames, read the last one back\n"
             "                       to -o and exit (for scripts and CI under xvfb-run)\n"
-            "  --keys KEYS          window: act as if these keys were typed before the first\n"
-            "                       frame (e.g. --keys u++d), for scripted tests\n"
+            "  --keys KEYS          act as if these keys were typed before the first frame\n"
+            "                       (e.g. --keys u++d; also headless), for scripted tests\n"
             "  -o OUT.png           where the read-back image goes (headless, --frames);\n"
             "                       in the window, 'p' saves there (default wavecast-view.png)\n"
             "  -h, --help           this text\n\n"
@@ -498,28 +498,31 @@ int main(int argc, char **argv)
         }
     }
     if (headless) {
-        size_t bytes = 4 * (size_t)v.s.width * v.s.height;
-        uint8_t *cpu = malloc(bytes), *gl = malloc(bytes);
-        if (!cpu || !gl) {
-            fprintf(stderr, "wavecast-view: out of memory\n");
-        } else if (scene_build(&v.sc, &v.s, msg, sizeof msg) ||
-                   scene_render(&v.sc, &v.s, 0.0f, v.s.width, v.s.height, cpu, NULL, NULL,
-                                NULL, NULL, msg, sizeof msg) ||
-                   present_headless(headless, cpu, v.s.width, v.s.height, gl, msg,
-                                    sizeof msg) ||
-                   demo_png_write(out, gl, v.s.width, v.s.height, 4 * (size_t)v.s.width, 4,
-                                  msg, sizeof msg)) {
+        char title[256];
+        uint8_t *gl = NULL;
+        for (; keys && *keys; keys++) viewer_key(&v, (unsigned char)*keys);
+        /* the picture may be taller than --size (a legend strip) */
+        if (viewer_render(&v, v.s.width, v.s.height, 0, title, sizeof title, msg,
+                          sizeof msg) == 0 &&
+            (gl = malloc(4 * (size_t)v.shown_w * v.shown_h)) == NULL)
+            snprintf(msg, sizeof msg, "out of memory");
+        if (!gl ||
+            present_headless(headless, v.shown, v.shown_w, v.shown_h, gl, msg, sizeof msg) ||
+            demo_png_write(out, gl, v.shown_w, v.shown_h, 4 * (size_t)v.shown_w, 4, msg,
+                           sizeof msg)) {
             fprintf(stderr, "wavecast-view: %s\n", msg);
         } else {
-            fprintf(stderr, "wavecast-view: read back %ux%u from %s, wrote %s\n", v.s.width,
-                    v.s.height, headless, out);
+            fprintf(stderr, "wavecast-view: %s: read back %ux%u, wrote %s\n", headless,
+                    v.shown_w, v.shown_h, out);
+            fprintf(stderr, "wavecast-view: %s\n", title);
             rc = 0;
         }
-        free(cpu);
         free(gl);
     } else {
-        if (run_window(&v, frames, out, keys, msg, sizeof msg)) fprintf(stderr, "wavecast-view: %s\n", msg);
-        else rc = 0;
+        if (run_window(&v, frames, out, keys, msg, sizeof msg))
+            fprintf(stderr, "wavecast-view: %s\n", msg);
+        else
+            rc = 0;
     }
     free(v.shown);
     scene_free(&v.sc);

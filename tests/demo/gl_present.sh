@@ -98,6 +98,24 @@ if "$R" --size 80x64 --error-bound 5 -o "$T/a.png" 2>/dev/null &&
     elif [ $rc -ne 77 ]; then bad "glfw --keys d: $(cat "$T/err")"; fi
 fi
 
+# The views behind keys u, l, s and d, headless (no display needed): the
+# uniform reference, the levels and samples images (with their legend
+# strips) equal wavecast-render's files, the difference view equals
+# pngcmp --diff --gain 8 of the adaptive and the uniform image.
+"$R" --size 80x64 --error-bound 5 --levels-image "$T/hl.png" --samples-image "$T/hs.png" \
+    -o "$T/ha.png" 2>/dev/null && "$R" --size 80x64 --wavelet none -o "$T/hu.png" &&
+    "$CMP" --diff "$T/hd.png" --gain 8 "$T/ha.png" "$T/hu.png" >/dev/null
+for p in egl osmesa; do
+    for k in u l s d; do
+        case $k in u) want=hu ;; l) want=hl ;; s) want=hs ;; d) want=hd ;; esac
+        if "$V" $S --headless $p --keys $k -o "$T/hk.png" 2>"$T/err"; then
+            check_path "$p key '$k'" "$T/$want.png" "$T/hk.png"
+        else
+            bad "$p --keys $k: $(cat "$T/err")"
+        fi
+    done
+done
+
 # bad use: clear message, non-zero exit, no file
 "$V" --headless vulkan -o "$T/x.png" 2>"$T/err"; rc=$?
 [ $rc -ne 0 ] && grep -q "expected egl or osmesa" "$T/err" && [ ! -e "$T/x.png" ] && ok || bad "--headless vulkan"
