@@ -2,7 +2,8 @@
  * test_demo_io.c -- proves the demo's file readers, TF parser and PNG
  * writer do what demo/volume_io.h, tf_io.h and png_io.h promise:
  *  - each fixture in fixtures/demo/ (raw by name and by hints, both byte
- *    orders, NRRD attached/detached/gzip/byte skip/old "datafile" key,
+ *    orders, NRRD attached/detached/gzip/byte skip (also -1)/line skip/
+ *    CRLF header/old "datafile" key, MetaImage with HeaderSize -1,
  *    MetaImage pair and compressed LOCAL, SLC with and without RLE) decodes
  *    to the values make_fixtures.py wrote, recomputed here from the same
  *    formulas, with the header's spacing;
@@ -223,11 +224,15 @@ static void test_readers(void)
     check_i16(FIX "attached_gzip.nrrd", 1, 2, 0.5f);
     check_u8(FIX "detached.nhdr", NULL, 0.5f, 0.5f, 2);
     check_f32(FIX "detached_skip.nhdr", 1, 1, 1);
+    check_u8(FIX "detached_lineskip.nhdr", NULL, 1, 1, 1);
+    check_f32(FIX "detached_skip_end.nhdr", 1, 1, 1);
+    check_u8(FIX "crlf.nrrd", NULL, 1, 1, 1);
+    check_f32(FIX "skip_end.mhd", 1, 1, 1);
     check_u16(FIX "tiny.mhd", NULL, 2, 2, 4);
     check_i16(FIX "tiny_zlib.mha", 1, 1, 1);
     check_slc(FIX "tiny_rle.slc");
     check_slc(FIX "tiny_plain.slc");
-    printf("  read %d good fixtures\n", 12);
+    printf("  read %d good fixtures\n", 16);
 }
 
 static void test_bad(void)
