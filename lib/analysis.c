@@ -106,32 +106,37 @@ static void compute_covers(wcast_analysis *an, const wcast__filter *f, int axis,
 }
 
 /* cell_max[j] from the 7 detail blocks of level j in the working array. */
+/* cell_max[j] from the 7 detail blocks of level j in the working array,
+ * which holds the data times `scale` (see wcast_analysis_create). In
+ * double, so a huge volume's normalised detail can only round to +inf
+ * (rough), never to NaN. */
 static void collect_cell_max(wcast_analysis *an, uint32_t j, const float *data, const size_t ext[3],
-                             const double phi[WCAST_LEVEL_COUNT], const double psi[WCAST_LEVEL_COUNT])
+                             const double phi[WCAST_LEVEL_COUNT], const double psi[WCAST_LEVEL_COUNT],
+                             double scale)
 {
     const uint32_t *h = an->cell_dims[j];
     size_t offset[8];
-    float peak[8];
+    double peak[8];
     uint32_t o, x, y, z;
     float *out = an->cell_max[j];
-    float level_max = 0.0f;
+    double level_max = 0.0;
     for (o = 1; o < 8; o++) {
         uint32_t ox = o & 1u, oy = (o >> 1) & 1u, oz = (o >> 2) & 1u;
         offset[o] = ox * h[0] + ext[0] * (oy * h[1] + ext[1] * (size_t)(oz * h[2]));
-        peak[o] = (float)((ox ? psi[j] : phi[j]) * (oy ? psi[j] : phi[j]) * (oz ? psi[j] : phi[j]));
+        peak[o] = (ox ? psi[j] : phi[j]) * (oy ? psi[j] : phi[j]) * (oz ? psi[j] : phi[j]) / scale;
     }
     for (z = 0; z < h[2]; z++)
         for (y = 0; y < h[1]; y++) {
             const float *row = data + ext[0] * (y + ext[1] * (size_t)z);
             float *dst = out + (size_t)h[0] * (y + (size_t)h[1] * z);
             for (x = 0; x < h[0]; x++) {
-                float best = 0.0f;
+                double best = 0.0;
                 for (o = 1; o < 8; o++) {
-                    float v = fabsf(row[offset[o] + x]) * peak[o];
-                    best = v > best ? v : best;
+                    double v = fabs((double)row[offset[o] + x]) * peak[o];
+                    best = (v > best || v != v) ? v : best; /* a NaN sticks: rough */
                 }
-                dst[x] = best;
-                level_max = best > level_max ? best : level_max;
+                dst[x] = (float)best;
+                level_max = (best > level_max || best != best) ? best : level_max;
             }
         }
     an->max_detail[j] = level_max;
@@ -146,7 +151,7 @@ wcast_status wcast_analysis_create(const wcast_volume *volume, const wcast_analy
     wcast_status st;
     size_t ext[3], work_count, scratch_count, cells, work_total = 0, work_done = 0;
     float *work = NULL;
-    double *scratch = NULL, phi[WCAST_LEVEL_COUNT], psi[WCAST_LEVEL_COUNT];
+    double *scratch = NULL, phi[WCAST_LEVEL_COUNT], psi[WCAST_LEVEL_COUNT], scale;
     uint32_t *axis_tmp = NULL, cap, j, y, z;
     int a;
 
@@ -178,6 +183,12 @@ wcast_status wcast_analysis_create(const wcast_volume *volume, const wcast_analy
     an->volume_fingerprint = volume->fingerprint;
     an->zero_tolerance = ZERO_TOLERANCE_RELATIVE *
                          fmax(fabs(volume->min_value), fabs(volume->max_value));
+    {
+        double max_abs = fmax(fabs(volume->min_value), fabs(volume->max_value));
+        int exponent = 0;
+        if (max_abs > 0.0) frexp(max_abs, &exponent);
+        scale = ldexp(1.0, -exponent);
+    }
     cap = wcast__dwt_level_cap(volume->dims);
     an->levels = (opts->max_levels != 0 && opts->max_levels < cap) ? opts->max_levels : cap;
 
@@ -212,12 +223,20 @@ wcast_status wcast_analysis_create(const wcast_volume *volume, const wcast_analy
     if (st != WCAST_OK) goto fail;
 
     if (an->levels > 0) {
-        /* float working copy, rows at the padded strides */
+        /* Float working copy, rows at the padded strides, scaled by a power
+         * of two that brings max|value| into [0.5, 1): approximations grow
+         * by 2^1.5 per level, which would overflow float for data near
+         * FLT_MAX, and the scaling is exact, so ordinary data gives the
+         * same bits as unscaled. */
         for (z = 0; z < an->dims[2]; z++)
-            for (y = 0; y < an->dims[1]; y++)
+            for (y = 0; y < an->dims[1]; y++) {
+                float *row = work + ext[0] * (y + ext[1] * (size_t)z);
+                uint32_t x;
                 wcast__volume_to_float(volume,
                                        (size_t)an->dims[0] * (y + (size_t)an->dims[1] * z),
-                                       an->dims[0], work + ext[0] * (y + ext[1] * (size_t)z));
+                                       an->dims[0], row);
+                for (x = 0; x < an->dims[0]; x++) row[x] = (float)((double)row[x] * scale);
+            }
         /* progress in units of level-j cells: level 1 dominates (7/8). */
         for (j = 1; j <= an->levels; j++) {
             uint32_t cur[3];
@@ -226,7 +245,7 @@ wcast_status wcast_analysis_create(const wcast_volume *volume, const wcast_analy
                 goto cancelled;
             for (a = 0; a < 3; a++) cur[a] = j == 1 ? an->dims[a] : an->cell_dims[j - 1][a];
             wcast__dwt3d_level(&filter, WCAST__BOUNDARY_SYMMETRIC, work, ext, cur, scratch);
-            collect_cell_max(an, j, work, ext, phi, psi);
+            collect_cell_max(an, j, work, ext, phi, psi, scale);
             work_done += (size_t)an->cell_dims[j][0] * an->cell_dims[j][1] * an->cell_dims[j][2];
         }
         for (a = 0; a < 3; a++) {

@@ -398,7 +398,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
         if (wcast__progress(opts->progress, opts->progress_user, (float)done / (float)steps))
             goto cancelled;
         for (i = 0; i < cells; i++) {
-            rough[i] = (uint8_t)((double)cm[i] > threshold);
+            rough[i] = (uint8_t)!((double)cm[i] <= threshold); /* NaN counts as rough */
             any_rough += rough[i];
         }
         if (!any_rough) {

@@ -415,6 +415,8 @@ static void test_against_brute_force(test_volume *t)
               ai.zero_tolerance, b.tolerance);
         for (e_at = 0; e_at < sizeof e_list / sizeof e_list[0]; e_at++) {
             double e = e_list[e_at];
+            /* WCAST_TEST_QUICK (valgrind): E = 0 and 4 only */
+            if (getenv("WCAST_TEST_QUICK") && e != 0.0 && e != 4.0) continue;
             uint32_t rule, guard, tries = 0;
             /* float keeps ~7 digits: stay 1e-4 away from every detail */
             while (e > 0 && brute_margin(&b, e) < 1e-4 && tries++ < 50) e *= 1.0037;
@@ -629,6 +631,54 @@ static void test_rethreshold_and_monotone(const test_volume *t)
         wcast_analysis_destroy(an);
     }
     wcast_volume_destroy(vol);
+}
+
+/* Float data near the ends of the float range: the transform must not
+ * overflow (constant data stays smooth, details stay finite) nor lose
+ * small data to underflow. */
+static void test_extreme_magnitudes(void)
+{
+    static const float magnitudes[] = {3.0e38f, 1.0e-30f};
+    const uint32_t d[3] = {16, 16, 16};
+    size_t n = 16 * 16 * 16, i, m;
+    for (m = 0; m < 2; m++) {
+        float *values = alloc_values(d);
+        wcast_volume *vol;
+        wcast_analysis *an;
+        wcast_analysis_info ai;
+        uint32_t j, w;
+        for (i = 0; i < n; i++) values[i] = magnitudes[m];
+        vol = make_volume(d, values);
+        for (w = WCAST_WAVELET_HAAR; w <= WCAST_WAVELET_BL33; w++) {
+            double worst = 0;
+            an = make_analysis(vol, w);
+            if (!an) continue;
+            wcast_analysis_info_init(&ai);
+            wcast_analysis_get_info(an, &ai, NULL);
+            for (j = 1; j <= ai.levels; j++) worst = ai.max_detail[j] > worst ? ai.max_detail[j] : worst;
+            CHECK(worst <= ai.zero_tolerance, "constant %g, wavelet %u: max detail %g, tolerance %g",
+                  (double)magnitudes[m], (unsigned)w, worst, ai.zero_tolerance);
+            wcast_analysis_destroy(an);
+        }
+        wcast_volume_destroy(vol);
+        /* A step of half the magnitude between x = 7 and 8 is invisible to
+         * Haar until level 4, whose cell spans both halves: by then the
+         * approximations have grown by 2^4.5 (past FLT_MAX unless the
+         * analysis scales). The normalised detail is exactly half the step. */
+        for (i = 0; i < n; i++) values[i] = (i % 16) < 8 ? magnitudes[m] : 0.5f * magnitudes[m];
+        vol = make_volume(d, values);
+        an = make_analysis(vol, WCAST_WAVELET_HAAR);
+        if (an) {
+            wcast_analysis_get_info(an, &ai, NULL);
+            CHECK(ai.levels == 4 && ai.max_detail[1] <= ai.zero_tolerance &&
+                      fabs(ai.max_detail[4] - 0.25 * magnitudes[m]) <= 1e-6 * magnitudes[m],
+                  "step of %g: level-1 detail %g, level-4 detail %g", 0.5 * magnitudes[m],
+                  ai.max_detail[1], ai.max_detail[4]);
+            wcast_analysis_destroy(an);
+        }
+        wcast_volume_destroy(vol);
+        free(values);
+    }
 }
 
 static void test_constant_volumes(void)
@@ -900,6 +950,7 @@ int main(void)
     test_rethreshold_and_monotone(&vols[1]);
     test_rethreshold_and_monotone(&vols[2]);
     test_constant_volumes();
+    test_extreme_magnitudes();
     test_cancel(&vols[5]);
     test_bad_options(&vols[1]);
     test_neghip();
