@@ -230,6 +230,53 @@ no_memory:
     return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for the cover lists");
 }
 
+/* The inner loops of the passes, over `width` contiguous entries. They are
+ * called with width == INDEX_BLOCK (a constant after inlining) for all but
+ * the last block of a line, which lets compilers vectorise them at -O2
+ * without a scalar epilogue; `restrict` rules out the aliasing checks. */
+static inline void add_flags(uint16_t *restrict p1, const uint16_t *restrict p0,
+                             const uint8_t *restrict flags, size_t width)
+{
+    size_t w;
+    for (w = 0; w < width; w++) p1[w] = (uint16_t)(p0[w] + flags[w]);
+}
+
+static inline void or_range(uint8_t *restrict out, const uint16_t *restrict pe,
+                            const uint16_t *restrict pb, size_t width)
+{
+    size_t w;
+    for (w = 0; w < width; w++) out[w] = (uint8_t)(out[w] | (pe[w] != pb[w]));
+}
+
+static inline void add_below(uint16_t *restrict p1, const uint16_t *restrict p0,
+                             const uint8_t *restrict levels, uint8_t l, size_t width)
+{
+    size_t w;
+    for (w = 0; w < width; w++) p1[w] = (uint16_t)(p0[w] + (levels[w] < l));
+}
+
+static inline void set_if_clear(uint8_t *restrict out, const uint16_t *restrict ph,
+                                const uint16_t *restrict pl, uint8_t l, size_t width)
+{
+    size_t w;
+    for (w = 0; w < width; w++) out[w] = ph[w] == pl[w] ? l : out[w];
+}
+
+/* Voxels still at level `below` that pass this level move up one; returns
+ * non-zero if any did. */
+static inline uint8_t advance_levels(uint8_t *restrict levels, const uint8_t *restrict fail,
+                                     uint8_t below, size_t count)
+{
+    size_t i;
+    uint8_t any = 0;
+    for (i = 0; i < count; i++) {
+        uint8_t advance = (uint8_t)((levels[i] == below) & (fail[i] == 0));
+        levels[i] = (uint8_t)(levels[i] + advance);
+        any |= advance;
+    }
+    return any;
+}
+
 /* One separable OR pass. `in` is [outer][cells][inner] flags, `out` gets
  * [outer][n][inner] with out[o][v][w] = OR over k in K(v) of in[o][k][w]. */
 static void range_or_pass(const uint8_t *in, uint8_t *out, size_t outer, size_t cells, size_t n,
@@ -246,7 +293,8 @@ static void range_or_pass(const uint8_t *in, uint8_t *out, size_t outer, size_t 
                 const uint16_t *p0 = prefix + k * width;
                 uint16_t *p1 = prefix + (k + 1) * width;
                 const uint8_t *row = src + k * inner;
-                for (w = 0; w < width; w++) p1[w] = (uint16_t)(p0[w] + row[w]);
+                if (width == INDEX_BLOCK) add_flags(p1, p0, row, INDEX_BLOCK);
+                else add_flags(p1, p0, row, width);
             }
             for (v = 0; v < n; v++) {
                 uint8_t *row = dst + v * inner;
@@ -254,7 +302,8 @@ static void range_or_pass(const uint8_t *in, uint8_t *out, size_t outer, size_t 
                 for (r = runs->first[v]; r < runs->first[v + 1]; r++) {
                     const uint16_t *pb = prefix + (size_t)runs->begin[r] * width;
                     const uint16_t *pe = prefix + (size_t)runs->end[r] * width;
-                    for (w = 0; w < width; w++) row[w] |= (uint8_t)(pe[w] != pb[w]);
+                    if (width == INDEX_BLOCK) or_range(row, pe, pb, INDEX_BLOCK);
+                    else or_range(row, pe, pb, width);
                 }
             }
         }
@@ -295,7 +344,8 @@ static void guard_pass(const uint8_t *in, uint8_t *out, size_t outer, size_t n, 
                         const uint8_t *row = src + v * inner;
                         const uint16_t *p0 = prefix + v * width;
                         uint16_t *p1 = prefix + (v + 1) * width;
-                        for (w = 0; w < width; w++) p1[w] = (uint16_t)(p0[w] + (row[w] < l));
+                        if (width == INDEX_BLOCK) add_below(p1, p0, row, (uint8_t)l, INDEX_BLOCK);
+                        else add_below(p1, p0, row, (uint8_t)l, width);
                     }
                 }
                 for (v = 0; v < n; v++) {
@@ -307,7 +357,8 @@ static void guard_pass(const uint8_t *in, uint8_t *out, size_t outer, size_t n, 
                         if (ph[0] == pl[0]) orow[0] = (uint8_t)l;
                         continue;
                     }
-                    for (w = 0; w < width; w++) orow[w] = ph[w] == pl[w] ? (uint8_t)l : orow[w];
+                    if (width == INDEX_BLOCK) set_if_clear(orow, ph, pl, (uint8_t)l, INDEX_BLOCK);
+                    else set_if_clear(orow, ph, pl, (uint8_t)l, width);
                 }
             }
         }
@@ -421,11 +472,9 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
         {
             const uint8_t below = (uint8_t)(j - 1);
             uint8_t any = 0;
-            for (i = 0; i < voxels; i++) {
-                uint8_t advance = (uint8_t)((levels[i] == below) & (fail[i] == 0));
-                levels[i] = (uint8_t)(levels[i] + advance);
-                any |= advance;
-            }
+            for (i = 0; i + INDEX_BLOCK <= voxels; i += INDEX_BLOCK)
+                any |= advance_levels(levels + i, fail + i, below, INDEX_BLOCK);
+            any |= advance_levels(levels + i, fail + i, below, voxels - i);
             alive = any;
         }
         done++;
