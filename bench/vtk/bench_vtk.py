@@ -136,7 +136,8 @@ def run_driver(driver, scene_path):
             continue
         if w[0] == "result":
             results[w[1]] = {"median_ms": float(w[2]), "min_ms": float(w[3]),
-                             "setup_ms": float(w[4]), "samples": float(w[5])}
+                             "setup_ms": float(w[4]), "samples": float(w[5]),
+                             "cpu_ms": float(w[6]), "frames_timed": int(w[7])}
         elif w[0] == "dump":
             dumps[(w[1], int(w[2]))] = w[3]
         elif w[0] == "analysis_ms":
@@ -232,6 +233,7 @@ def main():
                         else:
                             v["median_ms"] = min(v["median_ms"], vr["median_ms"])
                             v["median_wall_ms"] = min(v["median_wall_ms"], vr["median_wall_ms"])
+                            v["median_cpu_ms"] = min(v["median_cpu_ms"], vr["median_cpu_ms"])
                         try:
                             rr, dd, _, driver_version, failures = run_driver(args.driver, scene_path)
                         except RuntimeError as e:
@@ -245,7 +247,8 @@ def main():
                     window_class = v["window_class"]
                     row = {"volume": title, "key": key, "size": size, "threads": threads,
                            "shading": shading, "vtk_ms": v["median_ms"],
-                           "vtk_wall_ms": v["median_wall_ms"], "modes": {}, "error": error}
+                           "vtk_wall_ms": v["median_wall_ms"], "vtk_cpu_ms": v["median_cpu_ms"],
+                           "modes": {}, "error": error}
                     row["failures"] = failures
                     for mode, why in failures.items():
                         print("  %-13s failed: %s" % (mode, why), flush=True)
@@ -256,6 +259,7 @@ def main():
                             continue
                         m = dict(res[mode])
                         m["ratio"] = m["median_ms"] / v["median_ms"]
+                        m["cpu_ratio"] = m["cpu_ms"] / v["median_cpu_ms"]
                         worst_psnr, worst_fg, worst_mse_ref, max_abs_ref = math.inf, math.inf, 0.0, 0
                         for f in dump_frames:
                             ours = read_rgba_as_rgb(dumps[(mode, f)], size, size)
@@ -348,6 +352,9 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
                "showing the image); the wall time of the whole Render() is in the last table. "
                "Ours is wcast_render_image alone. Threads: VTK SetNumberOfThreads, ours "
                "wcast_image_options.threads.")
+    out.append("- Our reference (uniform, no skipping) renders only the compared frames (%s), so its "
+               "time is the median of those; it is there for its images, not for a target."
+               % ", ".join(str(f) for f in dump_frames))
     out.append("- PSNR: VTK's image against ours (RGB, whole frame; \"fg\" = only pixels where either "
                "image is not background), worst of frames %s. MSE vs ref: against our own uniform "
                "reference (RGB, 0..255 units), worst frame.\n" % ", ".join(str(f) for f in dump_frames))
@@ -399,12 +406,28 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
                    "yet); only VTK's side was measured.\n")
 
     out.append("## VTK alone\n")
-    out.append("| volume | image | threads | shading | mapper ms (median) | Render() wall ms (median) |")
-    out.append("|---|---|---|---|---|---|")
+    out.append("| volume | image | threads | shading | mapper ms (median) | Render() wall ms | "
+               "Render() CPU ms (all threads) |")
+    out.append("|---|---|---|---|---|---|---|")
     for r in rows:
-        out.append("| %s | %dx%d | %d | %s | %.1f | %.1f |" % (
+        out.append("| %s | %dx%d | %d | %s | %.1f | %.1f | %.1f |" % (
             r["volume"], r["size"], r["size"], r["threads"], "on" if r["shading"] else "off",
-            r["vtk_ms"], r["vtk_wall_ms"]))
+            r["vtk_ms"], r["vtk_wall_ms"], r["vtk_cpu_ms"]))
+    out.append("")
+    out.append("## CPU time, a cross-check on a shared machine\n")
+    out.append("CPU time of all threads per frame (median), which counts only each renderer's own "
+               "work when other jobs compete for the cores (VTK: the whole Render(), so it includes "
+               "llvmpipe drawing the image). Not what the targets are about, which are wall times.\n")
+    out.append("| volume | image | threads | shading | VTK CPU ms | mode | ours CPU ms | ours/VTK (CPU) |")
+    out.append("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        for mode in MODES:
+            m = r["modes"].get(mode)
+            if m:
+                out.append("| %s | %dx%d | %d | %s | %.1f | %s | %.1f | %.3f |" % (
+                    r["volume"], r["size"], r["size"], r["threads"],
+                    "on" if r["shading"] else "off", r["vtk_cpu_ms"], MODE_TITLES[mode],
+                    m["cpu_ms"], m["cpu_ratio"]))
     out.append("")
     if picture_files:
         out.append("## Pictures\n")

@@ -114,12 +114,14 @@ class VtkRenderer:
         self.ren.ResetCameraClippingRange()
 
     def render(self, cam):
-        """Renders one frame; returns (mapper ms, Render() wall ms)."""
+        """Renders one frame; returns (mapper ms, Render() wall ms, Render()
+        CPU ms of all the process' threads)."""
         self.set_camera(cam)
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         self.win.Render()
         wall = (time.perf_counter() - t0) * 1e3
-        return self.mapper.GetTimeToDraw() * 1e3, wall
+        cpu = (time.process_time() - c0) * 1e3
+        return self.mapper.GetTimeToDraw() * 1e3, wall, cpu
 
     def read_rgb(self):
         """The frame as an (h, w, 3) uint8 array, row 0 at the top (VTK's
@@ -145,11 +147,12 @@ def render_frames(samples, dims, spacing, width, height, shading, threads, frame
     # Warm-up frame (not timed): builds VTK's tables, min-max volume and,
     # when shading, the encoded gradients, which it then reuses.
     r.render(cams[0])
-    mapper_ms, wall_ms, images = [], [], {}
+    mapper_ms, wall_ms, cpu_ms, images = [], [], [], {}
     for f, cam in enumerate(cams):
-        m, w = r.render(cam)
+        m, w, c = r.render(cam)
         mapper_ms.append(m)
         wall_ms.append(w)
+        cpu_ms.append(c)
         if f in dump_frames:
             images[f] = r.read_rgb()
     return {
@@ -157,6 +160,7 @@ def render_frames(samples, dims, spacing, width, height, shading, threads, frame
         "wall_ms": wall_ms,
         "median_ms": statistics.median(mapper_ms),
         "median_wall_ms": statistics.median(wall_ms),
+        "median_cpu_ms": statistics.median(cpu_ms),
         "images": images,
         "window_class": r.window_class,
         "threads_reported": r.mapper.GetNumberOfThreads(),

@@ -13,12 +13,13 @@
  *
  * Modes (all with the scene's thread count):
  *   reference      uniform step d, no skipping: the image every other mode is
- *                  measured against (MSE)
+ *                  measured against (MSE); renders only the dumped frames
  *   uniform_skip   uniform + empty-space skipping (lossless)
  *   adaptive_e0    D4 index at E = 0 with the guard, + skipping
  *   d4_e10         D4 index at E = 10 with the guard, + skipping
  *
- * Output lines: "result MODE median_ms MIN_MS setup_ms SAMPLES_PER_FRAME" and
+ * Output lines: "result MODE median_ms min_ms setup_ms samples_per_frame
+ * cpu_median_ms frames_timed" (CPU time of all threads per frame) and
  * "dump MODE FRAME PATH" for each frame written as raw RGBA8 (row 0 at the
  * top); a mode that fails prints "failed MODE what: message" and the others
  * still run. Exit status 0 when every mode ran, else 1.
@@ -60,22 +61,31 @@ typedef struct mode_spec {
     uint32_t mode;        /* WCAST_MODE_* */
     uint32_t skip_empty;
     float error_bound;    /* adaptive only */
+    int dumped_only;      /* 1: render only the frames to dump (saves time) */
 } mode_spec;
 
+/* The reference is only needed for its images (the other modes' MSE), so it
+ * renders just the dumped frames; its time is the median of those. */
 static const mode_spec MODES[] = {
-    {"reference", WCAST_MODE_UNIFORM, 0, 0.0f},
-    {"uniform_skip", WCAST_MODE_UNIFORM, 1, 0.0f},
-    {"adaptive_e0", WCAST_MODE_ADAPTIVE, 1, 0.0f},
-    {"d4_e10", WCAST_MODE_ADAPTIVE, 1, 10.0f},
+    {"reference", WCAST_MODE_UNIFORM, 0, 0.0f, 1},
+    {"uniform_skip", WCAST_MODE_UNIFORM, 1, 0.0f, 0},
+    {"adaptive_e0", WCAST_MODE_ADAPTIVE, 1, 0.0f, 0},
+    {"d4_e10", WCAST_MODE_ADAPTIVE, 1, 10.0f, 0},
 };
 #define MODE_COUNT (sizeof MODES / sizeof MODES[0])
 
-static double now_ms(void)
+static double clock_ms(clockid_t id)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(id, &ts);
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
 }
+
+static double now_ms(void) { return clock_ms(CLOCK_MONOTONIC); }
+
+/* CPU time of all the process' threads: on a shared machine it counts only
+ * our own work, so it is a cross-check on the wall times. */
+static double cpu_ms(void) { return clock_ms(CLOCK_PROCESS_CPUTIME_ID); }
 
 static int compare_double(const void *a, const void *b)
 {
@@ -237,7 +247,7 @@ static int write_builtin(const char *size_arg, const char *path)
 
 /* Renders every camera in one mode; prints its result line. */
 static int run_mode(const scene *s, const wcast_volume *vol, const wcast_analysis *an,
-                    const mode_spec *m, uint8_t *pixels, double *times)
+                    const mode_spec *m, uint8_t *pixels, double *times, double *cpu_times)
 {
     wcast_error err;
     wcast_index *idx = NULL;
@@ -247,7 +257,7 @@ static int run_mode(const scene *s, const wcast_volume *vol, const wcast_analysi
     wcast_frame fr;
     wcast_counters c;
     double t0, setup_ms, samples = 0.0, min_ms;
-    uint32_t f, d;
+    uint32_t f, d, timed = 0;
     int rc = 1;
     const size_t image_bytes = (size_t)s->width * s->height * 4;
 
@@ -286,12 +296,19 @@ static int run_mode(const scene *s, const wcast_volume *vol, const wcast_analysi
         goto done;
     }
     for (f = 0; f < s->frame_count; f++) {
-        double start = now_ms();
+        double start, cpu_start;
+        int dumped = 0;
+        for (d = 0; d < s->dump_count; d++) dumped |= s->dump_frame[d] == f;
+        if (m->dumped_only && !dumped) continue;
+        start = now_ms();
+        cpu_start = cpu_ms();
         if (wcast_render_image(r, &s->cams[f], &fr, &io, &c, &err) != WCAST_OK) {
             rc = mode_failed(m->name, "render", &err);
             goto done;
         }
-        times[f] = now_ms() - start;
+        times[timed] = now_ms() - start;
+        cpu_times[timed] = cpu_ms() - cpu_start;
+        timed++;
         samples += (double)c.samples;
         for (d = 0; d < s->dump_count; d++) {
             char path[LINE_MAX_LEN + 64];
@@ -301,11 +318,15 @@ static int run_mode(const scene *s, const wcast_volume *vol, const wcast_analysi
             printf("dump %s %u %s\n", m->name, (unsigned)f, path);
         }
     }
+    if (!timed) {
+        printf("failed %s: no frame to render (no dump frame in the scene)\n", m->name);
+        goto done;
+    }
     min_ms = times[0];
-    for (f = 1; f < s->frame_count; f++)
+    for (f = 1; f < timed; f++)
         if (times[f] < min_ms) min_ms = times[f];
-    printf("result %s %.3f %.3f %.3f %.0f\n", m->name, median(times, s->frame_count), min_ms,
-           setup_ms, samples / s->frame_count);
+    printf("result %s %.3f %.3f %.3f %.0f %.3f %u\n", m->name, median(times, timed), min_ms,
+           setup_ms, samples / timed, median(cpu_times, timed), (unsigned)timed);
     fflush(stdout);
     rc = 0;
 done:
@@ -323,7 +344,7 @@ int main(int argc, char **argv)
     wcast_analysis *an = NULL;
     wcast_analysis_options ao;
     uint8_t *samples = NULL, *pixels = NULL;
-    double *times = NULL, t0;
+    double *times = NULL, *cpu_times = NULL, t0;
     size_t voxels;
     unsigned i;
     int rc = 1;
@@ -338,7 +359,8 @@ int main(int argc, char **argv)
     samples = read_raw(s.volume_path, voxels);
     pixels = (uint8_t *)calloc((size_t)s.width * s.height, 4);
     times = (double *)calloc(s.frame_count, sizeof *times);
-    if (!samples || !pixels || !times) goto done;
+    cpu_times = (double *)calloc(s.frame_count, sizeof *cpu_times);
+    if (!samples || !pixels || !times || !cpu_times) goto done;
 
     wcast_error_init(&err);
     wcast_volume_desc_init(&vd);
@@ -362,12 +384,13 @@ int main(int argc, char **argv)
     printf("version %s\n", wcast_version_string());
     rc = 0;
     for (i = 0; i < MODE_COUNT; i++)
-        if (run_mode(&s, vol, an, &MODES[i], pixels, times)) rc = 1;
+        if (run_mode(&s, vol, an, &MODES[i], pixels, times, cpu_times)) rc = 1;
 done:
     wcast_analysis_destroy(an);
     wcast_volume_destroy(vol);
     free(samples);
     free(pixels);
     free(times);
+    free(cpu_times);
     return rc;
 }
