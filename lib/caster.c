@@ -290,10 +290,10 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
 typedef struct march_ctx {
     const void *voxels;
     const wcast_index *index;
-    const float *tables;        /* level l at tables + l * level_stride */
+    const float *tables;        /* entry e, level l at tables + e * entry_stride + 4 * l */
     const uint8_t *level_cap;
     const uint8_t *block_empty;
-    size_t level_stride;        /* floats per level table */
+    size_t entry_stride;        /* floats per entry: 4 * levels */
     size_t stride_y, stride_z;  /* voxels between rows and slices */
     size_t next_x, next_y, next_z; /* offsets of the +1 neighbour (0 on a 1-voxel axis) */
     size_t block_dx, block_dy;  /* blocks along x and y */
@@ -304,6 +304,7 @@ typedef struct march_ctx {
     float gradient_scale[3];    /* 1 / (2 * spacing): voxel differences to world gradient */
     int shading;                /* the mode (adaptive, skip_empty) picks the loop */
     const float *byte_value;    /* byte_value[b] == (float)b */
+    uint32_t level_max;         /* the renderer's cap on step levels */
 } march_ctx;
 
 /* One ray: grid point i at voxel coordinates base + i*step, i < count. */
@@ -450,8 +451,9 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
     {                                                                                      \
         const TYPE *vox = (const TYPE *)m->voxels;                                         \
         const float *byte_value = m->byte_value;                                           \
+        const uint32_t level_max = m->level_max;                                           \
         const float *tables = m->tables;                                                   \
-        const size_t level_stride = m->level_stride, sy = m->stride_y, sz = m->stride_z;   \
+        const size_t entry_stride = m->entry_stride, sy = m->stride_y, sz = m->stride_z;   \
         const size_t nx = m->next_x, ny = m->next_y, nz = m->next_z;                       \
         const float bx = ray->base[0], by = ray->base[1], bz = ray->base[2];               \
         const float dx = ray->step[0], dy = ray->step[1], dz = ray->step[2];               \
@@ -476,7 +478,6 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
             float value, rgb[3], alpha;                                                    \
             const float *entry;                                                            \
             uint32_t level = 0;                                                            \
-            int64_t stride;                                                                \
             if (skip_empty) {                                                              \
                 int32_t block[3];                                                          \
                 block[0] = cx >> WCAST__BLOCK_SHIFT;                                       \
@@ -505,14 +506,15 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
                 value = (x00 * gy + x10 * fy) * gz + (x01 * gy + x11 * fy) * fz;           \
             }                                                                              \
             if (adaptive) {                                                                \
-                level = m->level_cap[wcast__index_level_at(                               \
-                    m->index, (size_t)vx + sy * (size_t)vy + sz * (size_t)vz)];            \
+                level = wcast__index_level_at(                                             \
+                    m->index, (size_t)vx + sy * (size_t)vy + sz * (size_t)vz);             \
+                level = level < level_max ? level : level_max;                             \
                 per_level[level]++;                                                        \
                 level_sum += level;                                                        \
             }                                                                              \
-            entry = tables + level_stride * level +                                        \
-                    4u * (uint32_t)clampf(value * value_scale + value_offset, 0.0f,        \
-                                          entry_top);                                      \
+            entry = tables + 4u * level +                                                  \
+                    entry_stride * (uint32_t)clampf(value * value_scale + value_offset,    \
+                                                    0.0f, entry_top);                      \
             rgb[0] = entry[0];                                                             \
             rgb[1] = entry[1];                                                             \
             rgb[2] = entry[2];                                                             \
@@ -528,16 +530,16 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
                 break;                                                                     \
             }                                                                              \
             if (adaptive) {                                                                \
-                stride = (int64_t)1 << level;                                              \
-                skip_a += stride - 1 < n - 1 - i ? stride - 1 : n - 1 - i;                 \
-                i += stride;                                                               \
-                fi += (float)stride;                                                       \
+                i += (int64_t)1 << level;                                                  \
+                fi = (float)i;                                                             \
             } else {                                                                       \
                 i++;                                                                       \
                 fi += 1.0f;                                                                \
             }                                                                              \
         }                                                                                  \
         if (!adaptive) per_level[0] += (uint64_t)samples;                                  \
+        /* Grid points consumed: through the terminating sample, or all n. */              \
+        skip_a = (terminated ? i + 1 : n) - samples - skip_e;                              \
         out->rgb[0] = cr;                                                                  \
         out->rgb[1] = cg;                                                                  \
         out->rgb[2] = cb;                                                                  \
@@ -623,7 +625,7 @@ static void march_setup(const wcast_renderer *r, march_ctx *m)
     m->tables = r->tf.rgba;
     m->level_cap = r->level_cap;
     m->block_empty = r->block_empty;
-    m->level_stride = (size_t)r->tf.entries * 4u;
+    m->entry_stride = (size_t)r->tf.levels * 4u;
     m->stride_y = v->dims[0];
     m->stride_z = (size_t)v->dims[0] * v->dims[1];
     m->next_x = v->dims[0] > 1 ? 1 : 0;
@@ -643,6 +645,7 @@ static void march_setup(const wcast_renderer *r, march_ctx *m)
     m->stop_transmittance = r->early_termination >= 1.0f ? -1.0f : 1.0f - r->early_termination;
     m->shading = (int)r->shading;
     m->byte_value = r->byte_value;
+    m->level_max = r->max_level;
 }
 
 /* Whether grid point i lies within half a voxel of the box on every axis. */
