@@ -37,8 +37,8 @@ static const preset_point potential_points[] = {
 
 static const preset_point ct_points[] = {
     {0.00f, 0.0f, 0.0f, 0.0f, 0.00f}, {0.12f, 0.0f, 0.0f, 0.0f, 0.00f},
-    {0.20f, 0.8f, 0.5f, 0.4f, 0.03f}, {0.40f, 0.9f, 0.8f, 0.6f, 0.15f},
-    {1.00f, 1.0f, 1.0f, 0.95f, 0.80f},
+    {0.20f, 0.8f, 0.5f, 0.4f, 0.01f}, {0.40f, 0.9f, 0.8f, 0.6f, 0.05f},
+    {1.00f, 1.0f, 1.0f, 0.95f, 0.60f},
 };
 
 typedef struct preset {
