@@ -400,6 +400,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     wcast_index *ix = NULL;
     const wcast_analysis *an = analysis;
     uint8_t *levels = NULL, *rough = NULL, *pass1 = NULL, *pass2 = NULL, *fail = NULL;
+    uint8_t *transposed = NULL; /* two n0 x n1 slices for the guard's x pass */
     uint16_t *prefix = NULL; /* counts <= WCAST_MAX_DIM fit in 16 bits */
     cover_runs runs[3];
     size_t voxels, n0, n1, n2, i, prefix_rows;
@@ -421,7 +422,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     n2 = an->dims[2];
     top = an->levels < opts->max_level ? an->levels : opts->max_level;
     threshold = (double)opts->error_bound + an->zero_tolerance;
-    steps = top + (opts->guard ? top : 0) + 1;
+    steps = top + (opts->guard ? 3 : 0) + 1; /* levels, guard passes, end */
 
     levels = (uint8_t *)wcast__calloc(&alloc, voxels, 1);
     if (!levels) goto no_memory;
@@ -484,11 +485,24 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     if (opts->guard && top > 0) {
         int64_t radius[WCAST_LEVEL_COUNT];
         uint8_t *tmp = fail; /* voxels bytes, free now */
+        transposed = (uint8_t *)wcast__malloc(&alloc, 2 * n0 * n1);
+        if (!transposed) goto no_memory;
         for (j = 0; j < WCAST_LEVEL_COUNT; j++)
             radius[j] = (int64_t)ceil(ldexp((double)opts->guard_step_voxels, (int)j)) + 1;
         if (wcast__progress(opts->progress, opts->progress_user, (float)(top + 1) / (float)steps))
             goto cancelled;
-        guard_pass(levels, tmp, n1 * n2, n0, 1, radius, prefix);
+        /* x pass: per z slice, transposed so the pass runs along rows of
+         * y and its inner loops are contiguous (as for y and z) */
+        for (i = 0; i < n2; i++) {
+            const uint8_t *slice = levels + i * n0 * n1;
+            uint8_t *slice_out = tmp + i * n0 * n1;
+            size_t x, y;
+            for (y = 0; y < n1; y++)
+                for (x = 0; x < n0; x++) transposed[x * n1 + y] = slice[y * n0 + x];
+            guard_pass(transposed, transposed + n0 * n1, 1, n0, n1, radius, prefix);
+            for (y = 0; y < n1; y++)
+                for (x = 0; x < n0; x++) slice_out[y * n0 + x] = transposed[n0 * n1 + x * n1 + y];
+        }
         if (wcast__progress(opts->progress, opts->progress_user, (float)(top + 2) / (float)steps))
             goto cancelled;
         guard_pass(tmp, levels, n2, n1, n0, radius, prefix);
@@ -511,6 +525,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     wcast__free(&alloc, pass2);
     wcast__free(&alloc, fail);
     wcast__free(&alloc, prefix);
+    wcast__free(&alloc, transposed);
     if (wcast__progress(opts->progress, opts->progress_user, 1.0f)) {
         wcast_index_destroy(ix);
         return wcast__fail(err, WCAST_ERR_CANCELLED, "index build cancelled by the progress callback");
@@ -532,6 +547,7 @@ fail:
     wcast__free(&alloc, pass2);
     wcast__free(&alloc, fail);
     wcast__free(&alloc, prefix);
+    wcast__free(&alloc, transposed);
     wcast_index_destroy(ix);
     return st;
 }
