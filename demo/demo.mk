@@ -19,10 +19,10 @@ DEMO_IO_OBJ := $(B)/demo/volume_io.o $(B)/demo/tf_io.o $(B)/demo/png_write.o $(B
 $(DEMO_IO_OBJ) $(B)/demo/scene.o $(B)/demo/gl_present.o $(B)/demo/gl_context.o: $(DEMO_HDRS)
 $(B)/demo/gl_present.o $(B)/demo/gl_context.o: ALL_CPPFLAGS += $(DEMO_GL_CFLAGS)
 
-$(B)/demo/test_demo_io: tests/demo/test_demo_io.c tests/check.h $(DEMO_IO_OBJ) $(DEMO_HDRS)
+$(B)/demo/test_demo_io: tests/demo/test_demo_io.c tests/check.h $(DEMO_IO_OBJ) $(B)/demo/falsecolor.o $(DEMO_HDRS)
 	@mkdir -p $(@D)
 	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(DEMO_CC) -Itests $< $(DEMO_IO_OBJ) $(LDFLAGS) $(DEMO_PNG_LIBS) $(LIBS) -o $@
+	$(Q)$(DEMO_CC) -Itests $< $(DEMO_IO_OBJ) $(B)/demo/falsecolor.o $(LDFLAGS) $(DEMO_PNG_LIBS) $(LIBS) -o $@
 
 
 DEMO_RENDER_OBJ := $(B)/demo/scene.o $(B)/demo/falsecolor.o $(DEMO_IO_OBJ) $(BUILTIN_OBJ)

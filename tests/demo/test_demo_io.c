@@ -14,6 +14,10 @@
  *    says what is wrong, and leaves the output untouched;
  *  - TF files parse, bad ones are rejected with file:line, presets are
  *    sorted and span the volume range;
+ *  - the false-colour pictures follow their documented scale: level 0 and
+ *    level J map to the ramp's ends, no-sample pixels are dark gray, the
+ *    legend strip shows one block per level, the samples scale tops at the
+ *    frame's maximum, differences are |a - b| x gain, clamped;
  *  - PNG write/read round-trips bytes exactly (gray, RGB, RGBA, padded
  *    stride) and a failed write leaves no file behind.
  * Run from the repository root (fixtures/demo/ and ../shared/data).
@@ -21,6 +25,7 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include "check.h"
+#include "falsecolor.h"
 #include "png_io.h"
 #include "tf_io.h"
 #include "volume_io.h"
@@ -390,6 +395,50 @@ static void test_png(void)
     rmdir(dir);
 }
 
+static void test_falsecolor(void)
+{
+    /* 4x2 image: levels 0, 3, 6, none | 1.5, 6, 0, 6 with J = 6 */
+    const float lv[8] = {0, 3, 6, 0, 1.5f, 6, 0, 6};
+    const uint32_t sm[8] = {10, 20, 40, 0, 5, 80, 1, 40};
+    uint8_t lo[3], hi[3], mid[3];
+    uint32_t hh = 0, smax = 0, maxd = 0;
+    uint8_t *img;
+    uint8_t a[8] = {10, 200, 30, 255, 0, 0, 0, 255}, b[8] = {12, 100, 30, 0, 0, 0, 0, 0};
+    falsecolor_ramp(0.0f, lo);
+    falsecolor_ramp(1.0f, hi);
+    falsecolor_ramp(0.5f, mid);
+    CHECK(lo[0] == 13 && lo[1] == 13 && lo[2] == 89, "ramp(0) dark blue: %u %u %u", lo[0],
+          lo[1], lo[2]);
+    CHECK(hi[0] == 230 && hi[1] == 26 && hi[2] == 13, "ramp(1) red: %u %u %u", hi[0], hi[1],
+          hi[2]);
+    CHECK(mid[1] > mid[0] && mid[1] > mid[2], "ramp(0.5) green");
+    img = falsecolor_levels(lv, sm, 4, 2, 6, &hh);
+    CHECK(img != NULL && hh == 2 + falsecolor_legend_height(2), "levels: legend rows %u", hh);
+    if (img) {
+        CHECK(memcmp(img, lo, 3) == 0, "level 0 -> ramp start");
+        CHECK(memcmp(img + 6, hi, 3) == 0, "level J -> ramp end");
+        CHECK(memcmp(img + 3, mid, 3) == 0, "level J/2 -> ramp middle");
+        CHECK(img[9] == 40 && img[10] == 40 && img[11] == 40, "no samples -> dark gray");
+        /* legend row: 7 blocks over 4 pixels; first pixel is level 0 */
+        CHECK(memcmp(img + 3 * 4 * (hh - 1), lo, 3) == 0, "legend starts at level 0");
+        free(img);
+    }
+    img = falsecolor_samples(sm, 4, 2, &smax, &hh);
+    CHECK(img != NULL && smax == 80, "samples max %u", smax);
+    if (img) {
+        CHECK(memcmp(img + 3 * 5, hi, 3) == 0, "max samples -> ramp end");
+        CHECK(memcmp(img + 3 * 3, lo, 3) == 0, "0 samples -> ramp start");
+        free(img);
+    }
+    img = falsecolor_difference(a, b, 2, 1, 3, &maxd);
+    CHECK(img != NULL && maxd == 100, "difference max %u (alpha ignored)", maxd);
+    if (img) {
+        CHECK(img[0] == 6 && img[1] == 255 && img[2] == 0 && img[3] == 0,
+              "difference x3 clamped: %u %u %u", img[0], img[1], img[2]);
+        free(img);
+    }
+}
+
 int main(void)
 {
     test_readers();
@@ -397,5 +446,6 @@ int main(void)
     test_shared();
     test_tf();
     test_png();
+    test_falsecolor();
     return check_summary("test_demo_io");
 }
