@@ -68,8 +68,14 @@ same "detached.nhdr == raw with its spacing" "$T/u8s.png" "$T/out.png"
 run "nrrd gzip int16" $S --volume $F/attached_gzip.nrrd; cp "$T/out.png" "$T/gz.png"
 run "metaimage compressed LOCAL int16" $S --volume $F/tiny_zlib.mha --spacing 1,2,0.5
 same "attached_gzip.nrrd == tiny_zlib.mha" "$T/gz.png" "$T/out.png"
-run "nrrd float byte skip" $S --volume $F/detached_skip.nhdr
-run "raw float32" $S --volume $F/tiny_5x4x3_float32.raw; same "detached_skip.nhdr == float raw" "$T/out.png" "$T/out.png"
+run "nrrd float byte skip" $S --volume $F/detached_skip.nhdr; cp "$T/out.png" "$T/f1.png"
+run "raw float32" $S --volume $F/tiny_5x4x3_float32.raw
+same "detached_skip.nhdr == float raw" "$T/f1.png" "$T/out.png"
+run "metaimage HeaderSize -1" $S --volume $F/skip_end.mhd
+same "skip_end.mhd == float raw" "$T/f1.png" "$T/out.png"
+run "nrrd line skip" $S --volume $F/detached_lineskip.nhdr; cp "$T/out.png" "$T/ls.png"
+run "raw u8" $S --volume $F/tiny_5x4x3_uint8.raw
+same "detached_lineskip.nhdr == u8 raw" "$T/ls.png" "$T/out.png"
 run "slc rle" $S --volume $F/tiny_rle.slc; cp "$T/out.png" "$T/slc.png"
 run "slc plain" $S --volume $F/tiny_plain.slc; same "RLE slc == plain slc" "$T/slc.png" "$T/out.png"
 run "slc values raw" $S --volume $F/slc_vals_5x4x3_uint8.raw --spacing 1,1,2.5
