@@ -6,23 +6,18 @@
  *
  * The sample grid of a ray is t_i = t0 + i*d, t0 the first multiple of d
  * at or after the ray enters the box of voxel centres. Grid point i sits at
- * voxel coordinates base + i*step, computed in float exactly the same way
- * wherever it is needed. That expression is monotonic in i along each axis,
- * which is what makes empty-space skipping provably lossless: a run of grid
- * points is skipped only after checking that its first and last points lie
- * in the same empty block.
+ * voxel coordinates base + i*step in 32.32 fixed point: exact integers, so
+ * a point has the same coordinates whether reached step by step, by a
+ * 2^L step or by a jump over empty space. That is what makes empty-space
+ * skipping provably lossless (a run of points is skipped only when all of
+ * it lies in one empty block, computed exactly) and ADAPTIVE with level 0
+ * everywhere bit-identical to UNIFORM.
  */
 #include "internal.h"
 
 #include <float.h>
 #include <math.h>
 #include <string.h>
-
-#if defined(__clang__)
-/* The skip test recomputes grid positions; both computations must round
- * the same way, so no fused multiply-add (GCC's -std=c99 already says so). */
-#pragma STDC FP_CONTRACT OFF
-#endif
 
 /* Shading constants: ambient, diffuse, specular weights; the specular
  * exponent is 2^SPECULAR_SQUARINGS (32), by repeated squaring. */
@@ -307,9 +302,15 @@ typedef struct march_ctx {
     uint32_t level_max;         /* the renderer's cap on step levels */
 } march_ctx;
 
-/* One ray: grid point i at voxel coordinates base + i*step, i < count. */
+/* Positions along rays are fixed point: voxel coordinates times 2^32 in
+ * int64, so grid point i is base + i*step exactly, however it is reached. */
+#define FIXED_SHIFT 32
+#define FIXED_ONE ((int64_t)1 << FIXED_SHIFT)
+
+/* One ray: grid point i at fixed-point voxel coordinates base + i*step,
+ * i < count; every point lies in the box of voxel centres (ray_setup). */
 typedef struct ray_in {
-    float base[3], step[3];
+    int64_t base[3], step[3];
     int64_t count;
     float light[3];             /* world direction towards the eye */
 } ray_in;
@@ -329,55 +330,43 @@ static inline float clampf(float x, float lo, float hi)
     return x < hi ? x : hi;
 }
 
-/* Voxel coordinate of grid point i along one axis. The one formula used
- * for sampling and for the skip test. */
-static inline float grid_coord(float base, float step, int64_t i)
-{
-    return base + (float)i * step;
-}
-
-/* The trilinear cell of a grid coordinate, exactly as the loop finds it
- * (grid points are within half a voxel of the box, see ray_setup). */
+/* The trilinear cell of a float coordinate already clamped into the box
+ * (for the shading's neighbour samples). */
 static inline int32_t cell_of(const march_ctx *m, int axis, float p)
 {
     int32_t v = (int32_t)p;
     return v < m->cell_max[axis] ? v : m->cell_max[axis];
 }
 
-/* The last grid point j >= i whose cell is in the same block as point i's
- * (block bx, by, bz). Estimated in double, then confirmed with the exact
- * float positions: cells are monotonic in i, so if points i and j are in
- * the block, all between are. Falls back to i itself. */
+/* Fixed-point coordinate of grid point i along one axis. */
+static inline int64_t grid_coord(int64_t base, int64_t step, int64_t i)
+{
+    return base + i * step;
+}
+
+/* The last grid point j >= i whose cell is in the same block as point i's.
+ * Exact integer arithmetic: along an axis with step > 0 the cell stays at
+ * or below the block's last cell hi while base + j*step < (hi+1) * 2^32;
+ * with step < 0 it stays at or above lo while base + j*step >= lo * 2^32.
+ * (The top block also holds coordinates up to the last voxel, where the
+ * cell is clamped, and the bottom one starts at 0: no limit there.) */
 static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
                              const int32_t block[3])
 {
-    double best = (double)(ray->count - 1);
-    int64_t last;
-    int axis, tries;
+    int64_t last = ray->count - 1;
+    int axis;
     for (axis = 0; axis < 3; axis++) {
         int32_t lo = block[axis] << WCAST__BLOCK_SHIFT, hi = lo + (int32_t)WCAST__BLOCK - 1;
-        double step = ray->step[axis], lim;
-        if (step > 0.0 && hi < m->cell_max[axis]) {
-            lim = ceil(((double)hi + 1.0 - ray->base[axis]) / step) - 1.0;
-        } else if (step < 0.0 && lo > 0) {
-            lim = floor(((double)lo - ray->base[axis]) / step);
-        } else {
+        int64_t step = ray->step[axis], base = ray->base[axis], lim;
+        if (step > 0 && hi < m->cell_max[axis])
+            lim = ((int64_t)(hi + 1) * FIXED_ONE - base - 1) / step;
+        else if (step < 0 && lo > 0)
+            lim = (base - (int64_t)lo * FIXED_ONE) / -step;
+        else
             continue;
-        }
-        if (lim < best) best = lim;
+        if (lim < last) last = lim;
     }
-    last = best < (double)i ? i : (int64_t)best;
-    for (tries = 0; last > i; tries++) {
-        int inside = 1;
-        for (axis = 0; axis < 3; axis++) {
-            int32_t c = cell_of(m, axis, grid_coord(ray->base[axis], ray->step[axis], last));
-            if ((c >> WCAST__BLOCK_SHIFT) != block[axis]) inside = 0;
-        }
-        if (inside) break;
-        if (tries == 4) return i;
-        last--;
-    }
-    return last;
+    return last < i ? i : last;
 }
 
 /* Trilinear interpolation of the cell at linear index c, one function per
@@ -455,26 +444,30 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
         const float *tables = m->tables;                                                   \
         const size_t entry_stride = m->entry_stride, sy = m->stride_y, sz = m->stride_z;   \
         const size_t nx = m->next_x, ny = m->next_y, nz = m->next_z;                       \
-        const float bx = ray->base[0], by = ray->base[1], bz = ray->base[2];               \
-        const float dx = ray->step[0], dy = ray->step[1], dz = ray->step[2];               \
+        const int64_t bx = ray->base[0], by = ray->base[1], bz = ray->base[2];             \
+        const int64_t dx = ray->step[0], dy = ray->step[1], dz = ray->step[2];             \
         const int32_t cxmax = m->cell_max[0], cymax = m->cell_max[1], czmax = m->cell_max[2]; \
         const float value_offset = m->value_offset, value_scale = m->value_scale;          \
         const float entry_top = m->entry_top, stop = m->stop_transmittance;                \
         const int adaptive = ADAPTIVE, skip_empty = SKIP_EMPTY, shading = m->shading;      \
-        float cr = 0.0f, cg = 0.0f, cb = 0.0f, tr = 1.0f, fi = 0.0f;                       \
+        const float fraction_scale = 1.0f / (float)FIXED_ONE;                              \
+        float cr = 0.0f, cg = 0.0f, cb = 0.0f, tr = 1.0f;                                  \
+        int64_t px = bx, py = by, pz = bz;                                                 \
         int64_t i = 0, n = ray->count, samples = 0, skip_e = 0, skip_a = 0;                \
         uint64_t level_sum = 0;                                                            \
         int terminated = 0;                                                                \
         while (i < n) {                                                                    \
-            /* fi == (float)i exactly (rays are shorter than 2^24 points), so this   */    \
-            /* is grid_coord() bit for bit; ray_setup() made every point lie within  */    \
-            /* half a voxel of the box, so truncation gives voxels inside it.        */    \
-            float px = bx + fi * dx, py = by + fi * dy, pz = bz + fi * dz;                 \
-            int32_t vx = (int32_t)px, vy = (int32_t)py, vz = (int32_t)pz;                  \
+            /* (px, py, pz) == grid_coord(i) exactly; ray_setup() put every point */       \
+            /* inside the box, so the voxel is in range and the cell is clamped   */       \
+            /* only on the last voxel plane (where the fraction becomes 1).       */       \
+            int32_t vx = (int32_t)(px >> FIXED_SHIFT), vy = (int32_t)(py >> FIXED_SHIFT);  \
+            int32_t vz = (int32_t)(pz >> FIXED_SHIFT);                                     \
             int32_t cx = vx < cxmax ? vx : cxmax;                                          \
             int32_t cy = vy < cymax ? vy : cymax;                                          \
             int32_t cz = vz < czmax ? vz : czmax;                                          \
-            float fx = px - (float)cx, fy = py - (float)cy, fz = pz - (float)cz;           \
+            float fx = (float)(px - (int64_t)cx * FIXED_ONE) * fraction_scale;             \
+            float fy = (float)(py - (int64_t)cy * FIXED_ONE) * fraction_scale;             \
+            float fz = (float)(pz - (int64_t)cz * FIXED_ONE) * fraction_scale;             \
             float value, rgb[3], alpha;                                                    \
             const float *entry;                                                            \
             uint32_t level = 0;                                                            \
@@ -489,7 +482,9 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
                     int64_t last = block_run_end(m, ray, i, block);                        \
                     skip_e += last - i + 1;                                                \
                     i = last + 1;                                                          \
-                    fi = (float)i;                                                         \
+                    px = grid_coord(bx, dx, i);                                            \
+                    py = grid_coord(by, dy, i);                                            \
+                    pz = grid_coord(bz, dz, i);                                            \
                     continue;                                                              \
                 }                                                                          \
             }                                                                              \
@@ -519,7 +514,9 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
             rgb[1] = entry[1];                                                             \
             rgb[2] = entry[2];                                                             \
             alpha = entry[3];                                                              \
-            if (shading && alpha > 0.0f) shade_##SUFFIX(vox, m, ray, px, py, pz, alpha, rgb); \
+            if (shading && alpha > 0.0f)                                                   \
+                shade_##SUFFIX(vox, m, ray, (float)cx + fx, (float)cy + fy, (float)cz + fz,   \
+                               alpha, rgb);                                                \
             cr += tr * rgb[0];                                                             \
             cg += tr * rgb[1];                                                             \
             cb += tr * rgb[2];                                                             \
@@ -531,10 +528,14 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
             }                                                                              \
             if (adaptive) {                                                                \
                 i += (int64_t)1 << level;                                                  \
-                fi = (float)i;                                                             \
+                px = grid_coord(bx, dx, i);                                                \
+                py = grid_coord(by, dy, i);                                                \
+                pz = grid_coord(bz, dz, i);                                                \
             } else {                                                                       \
                 i++;                                                                       \
-                fi += 1.0f;                                                                \
+                px += dx;                                                                  \
+                py += dy;                                                                  \
+                pz += dz;                                                                  \
             }                                                                              \
         }                                                                                  \
         if (!adaptive) per_level[0] += (uint64_t)samples;                                  \
@@ -648,15 +649,31 @@ static void march_setup(const wcast_renderer *r, march_ctx *m)
     m->level_max = r->max_level;
 }
 
-/* Whether grid point i lies within half a voxel of the box on every axis. */
-static int point_in_window(const wcast_volume *v, const ray_in *ray, int64_t i)
+/* Whether grid point i lies in the box of voxel centres on every axis. */
+static int point_in_box(const wcast_volume *v, const ray_in *ray, int64_t i)
 {
     int a;
     for (a = 0; a < 3; a++) {
-        float p = grid_coord(ray->base[a], ray->step[a], i);
-        if (!(p >= -0.5f && p <= (float)(v->dims[a] - 1) + 0.5f)) return 0;
+        int64_t p = grid_coord(ray->base[a], ray->step[a], i);
+        if (p < 0 || p > (int64_t)(v->dims[a] - 1) * FIXED_ONE) return 0;
     }
     return 1;
+}
+
+/* Rounding the clipped ray to fixed point can leave an end point a few
+ * units outside a face it lies on; nudge the axis back by that much (at
+ * most 2^-16 voxel). */
+static void nudge_into_box(const wcast_volume *v, ray_in *ray)
+{
+    const int64_t tolerance = (int64_t)1 << 16;
+    int a;
+    for (a = 0; a < 3; a++) {
+        int64_t first = ray->base[a], last = grid_coord(ray->base[a], ray->step[a], ray->count - 1);
+        int64_t lo = first < last ? first : last, hi = first < last ? last : first;
+        int64_t top = (int64_t)(v->dims[a] - 1) * FIXED_ONE;
+        if (lo < 0 && hi <= top && -lo <= tolerance) ray->base[a] -= lo;
+        else if (hi > top && lo >= 0 && hi - top <= tolerance) ray->base[a] -= hi - top;
+    }
 }
 
 /* Clips the pixel's ray against the box of voxel centres and lays the
@@ -693,30 +710,30 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, uint32_t 
     k0 = ceil(t_enter / d);
     k1 = floor(t_exit / d);
     ray->count = k1 >= k0 ? (int64_t)(k1 - k0) + 1 : 0;
-    for (a = 0; a < 3; a++) ray->step[a] = (float)(d * dv[a]);
-    /* The loop reads voxels without clamping: make sure every grid point,
-     * as the float formula computes it, is within half a voxel of the box.
-     * The formula is monotonic in i, so checking the two ends suffices.
-     * Rounding leaves points ~1e-6 voxel outside at most, so this drops
-     * nothing in practice; it is the guarantee that matters. */
-    for (tries = 0;; tries++) {
-        for (a = 0; a < 3; a++) ray->base[a] = (float)(o[a] + k0 * d * dv[a]);
-        if (ray->count <= 0 || point_in_window(v, ray, 0)) break;
+    for (a = 0; a < 3; a++) {
+        ray->step[a] = (int64_t)llround(d * dv[a] * (double)FIXED_ONE);
+        ray->base[a] = (int64_t)llround((o[a] + k0 * d * dv[a]) * (double)FIXED_ONE);
+    }
+    /* The loop reads voxels without clamping: every grid point must lie in
+     * the box. Positions are exact and monotonic in i, so the two ends
+     * decide; after the nudge an end still outside (never seen) is dropped. */
+    if (ray->count > 0) nudge_into_box(v, ray);
+    for (tries = 0; ray->count > 0 && !point_in_box(v, ray, 0); tries++) {
+        int b;
         if (tries == 3) {
             ray->count = 0;
             break;
         }
-        k0 += 1.0;
+        for (b = 0; b < 3; b++) ray->base[b] += ray->step[b];
         ray->count--;
     }
-    for (tries = 0; ray->count > 0 && !point_in_window(v, ray, ray->count - 1); tries++) {
+    for (tries = 0; ray->count > 0 && !point_in_box(v, ray, ray->count - 1); tries++) {
         if (tries == 3) {
             ray->count = 0;
             break;
         }
         ray->count--;
     }
-    if (ray->count < 0) ray->count = 0;
     return 1;
 }
 
