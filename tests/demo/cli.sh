@@ -28,6 +28,10 @@ run() {
 same() {
     if "$CMP" "$2" "$3" >"$T/cmp" 2>&1; then ok; else bad "$1: $(cat "$T/cmp")"; fi
 }
+# differ DESC A.png B.png: not identical (so "same" checks are not vacuous)
+differ() {
+    if "$CMP" "$2" "$3" >"$T/cmp" 2>&1; then bad "$1: images are identical"; else ok; fi
+}
 # reject DESC EXPECTED ARGS...: non-zero exit, message with EXPECTED, no file
 reject() {
     desc=$1; want=$2; shift 2
@@ -57,6 +61,9 @@ run "raw u16 by name" $S --volume $F/tiny_5x4x3_uint16.raw; cp "$T/out.png" "$T/
 run "raw u16 big-endian by options" $S --volume $F/tiny_big_uint16.raw --dims 5,4,3 --type uint16 --endian big
 same "raw --endian big == little" "$T/u16.png" "$T/out.png"
 run "raw u16 spacing 1,2,3" $S --volume $F/tiny_5x4x3_uint16.raw --spacing 1,2,3; cp "$T/out.png" "$T/u16s.png"
+differ "spacing changes the image" "$T/u16.png" "$T/u16s.png"
+run "big-endian file read as little" $S --volume $F/tiny_big_uint16.raw --dims 5,4,3 --type uint16
+differ "byte order matters" "$T/u16.png" "$T/out.png"
 run "nrrd attached big-endian" $S --volume $F/attached_be.nrrd
 same "attached_be.nrrd == raw with its spacing" "$T/u16s.png" "$T/out.png"
 run "raw u16 spacing 2,2,4" $S --volume $F/tiny_5x4x3_uint16.raw --spacing 2,2,4; cp "$T/out.png" "$T/u16m.png"
