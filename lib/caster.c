@@ -711,8 +711,13 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, uint32_t 
     k1 = floor(t_exit / d);
     ray->count = k1 >= k0 ? (int64_t)(k1 - k0) + 1 : 0;
     for (a = 0; a < 3; a++) {
+        double base = (o[a] + k0 * d * dv[a]) * (double)FIXED_ONE;
+        /* An eye absurdly far away loses all precision here; such a base is
+         * nowhere near the box (|coordinate| <= 2^15 voxels), and keeping
+         * it out of the integer arithmetic keeps base + i*step in range. */
+        if (!(fabs(base) < 0x1p50)) return 0;
         ray->step[a] = (int64_t)llround(d * dv[a] * (double)FIXED_ONE);
-        ray->base[a] = (int64_t)llround((o[a] + k0 * d * dv[a]) * (double)FIXED_ONE);
+        ray->base[a] = (int64_t)llround(base);
     }
     /* The loop reads voxels without clamping: every grid point must lie in
      * the box. Positions are exact and monotonic in i, so the two ends

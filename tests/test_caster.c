@@ -1204,6 +1204,39 @@ static void test_bad_tiles(const wcast_volume *vol)
     wcast_renderer_destroy(r);
 }
 
+/* Cameras at the edge of float range render (mostly background) without
+ * trouble: no overflow in the ray set-up (UBSan runs this too), no hang. */
+static void test_extreme_cameras(const wcast_volume *vol)
+{
+    wcast_render_options ro;
+    wcast_camera cam;
+    image im;
+    float far_away[3] = {1e30f, -3e38f, 1e-30f};
+    int k;
+    default_options(&ro);
+    ro.skip_empty = 1;
+    for (k = 0; k < 3; k++) {
+        wcast_camera_init(&cam);
+        cam.projection = k == 2 ? WCAST_PROJECTION_ORTHOGRAPHIC : WCAST_PROJECTION_PERSPECTIVE;
+        cam.eye[0] = 31.5f;
+        cam.eye[1] = 31.5f;
+        cam.eye[2] = far_away[k];
+        cam.target[0] = cam.target[1] = cam.target[2] = 31.5f;
+        cam.fov_y_degrees = 1e-3f;
+        cam.ortho_height = k == 2 ? 1e-3f : 1.0f;
+        im = render(vol, NULL, &ro, &cam, 16, 16);
+        CHECK(im.status == WCAST_OK && counters_add_up(&im.counters),
+              "extreme camera %d: status %d", k, (int)im.status);
+        image_free(&im);
+    }
+    /* Huge orthographic height: the volume is a speck, every ray is valid. */
+    cam = orbit(vol, 10.0f, 10.0f, 1.0f, 0.0f);
+    cam.ortho_height = 1e30f;
+    im = render(vol, NULL, &ro, &cam, 16, 16);
+    CHECK(im.status == WCAST_OK && counters_add_up(&im.counters), "huge ortho height");
+    image_free(&im);
+}
+
 /* ---- with the real index (once wcast_index_create exists) ----------------- */
 
 static void adaptive_vs_uniform(const char *what, const wcast_volume *vol,
@@ -1364,6 +1397,7 @@ int main(void)
     golden(vol, "golden_persp_shaded_64.ppm", 1, 35.0f, 1);
     test_bad_renderer_options(vol);
     test_bad_tiles(vol);
+    test_extreme_cameras(vol);
     test_real_index(vol);
 
     wcast_volume_destroy(vol);
