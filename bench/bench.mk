@@ -10,6 +10,8 @@
 
 .PHONY: bench-quick
 BENCH_ARGS ?=
+# Named in the report; override when running from an export without .git.
+BENCH_REVISION ?= $(shell git describe --always --dirty 2>/dev/null || echo unknown)
 BENCH_BIN := $(B)/bench/paper_bench
 BENCH_SRC := bench/paper_bench.c bench/bench_png.c bench/bench_font.c
 # The benchmark always builds with -O2 (after the user's CFLAGS, so it wins).
@@ -30,7 +32,7 @@ define bench_run
 	$(Q){ lscpu 2>/dev/null | head -n 12 || uname -a; echo; date -u; } > $(1)/machine.txt
 	$(Q)$(BENCH_BIN) --machine $(1)/machine.txt --discussion bench/discussion.md \
 	    --md $(2) --csv $(3) --fig4 $(4) --fig4-footprint $(5) \
-	    --plot-data $(1)/plot --plot-png $(6) $(7)
+	    --plot-data $(1)/plot --plot-png $(6) --revision "$(BENCH_REVISION)" $(7)
 	$(Q)if command -v gnuplot >/dev/null 2>&1; then \
 	    gnuplot -e "panels='$(1)/plot.gp'; outfile='$(6)'" bench/plot.gp && echo "wrote $(6)"; \
 	else echo "gnuplot not found: $(6) not made"; fi

@@ -763,6 +763,7 @@ static void describe(const row *r, char *out, size_t n)
 static void fmt_mse(char *out, size_t n, double mse)
 {
     if (mse == 0.0) snprintf(out, n, "0");
+    else if (mse < 0.001) snprintf(out, n, "%.1e", mse);
     else if (mse < 0.01) snprintf(out, n, "%.4f", mse);
     else if (mse < 10.0) snprintf(out, n, "%.3f", mse);
     else snprintf(out, n, "%.1f", mse);
@@ -1004,56 +1005,63 @@ static int has_extended(const bench *b, int dsi, uint32_t size)
 }
 
 /* Least squares ms ~ c0 + c1 samples + c2 skipped_empty + c3 skipped_adaptive
- * over the timed rows of (dataset, size), by the normal equations (4x4,
- * Gaussian elimination with partial pivoting). Returns the row count, 0 if
- * the system is singular. */
-static int fit_time(const bench *b, int dsi, uint32_t size, double c[4], double *r2)
+ * + c4 samples-taken-in-adaptive-mode over the timed rows of (dataset, size),
+ * by the normal equations (Gaussian elimination with partial pivoting).
+ * Returns the row count, 0 if the system is singular. */
+#define FIT_TERMS 5
+static void fit_terms(const row *r, double x[FIT_TERMS])
 {
-    double a[4][5], mean = 0.0, ss_tot = 0.0, ss_res = 0.0;
+    x[0] = 1.0;
+    x[1] = (double)r->samples;
+    x[2] = (double)r->skipped_empty;
+    x[3] = (double)r->skipped_adaptive;
+    x[4] = r->kind == K_WAVELET ? (double)r->samples : 0.0;
+}
+
+static int fit_time(const bench *b, int dsi, uint32_t size, double c[FIT_TERMS], double *r2)
+{
+    double a[FIT_TERMS][FIT_TERMS + 1], mean = 0.0, ss_tot = 0.0, ss_res = 0.0;
     int i, j, k, n = 0;
     memset(a, 0, sizeof a);
     for (i = 0; i < b->count; i++) {
         const row *r = &b->rows[i];
-        double x[4], y = r->cpu;
+        double x[FIT_TERMS], y = r->cpu;
         if (r->ds != dsi || r->size != size || !r->timed) continue;
-        x[0] = 1.0;
-        x[1] = (double)r->samples;
-        x[2] = (double)r->skipped_empty;
-        x[3] = (double)r->skipped_adaptive;
-        for (j = 0; j < 4; j++) {
-            for (k = 0; k < 4; k++) a[j][k] += x[j] * x[k];
-            a[j][4] += x[j] * y;
+        fit_terms(r, x);
+        for (j = 0; j < FIT_TERMS; j++) {
+            for (k = 0; k < FIT_TERMS; k++) a[j][k] += x[j] * x[k];
+            a[j][FIT_TERMS] += x[j] * y;
         }
         mean += y;
         n++;
     }
-    if (n < 4) return 0;
+    if (n < FIT_TERMS) return 0;
     mean /= n;
-    for (j = 0; j < 4; j++) {
+    for (j = 0; j < FIT_TERMS; j++) {
         int piv = j;
-        for (k = j + 1; k < 4; k++)
+        for (k = j + 1; k < FIT_TERMS; k++)
             if (fabs(a[k][j]) > fabs(a[piv][j])) piv = k;
         if (fabs(a[piv][j]) < 1e-300) return 0;
-        for (k = 0; k < 5; k++) {
+        for (k = 0; k < FIT_TERMS + 1; k++) {
             double t = a[j][k];
             a[j][k] = a[piv][k];
             a[piv][k] = t;
         }
-        for (k = 0; k < 4; k++) {
+        for (k = 0; k < FIT_TERMS; k++) {
             double f;
             int m;
             if (k == j) continue;
             f = a[k][j] / a[j][j];
-            for (m = j; m < 5; m++) a[k][m] -= f * a[j][m];
+            for (m = j; m < FIT_TERMS + 1; m++) a[k][m] -= f * a[j][m];
         }
     }
-    for (j = 0; j < 4; j++) c[j] = a[j][4] / a[j][j];
+    for (j = 0; j < FIT_TERMS; j++) c[j] = a[j][FIT_TERMS] / a[j][j];
     for (i = 0; i < b->count; i++) {
         const row *r = &b->rows[i];
-        double pred;
+        double pred = 0.0, x[FIT_TERMS];
         if (r->ds != dsi || r->size != size || !r->timed) continue;
-        pred = c[0] + c[1] * (double)r->samples + c[2] * (double)r->skipped_empty +
-               c[3] * (double)r->skipped_adaptive;
+        fit_terms(r, x);
+        for (j = 0; j < FIT_TERMS; j++) pred += c[j] * x[j];
         ss_res += (r->cpu - pred) * (r->cpu - pred);
         ss_tot += (r->cpu - mean) * (r->cpu - mean);
     }
@@ -1309,6 +1317,7 @@ static void copy_file(FILE *md, const char *path, const char *fallback)
 typedef struct report_opts {
     char load_start[128], load_end[128];
     const char *command;
+    const char *revision;
     const char *machine_path;
     const char *discussion_path;
     const char *fig4_path, *fig4_fp_path, *plot_path;
@@ -1329,9 +1338,10 @@ static void write_report(const bench *b, const dataset *dss, int ds_count, const
             ro->quick ? " **Quick run (--quick): fewer error bounds, sizes and repetitions; not "
                         "the committed numbers.**"
                       : "");
-    fprintf(md, "Command: `%s` (run by `make bench`). Library built with CFLAGS `%s`. Total "
-                "run time %.0f s.\n\nMachine (`lscpu | head`, `date -u`):\n\n```\n",
-            ro->command, BENCH_CFLAGS, ro->total_s);
+    fprintf(md, "Command: `%s` (run by `make bench`). Source revision: `%s`. Library built "
+                "with CFLAGS `%s`. Total run time %.0f s.\n\nMachine (`lscpu | head`, `date "
+                "-u`):\n\n```\n",
+            ro->command, ro->revision, BENCH_CFLAGS, ro->total_s);
     copy_file(md, ro->machine_path, "(machine description not given: pass --machine FILE)");
     fprintf(md, "```\n\nLoad average (/proc/loadavg) at the start: %s; at the end: %s.\n",
             ro->load_start, ro->load_end);
@@ -1404,21 +1414,24 @@ static void write_report(const bench *b, const dataset *dss, int ds_count, const
     }
     fprintf(md, "\nWhere the time goes: a least-squares fit over every timed row of its median CPU "
                 "ms (one thread), ms = fixed + a * samples + b * grid points skipped in empty "
-                "blocks + c * grid points skipped by long steps. `fixed / reference` is the time "
-                "ratio no setting can go below, however few samples it takes.\n\n"
-                "| dataset | size | fixed ms | fixed / reference | ns per sample | ns per "
-                "empty-skipped point | ns per adaptively skipped point | R^2 | rows |\n"
-                "|---|---|---|---|---|---|---|---|---|\n");
-    for (d = 0; d < ds_count; d++)
-        for (si = 0; si < dss[d].size_count; si++) {
-            double c[4], r2;
-            int n = fit_time(b, d, dss[d].sizes[si], c, &r2);
-            const row *ref = find_row(b, d, dss[d].sizes[si], K_REF, 0, 0, 0, 0.0f);
-            if (n < 8 || !ref) continue;
-            fprintf(md, "| %s | %ux%u | %.2f | %.1f %% | %.2f | %.2f | %.2f | %.4f | %d |\n",
-                    dss[d].name, (unsigned)dss[d].sizes[si], (unsigned)dss[d].sizes[si], c[0],
-                    100.0 * c[0] / ref->cpu, c[1] * 1e6, c[2] * 1e6, c[3] * 1e6, r2, n);
-        }
+                "blocks + c * grid points skipped by long steps + e * samples taken by the "
+                "adaptive (index) march. `fixed / reference` is the time ratio no setting can "
+                "go below, however few samples it takes; e is what a sample costs on top when "
+                "the march reads the index. (Main dataset only: on the others the terms are too "
+                "collinear to separate.)\n\n"
+                "| dataset | size | fixed ms | fixed / reference | ns per sample (a) | ns per "
+                "empty-skipped point (b) | ns per adaptively skipped point (c) | extra ns per "
+                "adaptive sample (e) | R^2 | rows |\n"
+                "|---|---|---|---|---|---|---|---|---|---|\n");
+    for (si = 0; si < dss[0].size_count; si++) {
+        double c[FIT_TERMS], r2;
+        int n = fit_time(b, 0, dss[0].sizes[si], c, &r2);
+        const row *ref = find_row(b, 0, dss[0].sizes[si], K_REF, 0, 0, 0, 0.0f);
+        if (n < 2 * FIT_TERMS || !ref) continue;
+        fprintf(md, "| %s | %ux%u | %.2f | %.1f %% | %.2f | %.2f | %.2f | %.2f | %.4f | %d |\n",
+                dss[0].name, (unsigned)dss[0].sizes[si], (unsigned)dss[0].sizes[si], c[0],
+                100.0 * c[0] / ref->cpu, c[1] * 1e6, c[2] * 1e6, c[3] * 1e6, c[4] * 1e6, r2, n);
+    }
     fprintf(md, "\n");
     copy_file(md, ro->discussion_path, "");
 
@@ -1483,7 +1496,8 @@ static void usage(void)
           "  --plot-data PREFIX          gnuplot data PREFIX_<size>.dat (default bench/plot)\n"
           "  --plot-png FILE             the plot's name, for the report (docs/quality_speed.png)\n"
           "  --machine FILE              machine description to embed in the report\n"
-          "  --discussion FILE           hand-written notes to embed after the targets\n",
+          "  --discussion FILE           hand-written notes to embed after the targets\n"
+          "  --revision TEXT             source revision to name in the report\n",
           stderr);
 }
 
@@ -1507,7 +1521,7 @@ int main(int argc, char **argv)
     const char *volume_path = NULL, *md_path = "bench/paper.md", *csv_path = "bench/paper.csv";
     const char *fig4_path = "docs/fig4.png", *fig4_fp_path = "docs/fig4_footprint.png";
     const char *plot_prefix = "bench/plot", *plot_png = "docs/quality_speed.png";
-    const char *machine_path = NULL, *discussion_path = NULL;
+    const char *machine_path = NULL, *discussion_path = NULL, *revision = "not given";
     const char *default_neghip = "../shared/data/neghip_64x64x64_uint8.raw";
     float errors[2 * MAX_ERRORS] = {0.0f, 1.0f, 3.0f, 5.0f, 10.0f}, sizes_f[MAX_SIZES], dims_f[3];
     float extra[MAX_ERRORS] = {20.0f, 40.0f, 80.0f};
@@ -1546,7 +1560,8 @@ int main(int argc, char **argv)
                          !strcmp(a, "--md") || !strcmp(a, "--csv") || !strcmp(a, "--fig4") ||
                          !strcmp(a, "--fig4-footprint") || !strcmp(a, "--plot-data") ||
                          !strcmp(a, "--plot-png") || !strcmp(a, "--machine") ||
-                         !strcmp(a, "--discussion") || !strcmp(a, "--extra-errors"))) {
+                         !strcmp(a, "--discussion") || !strcmp(a, "--extra-errors") ||
+                         !strcmp(a, "--revision"))) {
             if (len < sizeof command)
                 len += (size_t)snprintf(command + len, sizeof command - len, " %s", v);
             i++;
@@ -1596,6 +1611,7 @@ int main(int argc, char **argv)
             else if (!strcmp(a, "--plot-png")) plot_png = v;
             else if (!strcmp(a, "--machine")) machine_path = v;
             else if (!strcmp(a, "--discussion")) discussion_path = v;
+            else if (!strcmp(a, "--revision")) revision = v;
         } else {
             usage();
             die("unknown or incomplete option '%s'", a);
@@ -1723,6 +1739,7 @@ int main(int argc, char **argv)
     }
     read_loadavg(ro.load_end, sizeof ro.load_end);
     ro.command = command;
+    ro.revision = revision;
     ro.machine_path = machine_path;
     ro.discussion_path = discussion_path;
     ro.fig4_path = fig4_path;
