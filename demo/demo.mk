@@ -57,3 +57,8 @@ DEMO_CHECK_SCRIPTS := tests/demo/io.sh tests/demo/gl_roundtrip.sh tests/demo/cli
 
 .PHONY: demo-programs
 demo-programs: $(B)/wavecast-render $(B)/wavecast-view $(B)/demo/pngcmp
+
+# Regenerates docs/neghip-E.png (needs ../shared/data and python3).
+.PHONY: demo-figure
+demo-figure: demo-programs
+	sh demo/make_readme_figure.sh $(B)
