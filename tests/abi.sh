@@ -3,7 +3,8 @@
 # (tests/abi/symbols.txt), which is exactly what the header declares with
 # WCAST_API; the static library defines no global symbol outside the
 # wcast_ prefix; the soname follows the major version; and abidiff finds no
-# incompatible change against the committed baseline of the last release.
+# change to a public type or function against the committed baseline of the
+# last release (types private to lib/, behind opaque handles, may change).
 set -u
 B=${B:-build}
 so=$B/libwavecast.so
@@ -35,7 +36,7 @@ if ! command -v abidiff >/dev/null 2>&1; then
 elif [ -z "$baseline" ]; then
     bad "no ABI baseline tests/abi/libwavecast-*.abi committed"
 else
-    abidiff --no-added-syms "$baseline" "$so" > "$tmp/abidiff"; rc=$?
+    abidiff --no-added-syms --headers-dir1 include --headers-dir2 include "$baseline" "$so" > "$tmp/abidiff"; rc=$?
     # abidiff's exit status is a bit field: 4 = ABI changed, 8 = incompatible.
     if [ $((rc & 8)) -ne 0 ] || [ $((rc & 1)) -ne 0 ] || [ $((rc & 4)) -ne 0 ]; then
         bad "abidiff against $baseline reports changes (status $rc):"; cat "$tmp/abidiff"
