@@ -442,7 +442,9 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
         const float *byte_value = m->byte_value;                                           \
         const uint32_t level_max = m->level_max;                                           \
         const float *tables = m->tables;                                                   \
-        const size_t entry_stride = m->entry_stride, sy = m->stride_y, sz = m->stride_z;   \
+        /* Uniform renderers have one table level: entries are 4 floats apart. */        \
+        const size_t entry_stride = ADAPTIVE ? m->entry_stride : 4u;                       \
+        const size_t sy = m->stride_y, sz = m->stride_z;                                   \
         const size_t nx = m->next_x, ny = m->next_y, nz = m->next_z;                       \
         const int64_t bx = ray->base[0], by = ray->base[1], bz = ray->base[2];             \
         const int64_t dx = ray->step[0], dy = ray->step[1], dz = ray->step[2];             \
@@ -521,7 +523,7 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
             cg += tr * rgb[1];                                                             \
             cb += tr * rgb[2];                                                             \
             tr -= tr * alpha;                                                              \
-            samples++;                                                                     \
+            if (adaptive) samples++;                                                       \
             if (tr <= stop) {                                                              \
                 terminated = 1;                                                            \
                 break;                                                                     \
@@ -538,8 +540,12 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
                 pz += dz;                                                                  \
             }                                                                              \
         }                                                                                  \
-        if (!adaptive) per_level[0] += (uint64_t)samples;                                  \
-        /* Grid points consumed: through the terminating sample, or all n. */              \
+        /* Grid points consumed: through the terminating sample, or all n. Without */     \
+        /* the index every consumed point was sampled or skipped as empty.         */     \
+        if (!adaptive) {                                                                   \
+            samples = (terminated ? i + 1 : n) - skip_e;                                   \
+            per_level[0] += (uint64_t)samples;                                             \
+        }                                                                                  \
         skip_a = (terminated ? i + 1 : n) - samples - skip_e;                              \
         out->rgb[0] = cr;                                                                  \
         out->rgb[1] = cg;                                                                  \
