@@ -405,12 +405,14 @@ static void test_against_brute_force(test_volume *t)
             wcast__alloc al;
             wcast__alloc_from(&al, NULL, NULL);
             wcast__basis_peaks(&b.f, b.levels, phi, psi, &al, NULL);
+            /* same sums in another order: double rounding only */
             CHECK(fabs(phi[j] - b.peak_phi[j]) < 1e-12 && fabs(psi[j] - b.peak_psi[j]) < 1e-12,
                   "w%u level %u peaks %.15g %.15g vs %.15g %.15g", (unsigned)w, (unsigned)j, phi[j],
                   psi[j], b.peak_phi[j], b.peak_psi[j]);
-            if (w == WCAST_WAVELET_HAAR)
+            if (w == WCAST_WAVELET_HAAR) /* 2^(-j/2) is a product of j rounded 1/sqrt2 */
                 CHECK(fabs(b.peak_phi[j] - pow(2.0, -0.5 * j)) < 1e-15, "Haar peak level %u", (unsigned)j);
         }
+        /* the volume's range is a double of float data: equal up to rounding */
         CHECK(fabs(ai.zero_tolerance - b.tolerance) <= 1e-6 * b.tolerance, "tolerance %g vs %g",
               ai.zero_tolerance, b.tolerance);
         for (e_at = 0; e_at < sizeof e_list / sizeof e_list[0]; e_at++) {
@@ -670,6 +672,7 @@ static void test_extreme_magnitudes(void)
         an = make_analysis(vol, WCAST_WAVELET_HAAR);
         if (an) {
             wcast_analysis_get_info(an, &ai, NULL);
+            /* 1e-6: the float working copy rounds each of 12 passes */
             CHECK(ai.levels == 4 && ai.max_detail[1] <= ai.zero_tolerance &&
                       fabs(ai.max_detail[4] - 0.25 * magnitudes[m]) <= 1e-6 * magnitudes[m],
                   "step of %g: level-1 detail %g, level-4 detail %g", 0.5 * magnitudes[m],
