@@ -655,6 +655,22 @@ static void march_setup(const wcast_renderer *r, march_ctx *m)
     m->level_max = r->max_level;
 }
 
+/* floor, ceil and round to nearest for |x| < 2^52, inline (the libm calls
+ * cost more than the rest of a short ray's set-up). */
+static int64_t floor_int(double x)
+{
+    int64_t t = (int64_t)x;
+    return (double)t > x ? t - 1 : t;
+}
+
+static int64_t ceil_int(double x)
+{
+    int64_t t = (int64_t)x;
+    return (double)t < x ? t + 1 : t;
+}
+
+static int64_t round_int(double x) { return floor_int(x + 0.5); }
+
 /* Whether grid point i lies in the box of voxel centres on every axis. */
 static int point_in_box(const wcast_volume *v, const ray_in *ray, int64_t i)
 {
@@ -689,7 +705,8 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, uint32_t 
 {
     const wcast_volume *v = r->volume;
     double origin[3], dir[3], o[3], dv[3], t_enter = -HUGE_VAL, t_exit = HUGE_VAL;
-    double d = r->base_step, k0, k1;
+    double d = r->base_step;
+    int64_t k0, k1;
     int a, tries;
     wcast__view_ray(view, x, y, origin, dir);
     for (a = 0; a < 3; a++) {
@@ -713,17 +730,19 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, uint32_t 
     /* Nothing behind the eye. */
     if (view->projection == WCAST_PROJECTION_PERSPECTIVE && t_enter < 0.0) t_enter = 0.0;
     if (!(t_enter <= t_exit)) return 0;
-    k0 = ceil(t_enter / d);
-    k1 = floor(t_exit / d);
-    ray->count = k1 >= k0 ? (int64_t)(k1 - k0) + 1 : 0;
+    /* An eye absurdly far away (beyond 2^52 steps) loses all precision in
+     * what follows: such a ray misses, which also keeps the integer
+     * arithmetic below in range. */
+    if (!(fabs(t_enter / d) < 0x1p52 && fabs(t_exit / d) < 0x1p52)) return 0;
+    k0 = ceil_int(t_enter / d);
+    k1 = floor_int(t_exit / d);
+    ray->count = k1 >= k0 ? k1 - k0 + 1 : 0;
     for (a = 0; a < 3; a++) {
-        double base = (o[a] + k0 * d * dv[a]) * (double)FIXED_ONE;
-        /* An eye absurdly far away loses all precision here; such a base is
-         * nowhere near the box (|coordinate| <= 2^15 voxels), and keeping
-         * it out of the integer arithmetic keeps base + i*step in range. */
+        double base = (o[a] + (double)k0 * d * dv[a]) * (double)FIXED_ONE;
+        /* Likewise a base nowhere near the box (|coordinate| <= 2^15 voxels). */
         if (!(fabs(base) < 0x1p50)) return 0;
-        ray->step[a] = (int64_t)llround(d * dv[a] * (double)FIXED_ONE);
-        ray->base[a] = (int64_t)llround(base);
+        ray->step[a] = round_int(d * dv[a] * (double)FIXED_ONE);
+        ray->base[a] = round_int(base);
     }
     /* The loop reads voxels without clamping: every grid point must lie in
      * the box. Positions are exact and monotonic in i, so the two ends

@@ -934,13 +934,15 @@ static void golden(const wcast_volume *vol, const char *name, int shaded, float 
     ro.early_termination = 1.0f;
     ro.skip_empty = (uint32_t)skip;
     im = render(vol, NULL, &ro, &cam, 64, 64);
-    snprintf(path, sizeof path, "fixtures/%s", name);
+    /* Relative to the repository root (where make check runs), or WCAST_FIXTURES. */
+    snprintf(path, sizeof path, "%s/%s",
+             getenv("WCAST_FIXTURES") ? getenv("WCAST_FIXTURES") : "fixtures", name);
     CHECK(im.status == WCAST_OK, "golden %s render", name);
     if (getenv("WCAST_WRITE_GOLDEN") && atoi(getenv("WCAST_WRITE_GOLDEN")) == 1) {
         write_ppm(path, &im);
         printf("wrote %s\n", path);
     } else if (!read_ppm(path, &w, &h, &ref)) {
-        CHECK(0, "golden %s missing or unreadable (run from the repository root)", path);
+        CHECK(0, "golden %s missing or unreadable (run from the repository root or set WCAST_FIXTURES)", path);
     } else {
         size_t i;
         int worst = 0;
