@@ -1282,13 +1282,26 @@ static void adaptive_vs_uniform(const char *what, const wcast_volume *vol,
             ro.mode = WCAST_MODE_UNIFORM;
             CHECK(ada.status == WCAST_OK && counters_add_up(&ada.counters), "%s: adaptive",
                   what);
-            if (e == 0)
+            if (e == 0) {
+                image ada_skip;
                 /* E = 0 with the guard: only certified-smooth stretches are
                  * stepped over, so the image is the reference up to float
                  * rounding of the longer steps' sample positions: 1 level. */
                 CHECK(max_channel_diff(&ada, &uni) <= 1,
                       "%s wavelet %u E=0: adaptive differs from uniform by %d levels", what,
                       (unsigned)wavelets[w], max_channel_diff(&ada, &uni));
+                /* The same with empty-space skipping on top. */
+                ro.mode = WCAST_MODE_ADAPTIVE;
+                ro.skip_empty = 1;
+                ada_skip = render(vol, ix, &ro, &cam, 64, 64);
+                ro.mode = WCAST_MODE_UNIFORM;
+                ro.skip_empty = 0;
+                CHECK(ada_skip.status == WCAST_OK && max_channel_diff(&ada_skip, &uni) <= 1 &&
+                          ada_skip.counters.samples <= ada.counters.samples,
+                      "%s wavelet %u E=0 + skipping: differs by %d levels", what,
+                      (unsigned)wavelets[w], max_channel_diff(&ada_skip, &uni));
+                image_free(&ada_skip);
+            }
             CHECK(ada.counters.samples <= prev,
                   "%s wavelet %u: samples rose from %llu to %llu at E=%g", what,
                   (unsigned)wavelets[w], (unsigned long long)prev,
