@@ -575,6 +575,29 @@ static int equal_index(const wcast_index *a, const wcast_index *b)
            !memcmp(a->histogram, b->histogram, sizeof a->histogram);
 }
 
+/* The real covers are non-decreasing in k on every axis and level (the
+ * filters are centred on their cells), so each voxel's covering cells are
+ * one contiguous run; and every voxel is covered by its own cell. */
+static void test_cover_monotone(const wcast_analysis *an)
+{
+    uint32_t j, a, k;
+    size_t bad = 0;
+    for (j = 1; j <= an->levels; j++)
+        for (a = 0; a < 3; a++)
+            for (k = 0; k < an->cell_dims[j][a]; k++) {
+                uint32_t own_lo = k << j, own_hi = ((k + 1) << j) - 1;
+                if (own_hi >= an->dims[a]) own_hi = an->dims[a] - 1;
+                if (k > 0 && (an->cover_lo[j][a][k] < an->cover_lo[j][a][k - 1] ||
+                              an->cover_hi[j][a][k] < an->cover_hi[j][a][k - 1]))
+                    bad++;
+                if (an->cover_lo[j][a][k] > own_lo || an->cover_hi[j][a][k] < own_hi ||
+                    an->cover_hi[j][a][k] >= an->dims[a])
+                    bad++;
+            }
+    CHECK(bad == 0, "wavelet %u: %zu covers not monotone or not containing their cell",
+          (unsigned)an->wavelet, bad);
+}
+
 static void test_rethreshold_and_monotone(const test_volume *t)
 {
     static const float es[] = {20.0f, 8.0f, 3.0f, 1.0f, 0.25f, 0.0f};
@@ -627,6 +650,7 @@ static void test_rethreshold_and_monotone(const test_volume *t)
             wcast_index_destroy(full);
             wcast_index_destroy(foot);
         }
+        test_cover_monotone(an);
         test_guard_property(an, 3.0f, 0.5f);
         test_guard_property(an, 8.0f, 1.0f);
         test_guard_property(an, 8.0f, 0.25f);
@@ -681,6 +705,92 @@ static void test_extreme_magnitudes(void)
         }
         wcast_volume_destroy(vol);
         free(values);
+    }
+}
+
+/* The full rule follows the cover intervals exactly, whatever their shape:
+ * an analysis with hand-made covers whose sets K(v) of covering cells are
+ * not contiguous (the real covers are, see test_cover_monotone) gives the
+ * levels of the definition evaluated directly on those covers. */
+static void test_irregular_covers(void)
+{
+    wcast_analysis an;
+    wcast_index_options io;
+    wcast_index *ix = NULL;
+    const uint32_t d[3] = {12, 6, 5};
+    uint32_t j, a, k, levels = 2, x, y, z;
+    size_t bad = 0, multi_run_axes = 0;
+    memset(&an, 0, sizeof an);
+    wcast__alloc_from(&an.alloc, NULL, NULL);
+    memcpy(an.dims, d, sizeof an.dims);
+    an.levels = levels;
+    an.wavelet = WCAST_WAVELET_D4;
+    for (j = 1; j <= levels; j++) {
+        size_t cells;
+        for (a = 0; a < 3; a++) {
+            uint32_t c = (d[a] + (1u << j) - 1) >> j;
+            an.cell_dims[j][a] = c;
+            an.cover_lo[j][a] = (uint32_t *)malloc(c * sizeof(uint32_t));
+            an.cover_hi[j][a] = (uint32_t *)malloc(c * sizeof(uint32_t));
+            for (k = 0; k < c; k++) {
+                uint32_t p = (uint32_t)(rng_unit() * d[a]), q = (uint32_t)(rng_unit() * d[a]);
+                an.cover_lo[j][a][k] = p < q ? p : q;
+                an.cover_hi[j][a][k] = p < q ? q : p;
+            }
+        }
+        cells = (size_t)an.cell_dims[j][0] * an.cell_dims[j][1] * an.cell_dims[j][2];
+        an.cell_max[j] = (float *)malloc(cells * sizeof(float));
+        for (k = 0; k < cells; k++) an.cell_max[j][k] = (float)(rng_unit() < 0.15 ? 9.0 : 1.0);
+    }
+    /* some voxel must see a gap in its covering cells, or this test is moot */
+    for (j = 1; j <= levels; j++)
+        for (a = 0; a < 3; a++) {
+            uint32_t v, found = 0;
+            for (v = 0; v < d[a] && !found; v++) {
+                int state = 0; /* 0 before, 1 inside, 2 after a run */
+                for (k = 0; k < an.cell_dims[j][a]; k++) {
+                    int in = an.cover_lo[j][a][k] <= v && v <= an.cover_hi[j][a][k];
+                    if (in && state == 2) found = 1;
+                    if (in) state = 1;
+                    else if (state == 1) state = 2;
+                }
+            }
+            multi_run_axes += found;
+        }
+    CHECK(multi_run_axes > 0, "irregular covers have gaps on %zu axes", multi_run_axes);
+    wcast_index_options_init(&io);
+    io.error_bound = 5.0f;
+    io.guard = 0;
+    CHECK(wcast_index_create(&an, &io, &ix, NULL) == WCAST_OK, "index on hand-made covers");
+    for (z = 0; ix && z < d[2]; z++)
+        for (y = 0; y < d[1]; y++)
+            for (x = 0; x < d[0]; x++) {
+                uint32_t v[3] = {x, y, z}, level = 0, k0, k1, k2;
+                for (j = 1; j <= levels; j++) {
+                    const uint32_t *c = an.cell_dims[j];
+                    int pass = 1;
+                    for (k2 = 0; k2 < c[2]; k2++)
+                        for (k1 = 0; k1 < c[1]; k1++)
+                            for (k0 = 0; k0 < c[0]; k0++) {
+                                uint32_t kk[3] = {k0, k1, k2};
+                                int covered = 1;
+                                for (a = 0; a < 3; a++)
+                                    covered &= an.cover_lo[j][a][kk[a]] <= v[a] && v[a] <= an.cover_hi[j][a][kk[a]];
+                                if (covered && an.cell_max[j][k0 + c[0] * (k1 + c[1] * k2)] > 5.0f) pass = 0;
+                            }
+                    if (!pass) break;
+                    level = j;
+                }
+                bad += wcast__index_level_at(ix, x + d[0] * (y + d[1] * z)) != level;
+            }
+    CHECK(ix && bad == 0, "irregular covers: %zu voxels differ from the definition", bad);
+    wcast_index_destroy(ix);
+    for (j = 1; j <= levels; j++) {
+        free(an.cell_max[j]);
+        for (a = 0; a < 3; a++) {
+            free(an.cover_lo[j][a]);
+            free(an.cover_hi[j][a]);
+        }
     }
 }
 
@@ -954,6 +1064,7 @@ int main(void)
     test_rethreshold_and_monotone(&vols[2]);
     test_constant_volumes();
     test_extreme_magnitudes();
+    test_irregular_covers();
     test_cancel(&vols[5]);
     test_bad_options(&vols[1]);
     test_neghip();
