@@ -237,16 +237,22 @@ wcast_status wcast_analysis_create(const wcast_volume *volume, const wcast_analy
                                        an->dims[0], row);
                 for (x = 0; x < an->dims[0]; x++) row[x] = (float)((double)row[x] * scale);
             }
-        /* progress in units of level-j cells: level 1 dominates (7/8). */
+        /* Progress before each 1D pass, in units of level-j cells (a level's
+         * cost is proportional to them; level 1 is about 7/8 of the work). */
         for (j = 1; j <= an->levels; j++) {
             uint32_t cur[3];
-            if (wcast__progress(opts->progress, opts->progress_user,
-                                (float)((double)work_done / (double)work_total)))
-                goto cancelled;
+            size_t level_cells = (size_t)an->cell_dims[j][0] * an->cell_dims[j][1] * an->cell_dims[j][2];
+            int axis;
             for (a = 0; a < 3; a++) cur[a] = j == 1 ? an->dims[a] : an->cell_dims[j - 1][a];
-            wcast__dwt3d_level(&filter, WCAST__BOUNDARY_SYMMETRIC, work, ext, cur, scratch);
+            for (axis = 0; axis < 3; axis++) {
+                double done = (double)work_done + (double)level_cells * axis / 3.0;
+                if (wcast__progress(opts->progress, opts->progress_user,
+                                    (float)(done / (double)work_total)))
+                    goto cancelled;
+                wcast__dwt3d_pass(&filter, WCAST__BOUNDARY_SYMMETRIC, work, ext, cur, axis, scratch);
+            }
             collect_cell_max(an, j, work, ext, phi, psi, scale);
-            work_done += (size_t)an->cell_dims[j][0] * an->cell_dims[j][1] * an->cell_dims[j][2];
+            work_done += level_cells;
         }
         for (a = 0; a < 3; a++) {
             size_t n = ext[0] + ext[1] + ext[2];

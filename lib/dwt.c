@@ -180,21 +180,32 @@ static void synthesise_rows(const wcast__filter *f, float *base, size_t stride, 
         for (w = 0; w < width; w++) base[i * stride + w] = (float)out[i * width + w];
 }
 
-void wcast__dwt3d_level(const wcast__filter *f, uint32_t boundary, float *data,
-                        const size_t ext[3], const uint32_t cur[3], double *scratch)
+void wcast__dwt3d_pass(const wcast__filter *f, uint32_t boundary, float *data, const size_t ext[3],
+                       const uint32_t cur[3], int axis, double *scratch)
 {
     size_t x_out = 2 * (((size_t)cur[0] + 1) / 2), y_out = 2 * (((size_t)cur[1] + 1) / 2);
     size_t y, z, plane_size = ext[0] * (ext[1] > ext[2] ? ext[1] : ext[2]);
     double *plane = scratch, *acc_lo = scratch + plane_size, *acc_hi = acc_lo + ext[0];
-    for (z = 0; z < cur[2]; z++)
-        for (y = 0; y < cur[1]; y++)
-            analyse_line(f, boundary, data + ext[0] * (y + ext[1] * z), cur[0], scratch);
-    for (z = 0; z < cur[2]; z++)
-        analyse_rows(f, boundary, data + ext[0] * ext[1] * z, ext[0], cur[1], x_out, plane,
-                     acc_lo, acc_hi);
-    for (y = 0; y < y_out; y++)
-        analyse_rows(f, boundary, data + ext[0] * y, ext[0] * ext[1], cur[2], x_out, plane,
-                     acc_lo, acc_hi);
+    if (axis == 0) {
+        for (z = 0; z < cur[2]; z++)
+            for (y = 0; y < cur[1]; y++)
+                analyse_line(f, boundary, data + ext[0] * (y + ext[1] * z), cur[0], scratch);
+    } else if (axis == 1) {
+        for (z = 0; z < cur[2]; z++)
+            analyse_rows(f, boundary, data + ext[0] * ext[1] * z, ext[0], cur[1], x_out, plane,
+                         acc_lo, acc_hi);
+    } else {
+        for (y = 0; y < y_out; y++)
+            analyse_rows(f, boundary, data + ext[0] * y, ext[0] * ext[1], cur[2], x_out, plane,
+                         acc_lo, acc_hi);
+    }
+}
+
+void wcast__dwt3d_level(const wcast__filter *f, uint32_t boundary, float *data,
+                        const size_t ext[3], const uint32_t cur[3], double *scratch)
+{
+    int axis;
+    for (axis = 0; axis < 3; axis++) wcast__dwt3d_pass(f, boundary, data, ext, cur, axis, scratch);
 }
 
 void wcast__idwt3d_level_periodic(const wcast__filter *f, float *data, const size_t ext[3],

@@ -133,6 +133,11 @@ WCAST_HIDDEN size_t wcast__dwt3d_scratch_doubles(const size_t ext[3]);
 WCAST_HIDDEN void wcast__dwt3d_level(const wcast__filter *f, uint32_t boundary, float *data,
                                      const size_t ext[3], const uint32_t cur[3],
                                      double *scratch);
+/* The same level one axis at a time (x = 0, then y = 1, then z = 2), so
+ * long transforms can report progress between passes. */
+WCAST_HIDDEN void wcast__dwt3d_pass(const wcast__filter *f, uint32_t boundary, float *data,
+                                    const size_t ext[3], const uint32_t cur[3], int axis,
+                                    double *scratch);
 /* Inverse of a periodic level whose input cube was cur[3] (all even). */
 WCAST_HIDDEN void wcast__idwt3d_level_periodic(const wcast__filter *f, float *data,
                                                const size_t ext[3], const uint32_t cur[3],
