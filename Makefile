@@ -106,6 +106,7 @@ $(B)/tests/ffi_reference: tests/ffi_reference.c tests/ffi_scene.h $(STATIC)
 -include demo/demo.mk
 -include bench/bench.mk
 -include bench/vtk/vtk.mk
+-include bench/perf.mk
 include tests/fuzz/fuzz.mk
 
 tests: $(TEST_BIN) $(B)/tests/ffi_reference $(FUZZ_REPLAY)
