@@ -401,12 +401,18 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
                                   px - (float)cx, py - (float)cy, pz - (float)cz);         \
     }
 
+/* Shaded colour = associated colour * scale + add (returned by value, so
+ * the loop's colour stays in registers). */
+typedef struct shade_terms {
+    float scale, add;
+} shade_terms;
+
 /* Headlight shading of a visible sample: central differences of the
  * interpolated field one voxel either side, ambient + two-sided diffuse +
  * specular (half vector = light = view direction). */
 #define DEFINE_SHADE(SUFFIX, TYPE)                                                         \
-    static void shade_##SUFFIX(const TYPE *v, const march_ctx *m, const ray_in *ray,       \
-                               float px, float py, float pz, float alpha, float rgb[3])    \
+    static shade_terms shade_##SUFFIX(const TYPE *v, const march_ctx *m, const ray_in *ray, \
+                                      float px, float py, float pz, float alpha)           \
     {                                                                                      \
         float gx = (value_at_##SUFFIX(v, m, px + 1.0f, py, pz) -                           \
                     value_at_##SUFFIX(v, m, px - 1.0f, py, pz)) * m->gradient_scale[0];    \
@@ -414,7 +420,8 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
                     value_at_##SUFFIX(v, m, px, py - 1.0f, pz)) * m->gradient_scale[1];    \
         float gz = (value_at_##SUFFIX(v, m, px, py, pz + 1.0f) -                           \
                     value_at_##SUFFIX(v, m, px, py, pz - 1.0f)) * m->gradient_scale[2];    \
-        float g2 = gx * gx + gy * gy + gz * gz, diffuse = 1.0f, specular = 0.0f, k, s;     \
+        float g2 = gx * gx + gy * gy + gz * gz, diffuse = 1.0f, specular = 0.0f;           \
+        shade_terms t;                                                                     \
         int q;                                                                             \
         if (g2 > 0.0f) {                                                                   \
             diffuse = (gx * ray->light[0] + gy * ray->light[1] + gz * ray->light[2]) /     \
@@ -423,18 +430,16 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
             specular = diffuse;                                                            \
             for (q = 0; q < SPECULAR_SQUARINGS; q++) specular *= specular;                 \
         }                                                                                  \
-        k = SHADE_AMBIENT + SHADE_DIFFUSE * diffuse;                                       \
-        s = SHADE_SPECULAR * specular * alpha;                                             \
-        rgb[0] = rgb[0] * k + s;                                                           \
-        rgb[1] = rgb[1] * k + s;                                                           \
-        rgb[2] = rgb[2] * k + s;                                                           \
+        t.scale = SHADE_AMBIENT + SHADE_DIFFUSE * diffuse;                                 \
+        t.add = SHADE_SPECULAR * specular * alpha;                                         \
+        return t;                                                                          \
     }
 
 /* The per-ray loop, one per sample type. Per grid point: position, cell,
  * (empty block? skip the run), trilinear value, table entry, (level from
  * the index), table lookup, (shading), composite. Everything the loop
  * reads is copied into locals first, so it stays in registers. */
-#define DEFINE_MARCH(SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY)                         \
+#define DEFINE_MARCH(SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING)                \
     static void march_##SUFFIX##_##VARIANT(const march_ctx *m, const ray_in *ray,          \
                                            ray_out *out, uint64_t *per_level)              \
     {                                                                                      \
@@ -451,7 +456,7 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
         const int32_t cxmax = m->cell_max[0], cymax = m->cell_max[1], czmax = m->cell_max[2]; \
         const float value_offset = m->value_offset, value_scale = m->value_scale;          \
         const float entry_top = m->entry_top, stop = m->stop_transmittance;                \
-        const int adaptive = ADAPTIVE, skip_empty = SKIP_EMPTY, shading = m->shading;      \
+        const int adaptive = ADAPTIVE, skip_empty = SKIP_EMPTY, shading = SHADING;         \
         const float fraction_scale = 1.0f / (float)FIXED_ONE;                              \
         float cr = 0.0f, cg = 0.0f, cb = 0.0f, tr = 1.0f;                                  \
         int64_t px = bx, py = by, pz = bz;                                                 \
@@ -470,7 +475,7 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
             float fx = (float)(px - (int64_t)cx * FIXED_ONE) * fraction_scale;             \
             float fy = (float)(py - (int64_t)cy * FIXED_ONE) * fraction_scale;             \
             float fz = (float)(pz - (int64_t)cz * FIXED_ONE) * fraction_scale;             \
-            float value, rgb[3], alpha;                                                    \
+            float value, r, g, b, alpha;                                                   \
             const float *entry;                                                            \
             uint32_t level = 0;                                                            \
             if (skip_empty) {                                                              \
@@ -512,16 +517,20 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
             entry = tables + 4u * level +                                                  \
                     entry_stride * (uint32_t)clampf(value * value_scale + value_offset,    \
                                                     0.0f, entry_top);                      \
-            rgb[0] = entry[0];                                                             \
-            rgb[1] = entry[1];                                                             \
-            rgb[2] = entry[2];                                                             \
+            r = entry[0];                                                                  \
+            g = entry[1];                                                                  \
+            b = entry[2];                                                                  \
             alpha = entry[3];                                                              \
-            if (shading && alpha > 0.0f)                                                   \
-                shade_##SUFFIX(vox, m, ray, (float)cx + fx, (float)cy + fy, (float)cz + fz,   \
-                               alpha, rgb);                                                \
-            cr += tr * rgb[0];                                                             \
-            cg += tr * rgb[1];                                                             \
-            cb += tr * rgb[2];                                                             \
+            if (shading && alpha > 0.0f) {                                                 \
+                shade_terms t = shade_##SUFFIX(vox, m, ray, (float)cx + fx, (float)cy + fy, \
+                                               (float)cz + fz, alpha);                     \
+                r = r * t.scale + t.add;                                                   \
+                g = g * t.scale + t.add;                                                   \
+                b = b * t.scale + t.add;                                                   \
+            }                                                                              \
+            cr += tr * r;                                                                  \
+            cg += tr * g;                                                                  \
+            cb += tr * b;                                                                  \
             tr -= tr * alpha;                                                              \
             if (adaptive) samples++;                                                       \
             if (tr <= stop) {                                                              \
@@ -565,14 +574,20 @@ static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
 #define TO_FLOAT_u16(x) ((void)byte_value, (float)(x))
 #define TO_FLOAT_f32(x) ((void)byte_value, (x))
 
-/* Per type, one loop per mode, so the uniform loop carries no mode tests. */
+/* Per type, one loop per mode (adaptive, skip_empty, shading), so a loop
+ * carries no mode tests, and the unshaded ones no function call (which
+ * would force the loop's floats out of registers). */
 #define DEFINE_SAMPLE_TYPE(SUFFIX, TYPE)                                                   \
     DEFINE_TRILINEAR(SUFFIX, TYPE)                                                         \
     DEFINE_SHADE(SUFFIX, TYPE)                                                             \
-    DEFINE_MARCH(SUFFIX, TYPE, uniform, 0, 0)                                              \
-    DEFINE_MARCH(SUFFIX, TYPE, uniform_skip, 0, 1)                                         \
-    DEFINE_MARCH(SUFFIX, TYPE, adaptive, 1, 0)                                             \
-    DEFINE_MARCH(SUFFIX, TYPE, adaptive_skip, 1, 1)
+    DEFINE_MARCH(SUFFIX, TYPE, 0, 0, 0, 0)                                                 \
+    DEFINE_MARCH(SUFFIX, TYPE, 1, 0, 0, 1)                                                 \
+    DEFINE_MARCH(SUFFIX, TYPE, 2, 0, 1, 0)                                                 \
+    DEFINE_MARCH(SUFFIX, TYPE, 3, 0, 1, 1)                                                 \
+    DEFINE_MARCH(SUFFIX, TYPE, 4, 1, 0, 0)                                                 \
+    DEFINE_MARCH(SUFFIX, TYPE, 5, 1, 0, 1)                                                 \
+    DEFINE_MARCH(SUFFIX, TYPE, 6, 1, 1, 0)                                                 \
+    DEFINE_MARCH(SUFFIX, TYPE, 7, 1, 1, 1)
 
 DEFINE_SAMPLE_TYPE(u8, uint8_t)
 DEFINE_SAMPLE_TYPE(i16, int16_t)
@@ -581,12 +596,12 @@ DEFINE_SAMPLE_TYPE(f32, float)
 
 typedef void (*march_fn)(const march_ctx *, const ray_in *, ray_out *, uint64_t *);
 
-/* [sample type - 1][adaptive * 2 + skip_empty] */
-static const march_fn march_table[4][4] = {
-    {march_u8_uniform, march_u8_uniform_skip, march_u8_adaptive, march_u8_adaptive_skip},
-    {march_i16_uniform, march_i16_uniform_skip, march_i16_adaptive, march_i16_adaptive_skip},
-    {march_u16_uniform, march_u16_uniform_skip, march_u16_adaptive, march_u16_adaptive_skip},
-    {march_f32_uniform, march_f32_uniform_skip, march_f32_adaptive, march_f32_adaptive_skip}};
+/* [sample type - 1][adaptive * 4 + skip_empty * 2 + shading] */
+#define MARCH_ROW(SUFFIX)                                                                  \
+    {march_##SUFFIX##_0, march_##SUFFIX##_1, march_##SUFFIX##_2, march_##SUFFIX##_3,       \
+     march_##SUFFIX##_4, march_##SUFFIX##_5, march_##SUFFIX##_6, march_##SUFFIX##_7}
+static const march_fn march_table[4][8] = {MARCH_ROW(u8), MARCH_ROW(i16), MARCH_ROW(u16),
+                                           MARCH_ROW(f32)};
 
 /* ---- tiles ------------------------------------------------------------------ */
 
@@ -794,7 +809,8 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                            (unsigned)tile_width, (unsigned)tile_height, (unsigned)tile_x,
                            (unsigned)tile_y, (unsigned)frame->width, (unsigned)frame->height);
     march = march_table[renderer->volume->sample_type - 1]
-                       [(renderer->mode == WCAST_MODE_ADAPTIVE) * 2 + (renderer->skip_empty != 0)];
+                       [(renderer->mode == WCAST_MODE_ADAPTIVE) * 4 +
+                        (renderer->skip_empty != 0) * 2 + (renderer->shading != 0)];
     wcast__view_setup(camera, renderer->volume, frame->width, frame->height, &view);
     march_setup(renderer, &m);
     wcast_counters_init(&c);
