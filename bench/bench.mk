@@ -11,9 +11,10 @@
 .PHONY: bench-quick
 BENCH_ARGS ?=
 # Named in the report; override when running from an export without .git.
-# "-modified" when lib/, include/, demo/builtin.c or bench/ differ from that commit.
+# "-modified" when lib/, include/, demo/builtin.c or this benchmark differ from that commit.
 BENCH_REVISION ?= $(shell git rev-parse --short HEAD 2>/dev/null || echo unknown)$(shell \
-    git diff --quiet HEAD -- lib include demo/builtin.c bench 2>/dev/null || echo -modified)
+    git diff --quiet HEAD -- lib include demo/builtin.c $(BENCH_SRC) bench/bench.mk 2>/dev/null \
+    || echo -modified)
 BENCH_BIN := $(B)/bench/paper_bench
 BENCH_SRC := bench/paper_bench.c bench/bench_png.c bench/bench_font.c
 # The benchmark always builds with -O2 (after the user's CFLAGS, so it wins).

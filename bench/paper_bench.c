@@ -1146,29 +1146,39 @@ static void target_headline(const bench *b, int dsi, uint32_t size, int with_ext
 /* Target 4: at the samples of every wavelet row (a budget), the lowest MSE
  * among wavelet rows with at most that many samples (+1 %) is below both
  * baselines matched to that budget. */
+static int cmp_row_samples_desc(const void *a, const void *b)
+{
+    const row *x = *(const row *const *)a, *y = *(const row *const *)b;
+    return (x->samples < y->samples) - (x->samples > y->samples);
+}
+
 static void target_budgets(const bench *b, int dsi, uint32_t size, FILE *md, target_result *t)
 {
-    int i, j, budgets = 0, wins = 0, ties = 0;
+    int i, j, k, n = 0, budgets = 0, wins = 0, ties = 0;
     char worst[600] = "";
+    const row **order = (const row **)xmalloc(sizeof *order * (size_t)(b->count + 1));
     if (md)
         fprintf(md, "| budget (samples %%) | best wavelet setting within it | its MSE | uniform "
                     "at same samples | skipping only at same samples | lower than both? |\n"
                     "|---|---|---|---|---|---|\n");
-    for (i = 0; i < b->count; i++) {
-        const row *r = &b->rows[i], *best = NULL, *u, *s;
+    /* Budgets from the largest down. */
+    for (i = 0; i < b->count; i++) order[n++] = &b->rows[i];
+    qsort(order, (size_t)n, sizeof *order, cmp_row_samples_desc);
+    for (k = 0; k < n; k++) {
+        const row *r = order[k], *best = NULL, *u, *s;
         char d[96], m1[32], m2[32], m3[32];
         int win;
         if (r->ds != dsi || r->size != size || r->kind != K_WAVELET || r->uniform_row < 0 ||
             r->extended)
             continue;
         /* One line per distinct budget: skip a row whose budget an earlier row has. */
-        for (j = 0; j < i; j++) {
-            const row *q = &b->rows[j];
+        for (j = 0; j < k; j++) {
+            const row *q = order[j];
             if (q->ds == dsi && q->size == size && q->kind == K_WAVELET && !q->extended &&
-                q->samples == r->samples)
+                q->samples == r->samples && q->uniform_row >= 0)
                 break;
         }
-        if (j < i) continue;
+        if (j < k) continue;
         for (j = 0; j < b->count; j++) {
             const row *q = &b->rows[j];
             if (q->ds != dsi || q->size != size || q->kind != K_WAVELET || q->extended) continue;
@@ -1184,7 +1194,7 @@ static void target_budgets(const bench *b, int dsi, uint32_t size, FILE *md, tar
         if (!win && !worst[0]) {
             describe(r, d, sizeof d);
             snprintf(worst, sizeof worst,
-                     "first failing budget: %.1f %% of the samples (%s): best wavelet MSE %.4f, "
+                     "largest budget without a strict win: %.1f %% of the samples (%s): best wavelet MSE %.4f, "
                      "uniform %.4f, skipping only %.4f",
                      r->samples_pct, d, best->mse_ref, u->mse_ref, s->mse_ref);
         }
@@ -1200,9 +1210,12 @@ static void target_budgets(const bench *b, int dsi, uint32_t size, FILE *md, tar
                                       : "**no**");
         }
     }
+    free(order);
     t->met = budgets > 0 && wins == budgets;
-    snprintf(t->text, sizeof t->text, "lower than both baselines at %d of %d budgets (%d ties)%s%s",
-             wins, budgets, ties, worst[0] ? "; " : "", worst);
+    snprintf(t->text, sizeof t->text,
+             "lower than both baselines at %d of %d budgets, equal (both 0) at %d, higher at "
+             "%d%s%s",
+             wins, budgets, ties, budgets - wins - ties, worst[0] ? "; " : "", worst);
 }
 
 static void md_table_rows(FILE *md, const bench *b, int dsi, uint32_t size)
