@@ -376,7 +376,8 @@ typedef struct wcast_render_options {
                                   [1/64, 16]; default 0.5 */
     const wcast_tf_point *tf_points; /* copied; 1..WCAST_MAX_TF_POINTS; required */
     uint32_t tf_point_count;
-    float opacity_unit_distance; /* world length, > 0; default: smallest spacing */
+    float opacity_unit_distance; /* world length the opacities refer to, >= 0;
+                                  0 (default) means the smallest voxel spacing */
     float early_termination;   /* stop a ray at this accumulated opacity, (0, 1];
                                   default 0.99; 1 disables */
     uint32_t skip_empty;       /* 1: skip blocks where the TF is transparent (lossless);
