@@ -205,7 +205,7 @@ def main():
         volumes.append(("protein 256^3", "protein256", protein_path, (256, 256, 256), [512]))
     spacing = (1.0, 1.0, 1.0)
 
-    rows, pictures, notes = [], {}, []
+    rows, pictures = [], {}
     driver_version, window_class = "?", "?"
     for title, key, path, dims, sizes in volumes:
         samples = np.fromfile(path, dtype=np.uint8)
@@ -272,8 +272,8 @@ def main():
                                 worst_mse_ref = max(worst_mse_ref, mse_rgb(ours, ref_imgs[f]))
                                 max_abs_ref = max(max_abs_ref, int(np.max(np.abs(
                                     ours.astype(np.int16) - ref_imgs[f].astype(np.int16)))))
-                            if f == 0 and size == 512 and threads == 1 and mode == "reference":
-                                pictures[(key, shading)] = (theirs, ours)
+                            if f == 0 and size == 512 and threads == 1:
+                                pictures.setdefault((key, shading), {"vtk": theirs})[mode] = ours
                         m["psnr"], m["psnr_fg"] = worst_psnr, worst_fg
                         m["mse_ref"], m["max_abs_ref"] = worst_mse_ref, max_abs_ref
                         row["modes"][mode] = m
@@ -285,11 +285,11 @@ def main():
                         print("  VTK %.2f ms (mapper), %.2f ms (Render wall)" %
                               (v["median_ms"], v["median_wall_ms"]), flush=True)
                         if size == 512 and threads == 1:
-                            pictures[(key, shading)] = (v["images"][0], None)
+                            pictures[(key, shading)] = {"vtk": v["images"][0]}
                     rows.append(row)
 
     # Side-by-side pictures: per volume, rows = shading off/on, columns =
-    # VTK | wavecast reference | |difference| x 4.
+    # VTK | wavecast reference | wavecast D4 E=10 | |VTK - reference| x 4.
     os.makedirs(args.docs, exist_ok=True)
     picture_files = []
     for _, key, _, _, _ in volumes:
@@ -297,13 +297,14 @@ def main():
         for shading in (0, 1):
             if (key, shading) not in pictures:
                 continue
-            theirs, ours = pictures[(key, shading)]
-            if ours is None:
-                ours = np.zeros_like(theirs)
+            pic = pictures[(key, shading)]
+            theirs = pic["vtk"]
+            blank = np.zeros_like(theirs)
+            ours, fast = pic.get("reference", blank), pic.get("d4_e10", blank)
             diff = np.clip(4 * np.abs(ours.astype(np.int16) - theirs.astype(np.int16)), 0,
                            255).astype(np.uint8)
             gap = np.full((theirs.shape[0], 4, 3), 128, np.uint8)
-            strips.append(np.concatenate([theirs, gap, ours, gap, diff], axis=1))
+            strips.append(np.concatenate([theirs, gap, ours, gap, fast, gap, diff], axis=1))
         if strips:
             gap = np.full((4, strips[0].shape[1], 3), 128, np.uint8)
             picture = strips[0] if len(strips) == 1 else np.concatenate([strips[0], gap, strips[1]])
@@ -431,8 +432,8 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
     out.append("")
     if picture_files:
         out.append("## Pictures\n")
-        out.append("Frame 0 at 512x512, one thread: VTK | wavecast reference | |difference| x 4; "
-                   "top row shading off, bottom row shading on.\n")
+        out.append("Frame 0 at 512x512, one thread: VTK | wavecast reference | wavecast D4 E=10 | "
+                   "|VTK - reference| x 4; top row shading off, bottom row shading on.\n")
         for p in picture_files:
             out.append("![%s](../%s)\n" % (os.path.basename(p), p))
     notes_path = os.path.join(HERE, "NOTES.md")

@@ -7,6 +7,8 @@
 # notes), so no display or GPU is needed; if OSMesa cannot be loaded we fall
 # back to the default X window under xvfb-run.
 set -eu
+# No __pycache__ in the source tree.
+export PYTHONDONTWRITEBYTECODE=1
 B=${B:-build}
 VENV=${VTK_VENV:-$B/vtk-venv}
 PY=${PYTHON:-python3}
