@@ -1314,6 +1314,52 @@ static void md_paper(FILE *md, const bench *b, int dsi, uint32_t size)
     }
 }
 
+/* The lowest MSE among rows of `kind` (and, for wavelet rows, any E) that
+ * ran within time ratio t; NULL if none did. */
+static const row *best_within(const bench *b, int dsi, uint32_t size, int kind, double t)
+{
+    const row *best = NULL;
+    int i;
+    for (i = 0; i < b->count; i++) {
+        const row *r = &b->rows[i];
+        if (r->ds != dsi || r->size != size || r->kind != kind || !r->timed || r->ratio > t)
+            continue;
+        if (!best || r->mse_ref < best->mse_ref) best = r;
+    }
+    return best;
+}
+
+/* The same comparison as the budgets, but at equal time instead of equal
+ * samples: what each method reaches within a time ratio. */
+static void md_equal_time(FILE *md, const bench *b, int dsi, uint32_t size)
+{
+    static const double budgets[] = {0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.7, 0.8, 0.9, 1.0};
+    size_t i;
+    fprintf(md, "| time ratio at most | best wavelet setting (any E, incl. extended) | its MSE | "
+                "uniform, larger step: best MSE | skipping only, larger step: best MSE | wavelet "
+                "lowest? |\n|---|---|---|---|---|---|\n");
+    for (i = 0; i < sizeof budgets / sizeof budgets[0]; i++) {
+        const row *w = best_within(b, dsi, size, K_WAVELET, budgets[i]);
+        const row *u = best_within(b, dsi, size, K_UNIFORM_MATCH, budgets[i]);
+        const row *s1 = best_within(b, dsi, size, K_SKIP_MATCH, budgets[i]);
+        const row *s2 = best_within(b, dsi, size, K_SKIP_AT_D, budgets[i]);
+        const row *sk = !s1 ? s2 : !s2 ? s1 : s2->mse_ref < s1->mse_ref ? s2 : s1;
+        char d[96] = "-", mw[32] = "-", mu[32] = "-", ms[32] = "-";
+        const char *verdict;
+        if (w) {
+            describe(w, d, sizeof d);
+            fmt_mse(mw, sizeof mw, w->mse_ref);
+        }
+        if (u) fmt_mse(mu, sizeof mu, u->mse_ref);
+        if (sk) fmt_mse(ms, sizeof ms, sk->mse_ref);
+        if (!w) verdict = "no wavelet setting this fast";
+        else if ((!u || w->mse_ref < u->mse_ref) && (!sk || w->mse_ref < sk->mse_ref)) verdict = "yes";
+        else if ((!u || w->mse_ref <= u->mse_ref) && (!sk || w->mse_ref <= sk->mse_ref)) verdict = "tie";
+        else verdict = "**no**";
+        fprintf(md, "| %.2f | %s | %s | %s | %s | %s |\n", budgets[i], d, mw, mu, ms, verdict);
+    }
+}
+
 static void copy_file(FILE *md, const char *path, const char *fallback)
 {
     FILE *f = path ? fopen(path, "r") : NULL;
@@ -1472,6 +1518,10 @@ static void write_report(const bench *b, const dataset *dss, int ds_count, const
                         "samples + 1 %%, against both baselines matched to the budget):\n\n");
             target_budgets(b, d, size, md, &tr);
             fprintf(md, "\n%s.\n\n", tr.text);
+            fprintf(md, "At equal time instead (not a target; the baselines' points are the "
+                        "matched renders above, plus skipping alone at d):\n\n");
+            md_equal_time(md, b, d, size);
+            fprintf(md, "\n");
         }
     if (fclose(md) != 0) die("%s: write failed", path);
     fprintf(stderr, "wrote %s\n", path);
