@@ -51,4 +51,26 @@ static inline const char *check_shared_data(const char *name, char *buf, size_t 
     return buf;
 }
 
+/* A counting allocator for wcast_allocator: live blocks, allocations made,
+ * and optionally the n-th allocation (1-based) made to fail. */
+struct check_counting {
+    long live, total;
+    long fail_at; /* 0: never fail */
+};
+
+static inline void *check_count_alloc(void *user, size_t size)
+{
+    struct check_counting *c = (struct check_counting *)user;
+    c->total++;
+    if (c->fail_at && c->total == c->fail_at) return NULL;
+    c->live++;
+    return malloc(size);
+}
+
+static inline void check_count_free(void *user, void *ptr)
+{
+    ((struct check_counting *)user)->live--;
+    free(ptr);
+}
+
 #endif

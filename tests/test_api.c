@@ -15,26 +15,6 @@
 #include <math.h>
 #include <string.h>
 
-struct counting {
-    long live, total;
-    long fail_at; /* fail the n-th allocation (1-based); 0 never */
-};
-
-static void *count_alloc(void *user, size_t size)
-{
-    struct counting *c = (struct counting *)user;
-    c->total++;
-    if (c->fail_at && c->total == c->fail_at) return NULL;
-    c->live++;
-    return malloc(size);
-}
-
-static void count_free(void *user, void *ptr)
-{
-    ((struct counting *)user)->live--;
-    free(ptr);
-}
-
 static void test_version_and_status(void)
 {
     int i, j;
@@ -84,7 +64,7 @@ static void test_volume_bad_input(void)
     float floats[8] = {0};
     wcast_volume_desc d;
     wcast_volume *v = NULL;
-    wcast_allocator half = {count_alloc, NULL, NULL};
+    wcast_allocator half = {check_count_alloc, NULL, NULL};
 
     CHECK(wcast_volume_create(NULL, &v, NULL) == WCAST_ERR_NULL, "NULL desc");
     wcast_volume_desc_init(&d);
@@ -201,7 +181,7 @@ static void test_allocator(void)
 {
     uint8_t bytes[27];
     wcast_allocator a;
-    struct counting c;
+    struct check_counting c;
     wcast_volume_desc d;
     wcast_volume *v;
     long n;
@@ -210,8 +190,8 @@ static void test_allocator(void)
     d.dims[0] = d.dims[1] = d.dims[2] = 3;
     d.samples = bytes;
     d.allocator = &a;
-    a.alloc = count_alloc;
-    a.free = count_free;
+    a.alloc = check_count_alloc;
+    a.free = check_count_free;
     a.user = &c;
     /* Fail every allocation in turn until creation succeeds. */
     for (n = 1; n < 10; n++) {

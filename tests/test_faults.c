@@ -16,25 +16,6 @@
 
 #include <string.h>
 
-struct counting {
-    long live, total, fail_at;
-};
-
-static void *count_alloc(void *user, size_t size)
-{
-    struct counting *c = (struct counting *)user;
-    c->total++;
-    if (c->fail_at && c->total == c->fail_at) return NULL;
-    c->live++;
-    return malloc(size);
-}
-
-static void count_free(void *user, void *ptr)
-{
-    ((struct counting *)user)->live--;
-    free(ptr);
-}
-
 struct cancel_at {
     long calls, stop_at;
     float last;
@@ -69,8 +50,8 @@ static wcast_volume *make_volume(void)
 
 static void sweep_analysis(const wcast_volume *vol, uint32_t wavelet)
 {
-    wcast_allocator a = {count_alloc, count_free, NULL};
-    struct counting c;
+    wcast_allocator a = {check_count_alloc, check_count_free, NULL};
+    struct check_counting c;
     wcast_analysis_options o;
     long n;
     a.user = &c;
@@ -98,8 +79,8 @@ static void sweep_analysis(const wcast_volume *vol, uint32_t wavelet)
 
 static void sweep_index(const wcast_analysis *an, uint32_t rule, uint32_t guard)
 {
-    wcast_allocator a = {count_alloc, count_free, NULL};
-    struct counting c;
+    wcast_allocator a = {check_count_alloc, check_count_free, NULL};
+    struct check_counting c;
     wcast_index_options o;
     long n;
     a.user = &c;
@@ -130,8 +111,8 @@ static void sweep_index(const wcast_analysis *an, uint32_t rule, uint32_t guard)
 static void sweep_renderer(const wcast_volume *vol, const wcast_index *ix, uint32_t mode,
                            uint32_t skip)
 {
-    wcast_allocator a = {count_alloc, count_free, NULL};
-    struct counting c;
+    wcast_allocator a = {check_count_alloc, check_count_free, NULL};
+    struct check_counting c;
     wcast_render_options o;
     wcast_camera cam;
     uint8_t pixels[24 * 20 * 4];
@@ -183,8 +164,8 @@ static void sweep_renderer(const wcast_volume *vol, const wcast_index *ix, uint3
 
 static void test_cancel(const wcast_volume *vol)
 {
-    wcast_allocator a = {count_alloc, count_free, NULL};
-    struct counting c;
+    wcast_allocator a = {check_count_alloc, check_count_free, NULL};
+    struct check_counting c;
     struct cancel_at k;
     wcast_analysis_options ao;
     wcast_index_options io;
