@@ -1552,7 +1552,7 @@ static void usage(void)
           "  --threads N                 threads per timed render (default 1)\n"
           "  --no-guard                  build indices without the guard\n"
           "  --no-ml                     skip the Marschner-Lobb run\n"
-          "  --quick                     E 0,3,10, size 150, 3 pairs\n"
+          "  --quick                     E 0,3,10, size 150, 3 pairs, no extended E (unless given)\n"
           "  --md FILE --csv FILE        report and CSV (default bench/paper.md, .csv)\n"
           "  --fig4 FILE --fig4-footprint FILE   contact sheets (default docs/fig4.png, "
           "docs/fig4_footprint.png)\n"
@@ -1588,7 +1588,7 @@ int main(int argc, char **argv)
     const char *default_neghip = "../shared/data/neghip_64x64x64_uint8.raw";
     float errors[2 * MAX_ERRORS] = {0.0f, 1.0f, 3.0f, 5.0f, 10.0f}, sizes_f[MAX_SIZES], dims_f[3];
     float extra[MAX_ERRORS] = {20.0f, 40.0f, 80.0f};
-    int extra_count = 3;
+    int extra_count = 3, errors_given = 0, sizes_given = 0;
     uint32_t sizes[MAX_SIZES] = {150, 512}, dims[3] = {64, 64, 64};
     int error_count = 5, size_count = 2, reps = 0, quick = 0, ml = 1, have_dims = 0, i, d, total;
     uint32_t threads = 1;
@@ -1640,6 +1640,7 @@ int main(int argc, char **argv)
                 have_dims = 1;
             } else if (!strcmp(a, "--errors")) {
                 int k;
+                errors_given = 1;
                 error_count = parse_list(v, errors, MAX_ERRORS);
                 if (error_count <= 0) die("--errors wants a list like 0,1,3,5,10");
                 for (k = 0; k < error_count; k++)
@@ -1653,6 +1654,7 @@ int main(int argc, char **argv)
                     if (extra[k] < 0.0f) die("--extra-errors: E must be >= 0");
             } else if (!strcmp(a, "--sizes")) {
                 int k;
+                sizes_given = 1;
                 size_count = parse_list(v, sizes_f, MAX_SIZES);
                 if (size_count <= 0) die("--sizes wants a list like 150,512");
                 for (k = 0; k < size_count; k++) {
@@ -1680,13 +1682,17 @@ int main(int argc, char **argv)
             die("unknown or incomplete option '%s'", a);
         }
     }
-    if (quick) {
+    if (quick) { /* shorter defaults; explicit options still win */
         static const float quick_errors[3] = {0.0f, 3.0f, 10.0f};
-        memcpy(errors, quick_errors, sizeof quick_errors);
-        error_count = 3;
+        if (!errors_given) {
+            memcpy(errors, quick_errors, sizeof quick_errors);
+            error_count = 3;
+        }
         extra_count = 0;
-        size_count = 1;
-        sizes[0] = 150;
+        if (!sizes_given) {
+            size_count = 1;
+            sizes[0] = 150;
+        }
         if (!reps) reps = 3;
     }
     if (volume_path && !have_dims) die("--volume needs --dims X,Y,Z");
