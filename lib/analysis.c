@@ -105,14 +105,13 @@ static void compute_covers(wcast_analysis *an, const wcast__filter *f, int axis,
     }
 }
 
-/* cell_max[j] from the 7 detail blocks of level j in the working array. */
 /* cell_max[j] from the 7 detail blocks of level j in the working array,
  * which holds the data times `scale` (see wcast_analysis_create). In
  * double, so a huge volume's normalised detail can only round to +inf
- * (rough), never to NaN. */
+ * (rough), never to NaN. `best` is scratch for cell_dims[j][0] doubles. */
 static void collect_cell_max(wcast_analysis *an, uint32_t j, const float *data, const size_t ext[3],
                              const double phi[WCAST_LEVEL_COUNT], const double psi[WCAST_LEVEL_COUNT],
-                             double scale)
+                             double scale, double *best)
 {
     const uint32_t *h = an->cell_dims[j];
     size_t offset[8];
@@ -129,14 +128,21 @@ static void collect_cell_max(wcast_analysis *an, uint32_t j, const float *data, 
         for (y = 0; y < h[1]; y++) {
             const float *row = data + ext[0] * (y + ext[1] * (size_t)z);
             float *dst = out + (size_t)h[0] * (y + (size_t)h[1] * z);
-            for (x = 0; x < h[0]; x++) {
-                double best = 0.0;
-                for (o = 1; o < 8; o++) {
-                    double v = fabs((double)row[offset[o] + x]) * peak[o];
-                    best = (v > best || v != v) ? v : best; /* a NaN sticks: rough */
+            /* one orientation at a time over the row (simple loops that
+             * vectorise), into the double accumulator `best` */
+            for (x = 0; x < h[0]; x++) best[x] = 0.0;
+            for (o = 1; o < 8; o++) {
+                const float *src = row + offset[o];
+                const double p = peak[o];
+                for (x = 0; x < h[0]; x++) {
+                    double v = fabs((double)src[x]) * p;
+                    best[x] = (v > best[x] || v != v) ? v : best[x]; /* a NaN sticks: rough */
                 }
-                dst[x] = (float)best;
-                level_max = (best > level_max || best != best) ? best : level_max;
+            }
+            for (x = 0; x < h[0]; x++) {
+                double b = best[x];
+                dst[x] = (float)b;
+                level_max = (b > level_max || b != b) ? b : level_max;
             }
         }
     an->max_detail[j] = level_max;
@@ -228,13 +234,22 @@ wcast_status wcast_analysis_create(const wcast_volume *volume, const wcast_analy
          * by 2^1.5 per level, which would overflow float for data near
          * FLT_MAX, and the scaling is exact, so ordinary data gives the
          * same bits as unscaled. */
+        float byte_value[256]; /* uint8 samples by lookup: the same values */
+        if (volume->sample_type == WCAST_SAMPLE_UINT8) {
+            int b;
+            for (b = 0; b < 256; b++) byte_value[b] = (float)((double)(float)b * scale);
+        }
         for (z = 0; z < an->dims[2]; z++)
             for (y = 0; y < an->dims[1]; y++) {
                 float *row = work + ext[0] * (y + ext[1] * (size_t)z);
+                size_t first = (size_t)an->dims[0] * (y + (size_t)an->dims[1] * z);
                 uint32_t x;
-                wcast__volume_to_float(volume,
-                                       (size_t)an->dims[0] * (y + (size_t)an->dims[1] * z),
-                                       an->dims[0], row);
+                if (volume->sample_type == WCAST_SAMPLE_UINT8) {
+                    const uint8_t *src = (const uint8_t *)volume->samples + first;
+                    for (x = 0; x < an->dims[0]; x++) row[x] = byte_value[src[x]];
+                    continue;
+                }
+                wcast__volume_to_float(volume, first, an->dims[0], row);
                 for (x = 0; x < an->dims[0]; x++) row[x] = (float)((double)row[x] * scale);
             }
         /* Progress before each 1D pass, in units of level-j cells (a level's
@@ -251,7 +266,7 @@ wcast_status wcast_analysis_create(const wcast_volume *volume, const wcast_analy
                     goto cancelled;
                 wcast__dwt3d_pass(&filter, WCAST__BOUNDARY_SYMMETRIC, work, ext, cur, axis, scratch);
             }
-            collect_cell_max(an, j, work, ext, phi, psi, scale);
+            collect_cell_max(an, j, work, ext, phi, psi, scale, scratch);
             work_done += level_cells;
         }
         for (a = 0; a < 3; a++) {

@@ -96,56 +96,126 @@ void wcast__idwt1d_periodic(const wcast__filter *f, const double *approx, const 
     }
 }
 
-/* x pass on one contiguous line of n floats: extend it once into a padded
- * double buffer so the tap loops need no index arithmetic. */
-static void analyse_line(const wcast__filter *f, uint32_t boundary, float *line, size_t n,
-                         double *padded)
+/* The low and high filters over the union of their tap positions (zero
+ * where a filter has no tap), so one walk over the inputs feeds both sums.
+ * Each sum still adds its own taps in their order, the extra terms being
+ * exact zeros, so the results are those of the two separate sums. */
+typedef struct union_taps {
+    int32_t first;             /* position of union tap 0 relative to 2k */
+    uint32_t count;
+    double lo[WCAST__MAX_TAPS + 2], hi[WCAST__MAX_TAPS + 2];
+} union_taps;
+
+static void union_taps_get(const wcast__filter *f, union_taps *u)
 {
-    size_t k, h = (n + 1) / 2;
-    int64_t i;
-    uint32_t t;
-    double *x0 = padded + DWT_PAD; /* x0[i] is sample i of the extended line */
-    for (i = -DWT_PAD; i < (int64_t)n + DWT_PAD; i++)
-        x0[i] = (double)line[extend_index(i, n, boundary)];
-    for (k = 0; k < h; k++) {
-        const double *lo_src = x0 + 2 * (int64_t)k + f->low_start;
-        const double *hi_src = x0 + 2 * (int64_t)k + f->high_start;
-        double lo = 0.0, hi = 0.0;
-        for (t = 0; t < f->low_length; t++) lo += f->low[t] * lo_src[t];
-        for (t = 0; t < f->high_length; t++) hi += f->high[t] * hi_src[t];
-        line[k] = (float)lo;
-        line[h + k] = (float)hi;
+    int32_t lo_end = f->low_start + (int32_t)f->low_length;
+    int32_t hi_end = f->high_start + (int32_t)f->high_length;
+    int32_t first = f->low_start < f->high_start ? f->low_start : f->high_start;
+    int32_t end = lo_end > hi_end ? lo_end : hi_end, p;
+    u->first = first;
+    u->count = (uint32_t)(end - first);
+    for (p = first; p < end; p++) {
+        uint32_t t = (uint32_t)(p - first);
+        u->lo[t] = (p >= f->low_start && p < lo_end) ? f->low[p - f->low_start] : 0.0;
+        u->hi[t] = (p >= f->high_start && p < hi_end) ? f->high[p - f->high_start] : 0.0;
+    }
+}
+
+/* Outputs computed together: their accumulators stay in registers and the
+ * lane loops have a constant trip count, which -O2 vectorises. */
+#define DWT_LANES 8
+
+/* x pass over `lines` contiguous lines of n floats, `pitch` apart. The
+ * extended line is split once into its even and odd samples (as double),
+ * through a mirror table made once per pass, so every union tap reads a
+ * contiguous run of k. */
+static void analyse_lines(const union_taps *u, uint32_t boundary, float *data, size_t pitch,
+                          size_t lines, size_t n, double *scratch)
+{
+    size_t h = (n + 1) / 2, m, k, line, i;
+    size_t span = h + (u->count + 1) / 2; /* entries of each half the outputs read */
+    double *even = scratch, *odd = even + span;
+    uint32_t *even_at = (uint32_t *)(odd + span), *odd_at = even_at + span, t;
+    for (m = 0; m < span; m++) {
+        even_at[m] = (uint32_t)extend_index(2 * (int64_t)m + u->first, n, boundary);
+        odd_at[m] = (uint32_t)extend_index(2 * (int64_t)m + u->first + 1, n, boundary);
+    }
+    for (line = 0; line < lines; line++) {
+        float *x = data + line * pitch;
+        for (m = 0; m < span; m++) {
+            even[m] = (double)x[even_at[m]];
+            odd[m] = (double)x[odd_at[m]];
+        }
+        for (k = 0; k + DWT_LANES <= h; k += DWT_LANES) {
+            double lo[DWT_LANES] = {0}, hi[DWT_LANES] = {0};
+            for (t = 0; t < u->count; t++) {
+                const double *src = ((t & 1u) ? odd : even) + (t >> 1) + k;
+                const double cl = u->lo[t], ch = u->hi[t];
+                for (i = 0; i < DWT_LANES; i++) {
+                    lo[i] += cl * src[i];
+                    hi[i] += ch * src[i];
+                }
+            }
+            for (i = 0; i < DWT_LANES; i++) {
+                x[k + i] = (float)lo[i];
+                x[h + k + i] = (float)hi[i];
+            }
+        }
+        for (; k < h; k++) {
+            double lo = 0.0, hi = 0.0;
+            for (t = 0; t < u->count; t++) {
+                double v = ((t & 1u) ? odd : even)[(t >> 1) + k];
+                lo += u->lo[t] * v;
+                hi += u->hi[t] * v;
+            }
+            x[k] = (float)lo;
+            x[h + k] = (float)hi;
+        }
     }
 }
 
 /* y or z pass: n rows of `width` contiguous floats, `stride` apart, are
- * filtered along the row index, all columns at once (the inner loops run
- * over contiguous memory). */
-static void analyse_rows(const wcast__filter *f, uint32_t boundary, float *base, size_t stride,
-                         size_t n, size_t width, double *plane, double *acc_lo, double *acc_hi)
+ * filtered along the row index, all columns at once. The rows are first
+ * copied (as float, exactly) into `plane`, since the outputs overwrite
+ * rows later outputs still read; a mirror table made once per call maps
+ * extended row positions to rows. */
+static void analyse_rows(const union_taps *u, uint32_t boundary, float *base, size_t stride,
+                         size_t n, size_t width, float *plane, size_t *row_at)
 {
-    size_t i, k, w, h = (n + 1) / 2;
+    size_t i, k, w, h = (n + 1) / 2, positions = 2 * h + u->count;
+    const float *rows[WCAST__MAX_TAPS + 2];
     uint32_t t;
-    for (i = 0; i < n; i++)
-        for (w = 0; w < width; w++) plane[i * width + w] = (double)base[i * stride + w];
+    for (i = 0; i < n; i++) memcpy(plane + i * width, base + i * stride, width * sizeof(float));
+    for (i = 0; i < positions; i++)
+        row_at[i] = extend_index((int64_t)i + u->first, n, boundary) * width;
     for (k = 0; k < h; k++) {
         float *out_lo = base + k * stride, *out_hi = base + (h + k) * stride;
-        for (w = 0; w < width; w++) acc_lo[w] = acc_hi[w] = 0.0;
-        for (t = 0; t < f->low_length; t++) {
-            const double c = f->low[t];
-            const double *row =
-                plane + extend_index(2 * (int64_t)k + f->low_start + (int64_t)t, n, boundary) * width;
-            for (w = 0; w < width; w++) acc_lo[w] += c * row[w];
+        for (t = 0; t < u->count; t++) rows[t] = plane + row_at[2 * k + t];
+        for (w = 0; w + DWT_LANES <= width; w += DWT_LANES) {
+            double lo[DWT_LANES] = {0}, hi[DWT_LANES] = {0};
+            for (t = 0; t < u->count; t++) {
+                const float *r = rows[t] + w;
+                const double cl = u->lo[t], ch = u->hi[t];
+                for (i = 0; i < DWT_LANES; i++) {
+                    double v = (double)r[i];
+                    lo[i] += cl * v;
+                    hi[i] += ch * v;
+                }
+            }
+            for (i = 0; i < DWT_LANES; i++) {
+                out_lo[w + i] = (float)lo[i];
+                out_hi[w + i] = (float)hi[i];
+            }
         }
-        for (t = 0; t < f->high_length; t++) {
-            const double c = f->high[t];
-            const double *row =
-                plane + extend_index(2 * (int64_t)k + f->high_start + (int64_t)t, n, boundary) * width;
-            for (w = 0; w < width; w++) acc_hi[w] += c * row[w];
-        }
-        for (w = 0; w < width; w++) {
-            out_lo[w] = (float)acc_lo[w];
-            out_hi[w] = (float)acc_hi[w];
+        for (; w < width; w++) {
+            double lo = 0.0, hi = 0.0;
+            for (t = 0; t < u->count; t++) {
+                double v = (double)rows[t][w];
+                lo += u->lo[t] * v;
+                hi += u->hi[t] * v;
+            }
+            out_lo[w] = (float)lo;
+            out_hi[w] = (float)hi;
         }
     }
 }
@@ -185,19 +255,23 @@ void wcast__dwt3d_pass(const wcast__filter *f, uint32_t boundary, float *data, c
 {
     size_t x_out = 2 * (((size_t)cur[0] + 1) / 2), y_out = 2 * (((size_t)cur[1] + 1) / 2);
     size_t y, z, plane_size = ext[0] * (ext[1] > ext[2] ? ext[1] : ext[2]);
-    double *plane = scratch, *acc_lo = scratch + plane_size, *acc_hi = acc_lo + ext[0];
+    /* plane: up to plane_size floats (half the doubles reserved for it);
+     * row table: after the plane, up to tall + 2 DWT_PAD entries */
+    float *plane = (float *)scratch;
+    size_t *row_at = (size_t *)(scratch + plane_size);
+    union_taps u;
+    union_taps_get(f, &u);
     if (axis == 0) {
         for (z = 0; z < cur[2]; z++)
-            for (y = 0; y < cur[1]; y++)
-                analyse_line(f, boundary, data + ext[0] * (y + ext[1] * z), cur[0], scratch);
+            analyse_lines(&u, boundary, data + ext[0] * ext[1] * z, ext[0], cur[1], cur[0], scratch);
     } else if (axis == 1) {
         for (z = 0; z < cur[2]; z++)
-            analyse_rows(f, boundary, data + ext[0] * ext[1] * z, ext[0], cur[1], x_out, plane,
-                         acc_lo, acc_hi);
+            analyse_rows(&u, boundary, data + ext[0] * ext[1] * z, ext[0], cur[1], x_out, plane,
+                         row_at);
     } else {
         for (y = 0; y < y_out; y++)
-            analyse_rows(f, boundary, data + ext[0] * y, ext[0] * ext[1], cur[2], x_out, plane,
-                         acc_lo, acc_hi);
+            analyse_rows(&u, boundary, data + ext[0] * y, ext[0] * ext[1], cur[2], x_out, plane,
+                         row_at);
     }
 }
 
