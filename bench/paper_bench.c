@@ -1272,10 +1272,11 @@ static void md_paper(FILE *md, const bench *b, int dsi, uint32_t size)
 {
     int e, w;
     fprintf(md, "Time saving = 1 - time / reference time (the paper: 1 - t / 9.58 s). Ours: "
-                "rule `full` (the paper's rule), without and with empty-space skipping.\n\n"
+                "rule `full` (the paper's rule), without and with empty-space skipping, and for "
+                "BL33 also the footprint rule (with the full rule BL33 skips nothing here).\n\n"
                 "| E | paper Haar | ours Haar | ours Haar+skip | paper D4 | ours D4 | ours "
-                "D4+skip | paper BL33 | ours BL33 | ours BL33+skip |\n"
-                "|---|---|---|---|---|---|---|---|---|---|\n");
+                "D4+skip | paper BL33 | ours BL33 | ours BL33+skip | ours BL33 footprint+skip |\n"
+                "|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (e = 0; e < 5; e++) {
         fprintf(md, "| %g |", (double)paper_E[e]);
         for (w = 0; w < 3; w++) {
@@ -1286,6 +1287,11 @@ static void md_paper(FILE *md, const bench *b, int dsi, uint32_t size)
             else fprintf(md, " - |");
             if (r1) fprintf(md, " %.0f %% |", 100.0 * (1.0 - r1->ratio));
             else fprintf(md, " - |");
+            if (w == 2) {
+                const row *rf = find_row(b, dsi, size, K_WAVELET, wavelets[w], 1, 1, paper_E[e]);
+                if (rf) fprintf(md, " %.0f %% |", 100.0 * (1.0 - rf->ratio));
+                else fprintf(md, " - |");
+            }
         }
         fputc('\n', md);
     }
