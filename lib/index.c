@@ -161,207 +161,323 @@ const uint8_t *wcast_index_packed(const wcast_index *index, uint64_t *bytes)
 /* ---- Building the index --------------------------------------------------
  *
  * Level j passes at a voxel when the cells the rule selects all have
- * cell_max <= E + zero_tolerance ("smooth"); L is the largest L with levels
- * 1..L passing. FULL selects every cell whose cover box (the product of
- * its per-axis cover intervals) contains the voxel, so
- *     fail_j(x,y,z) = OR over k0 in K0(x), k1 in K1(y), k2 in K2(z) of rough_j[k],
- * K_a(v) = { k : cover_lo[j][a][k] <= v <= cover_hi[j][a][k] }: separable,
- * one axis at a time. K_a(v) is a contiguous range of k when the cover
- * bounds are non-decreasing in k (true for cell-centred filters), but the
- * code does not rely on it: it lists K_a(v) as runs of consecutive k and
- * ORs each run in O(1) from prefix counts of rough cells. */
+ * cell_max <= E + zero_tolerance ("smooth"). With S_l the voxels where
+ * levels 1..l all pass (S_l = S_{l-1} minus fail_l), the unguarded level is
+ * the largest l with the voxel in S_l. The guard keeps level l where the
+ * whole (clipped) Chebyshev ball of radius r_l lies in S_l, i.e. in
+ * G_l = erode(S_l, r_l); since r_l grows with l and S_l shrinks, the G_l are
+ * nested too and the guarded level is the number of G_l holding the voxel.
+ *
+ * Everything works on bit planes, one bit per voxel, each row of dims[0]
+ * voxels in whole 64-bit words (bit x of word x/64), so a level costs a few
+ * word operations per 64 voxels:
+ *  - fail_l = OR over rough cells k of their cover box (FULL: the per-axis
+ *    cover intervals; FOOTPRINT: the cell's own 2^l block), separably: each
+ *    rough cell ORs its x interval into the bit row of its (k1, k2); then
+ *    rows are ORed over the cells whose y interval holds each voxel row,
+ *    then over z. This is the definition itself (no assumption on the
+ *    shape of the covers).
+ *  - erode: along z and y with word-wise running ANDs (van Herk / Gil-
+ *    Werman: two passes per block of 2r+1 rows, whatever r); along x over
+ *    the runs of ones of each row (a run [s, e] keeps [s+r, e-r], an end at
+ *    the volume's face does not move).
+ *  - the level of a voxel is kept in binary, four planes: G_l toggles bit b
+ *    of the level at every l divisible by 2^b (the thermometer code's
+ *    parity), and |G_l| by popcount gives the histogram.
+ * Plane bits past dims[0] in a row's last word are always 0. */
 
-/* Inner blocks: the prefix counts of a pass hold (cells + 1) * block entries. */
-#define INDEX_BLOCK 256u
+typedef uint64_t word_t;
+#define WORD_BITS 64u
+/* Columns of words handled together by the y and z erosions. */
+#define ERODE_STRIP 64u
 
-/* K_a(v) for one axis and level, as runs [begin, end) per voxel v. */
-typedef struct cover_runs {
-    uint32_t *first;           /* voxels + 1 entries: runs of v are first[v]..first[v+1]-1 */
-    uint32_t *begin, *end;     /* the runs */
-} cover_runs;
-
-static void cover_runs_free(const wcast__alloc *alloc, cover_runs *r)
+static int word_popcount(word_t w)
 {
-    wcast__free(alloc, r->first);
-    wcast__free(alloc, r->begin);
-    wcast__free(alloc, r->end);
-    memset(r, 0, sizeof *r);
+#if defined(__GNUC__)
+    return __builtin_popcountll(w);
+#else
+    int c = 0;
+    while (w) {
+        w &= w - 1;
+        c++;
+    }
+    return c;
+#endif
 }
 
-static wcast_status cover_runs_build(const wcast_analysis *an, uint32_t j, int axis,
-                                     const wcast__alloc *alloc, cover_runs *r, wcast_error *err)
+/* Index of the lowest set bit of a non-zero word. */
+static unsigned word_ctz(word_t w)
 {
-    uint32_t n = an->dims[axis], cells = an->cell_dims[j][axis], k, v, runs = 0;
-    const uint32_t *lo = an->cover_lo[j][axis], *hi = an->cover_hi[j][axis];
-    uint32_t *last = NULL; /* last k seen per voxel, plus one (0: none yet) */
-    memset(r, 0, sizeof *r);
-    r->first = (uint32_t *)wcast__calloc(alloc, (size_t)n + 1, sizeof(uint32_t));
-    last = (uint32_t *)wcast__calloc(alloc, n, sizeof(uint32_t));
-    if (!r->first || !last) goto no_memory;
-    /* Count runs: a new run starts at k unless k-1 also covered v. */
-    for (k = 0; k < cells; k++)
-        for (v = lo[k]; v <= hi[k] && v < n; v++) {
-            if (last[v] == 0 || last[v] != k) r->first[v + 1]++;
-            last[v] = k + 1;
+#if defined(__GNUC__)
+    return (unsigned)__builtin_ctzll(w);
+#else
+    unsigned c = 0;
+    while (!(w & 1u)) {
+        w >>= 1;
+        c++;
+    }
+    return c;
+#endif
+}
+
+/* Sets bits [a, b] (inclusive) of a row. */
+static void row_set_range(word_t *row, size_t a, size_t b)
+{
+    size_t wa = a / WORD_BITS, wb = b / WORD_BITS, w;
+    word_t first = ~(word_t)0 << (a % WORD_BITS);
+    word_t last = ~(word_t)0 >> (WORD_BITS - 1 - b % WORD_BITS);
+    if (wa == wb) {
+        row[wa] |= first & last;
+        return;
+    }
+    row[wa] |= first;
+    for (w = wa + 1; w < wb; w++) row[w] = ~(word_t)0;
+    row[wb] |= last;
+}
+
+/* First position >= pos whose bit is `value` (0 or 1), or n if none. */
+static size_t row_find(const word_t *row, size_t words, size_t n, size_t pos, int value)
+{
+    size_t w = pos / WORD_BITS;
+    word_t flip = value ? 0 : ~(word_t)0, x;
+    if (pos >= n) return n;
+    x = (row[w] ^ flip) & (~(word_t)0 << (pos % WORD_BITS));
+    while (!x) {
+        if (++w >= words) return n;
+        x = row[w] ^ flip;
+    }
+    pos = w * WORD_BITS + word_ctz(x);
+    return pos < n ? pos : n;
+}
+
+/* x erosion of one row of n voxels by radius r (outside the row counts as
+ * in the set). */
+static void erode_row(const word_t *in, word_t *out, size_t words, size_t n, size_t r)
+{
+    size_t w, pos = 0, ones = 0;
+    word_t tail = (n % WORD_BITS) ? ~(word_t)0 >> (WORD_BITS - n % WORD_BITS) : ~(word_t)0;
+    for (w = 0; w < words; w++) ones += (in[w] == ((w + 1 == words) ? tail : ~(word_t)0));
+    if (ones == words) { /* all in: stays so */
+        memcpy(out, in, words * sizeof *out);
+        return;
+    }
+    memset(out, 0, words * sizeof *out);
+    while (pos < n) {
+        size_t s = row_find(in, words, n, pos, 1), e, a, end;
+        if (s >= n) break;
+        e = row_find(in, words, n, s, 0); /* one past the run */
+        pos = e;
+        a = s == 0 ? 0 : s + r;
+        if (e == n) end = n;
+        else if (e >= r) end = e - r;
+        else continue;
+        if (a < end) row_set_range(out, a, end - 1);
+    }
+}
+
+/* Erosion along one axis of `count` positions, `stride` words apart, each
+ * a vector of `width` words: out[i] = AND of in over positions
+ * [i - r, i + r] clipped to [0, count). Van Herk / Gil-Werman: with blocks
+ * of 2r+1 positions, prefix ANDs g from each block's start and suffix ANDs
+ * h to its end give any window as h[first] & g[last]. g and h hold
+ * count * ERODE_STRIP words. */
+static void erode_axis(const word_t *in, word_t *out, size_t count, size_t stride, size_t width,
+                       size_t r, word_t *g, word_t *h)
+{
+    size_t block = 2 * r + 1, c, i, w;
+    if (r >= count) block = count; /* every window is the whole line */
+    for (c = 0; c < width; c += ERODE_STRIP) {
+        size_t cw = width - c < ERODE_STRIP ? width - c : ERODE_STRIP;
+        for (i = 0; i < count; i++) {
+            const word_t *src = in + i * stride + c;
+            word_t *gi = g + i * ERODE_STRIP;
+            if (i % block == 0) memcpy(gi, src, cw * sizeof *gi);
+            else
+                for (w = 0; w < cw; w++) gi[w] = gi[w - ERODE_STRIP] & src[w];
         }
-    for (v = 0; v < n; v++) r->first[v + 1] += r->first[v];
-    runs = r->first[n];
-    r->begin = (uint32_t *)wcast__calloc(alloc, runs ? runs : 1, sizeof(uint32_t));
-    r->end = (uint32_t *)wcast__calloc(alloc, runs ? runs : 1, sizeof(uint32_t));
-    if (!r->begin || !r->end) goto no_memory;
-    /* Fill: `last` now counts the runs written per voxel. */
-    memset(last, 0, (size_t)n * sizeof *last);
-    for (k = 0; k < cells; k++)
-        for (v = lo[k]; v <= hi[k] && v < n; v++) {
-            uint32_t at = r->first[v] + last[v];
-            if (last[v] != 0 && r->end[at - 1] == k) {
-                r->end[at - 1] = k + 1;
-            } else {
-                r->begin[at] = k;
-                r->end[at] = k + 1;
-                last[v]++;
+        for (i = count; i-- > 0;) {
+            const word_t *src = in + i * stride + c;
+            word_t *hi = h + i * ERODE_STRIP;
+            if (i % block == block - 1 || i == count - 1) memcpy(hi, src, cw * sizeof *hi);
+            else
+                for (w = 0; w < cw; w++) hi[w] = hi[w + ERODE_STRIP] & src[w];
+        }
+        for (i = 0; i < count; i++) {
+            word_t *dst = out + i * stride + c;
+            size_t lo = i >= r ? i - r : 0, top = i + r < count ? i + r : count - 1;
+            if (lo / block != top / block) { /* two neighbouring blocks */
+                const word_t *hl = h + lo * ERODE_STRIP, *gt = g + top * ERODE_STRIP;
+                for (w = 0; w < cw; w++) dst[w] = hl[w] & gt[w];
+            } else if (lo % block == 0) { /* from a block's start */
+                memcpy(dst, g + top * ERODE_STRIP, cw * sizeof *dst);
+            } else { /* to a block's end or the line's: where h starts */
+                memcpy(dst, h + lo * ERODE_STRIP, cw * sizeof *dst);
             }
         }
-    wcast__free(alloc, last);
+    }
+}
+
+/* For one axis and level: the voxels [lo[k], hi[k]] each cell k selects,
+ * inverted into lists: cells of voxel v are cell[first[v] .. first[v+1]). */
+typedef struct axis_lists {
+    uint32_t *first, *cell;
+} axis_lists;
+
+static void axis_lists_free(const wcast__alloc *alloc, axis_lists *l)
+{
+    wcast__free(alloc, l->first);
+    wcast__free(alloc, l->cell);
+    l->first = l->cell = NULL;
+}
+
+/* Cover (or footprint) interval of cell k on an axis of n voxels. */
+static void cell_interval(const wcast_analysis *an, uint32_t rule, uint32_t j, int axis, uint32_t k,
+                          uint32_t *lo, uint32_t *hi)
+{
+    if (rule == WCAST_RULE_FULL) {
+        *lo = an->cover_lo[j][axis][k];
+        *hi = an->cover_hi[j][axis][k];
+    } else {
+        uint32_t n = an->dims[axis], end = (k + 1) << j;
+        *lo = k << j;
+        *hi = (end < n ? end : n) - 1;
+    }
+    if (*hi >= an->dims[axis]) *hi = an->dims[axis] - 1;
+}
+
+static wcast_status axis_lists_build(const wcast_analysis *an, uint32_t rule, uint32_t j, int axis,
+                                     const wcast__alloc *alloc, axis_lists *l, wcast_error *err)
+{
+    uint32_t n = an->dims[axis], cells = an->cell_dims[j][axis], k, v, lo, hi;
+    size_t total = 0;
+    l->first = (uint32_t *)wcast__calloc(alloc, (size_t)n + 1, sizeof(uint32_t));
+    l->cell = NULL;
+    if (!l->first) goto no_memory;
+    for (k = 0; k < cells; k++) {
+        cell_interval(an, rule, j, axis, k, &lo, &hi);
+        for (v = lo; v <= hi; v++) l->first[v + 1]++;
+    }
+    for (v = 0; v < n; v++) l->first[v + 1] += l->first[v];
+    total = l->first[n];
+    l->cell = (uint32_t *)wcast__malloc(alloc, (total ? total : 1) * sizeof(uint32_t));
+    if (!l->cell) goto no_memory;
+    for (k = 0; k < cells; k++) { /* k ascending: each list comes out sorted */
+        cell_interval(an, rule, j, axis, k, &lo, &hi);
+        for (v = lo; v <= hi; v++) l->cell[l->first[v]++] = k;
+    }
+    for (v = n; v > 0; v--) l->first[v] = l->first[v - 1];
+    l->first[0] = 0;
     return WCAST_OK;
 no_memory:
-    wcast__free(alloc, last);
-    cover_runs_free(alloc, r);
+    axis_lists_free(alloc, l);
     return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for the cover lists");
 }
 
-/* The inner loops of the passes, over `width` contiguous entries. They are
- * called with width == INDEX_BLOCK (a constant after inlining) for all but
- * the last block of a line, which lets compilers vectorise them at -O2
- * without a scalar epilogue; `restrict` rules out the aliasing checks. */
-static inline void add_flags(uint16_t *restrict p1, const uint16_t *restrict p0,
-                             const uint8_t *restrict flags, size_t width)
+/* Removes fail_j from the plane `smooth`. x_rows: c1*c2 rows, y_rows:
+ * n1*c2 rows, each `words` words; x_any / y_any flag non-zero rows.
+ * Returns non-zero if any bit of `smooth` is left. */
+static int remove_rough(const wcast_analysis *an, uint32_t rule, uint32_t j, double threshold,
+                        const axis_lists *ly, const axis_lists *lz, word_t *smooth, size_t words,
+                        word_t *x_rows, uint8_t *x_any, word_t *y_rows, uint8_t *y_any)
 {
-    size_t w;
-    for (w = 0; w < width; w++) p1[w] = (uint16_t)(p0[w] + flags[w]);
-}
-
-static inline void or_range(uint8_t *restrict out, const uint16_t *restrict pe,
-                            const uint16_t *restrict pb, size_t width)
-{
-    size_t w;
-    for (w = 0; w < width; w++) out[w] = (uint8_t)(out[w] | (pe[w] != pb[w]));
-}
-
-static inline void add_below(uint16_t *restrict p1, const uint16_t *restrict p0,
-                             const uint8_t *restrict levels, uint8_t l, size_t width)
-{
-    size_t w;
-    for (w = 0; w < width; w++) p1[w] = (uint16_t)(p0[w] + (levels[w] < l));
-}
-
-static inline void set_if_clear(uint8_t *restrict out, const uint16_t *restrict ph,
-                                const uint16_t *restrict pl, uint8_t l, size_t width)
-{
-    size_t w;
-    for (w = 0; w < width; w++) out[w] = ph[w] == pl[w] ? l : out[w];
-}
-
-/* Voxels still at level `below` that pass this level move up one; returns
- * non-zero if any did. */
-static inline uint8_t advance_levels(uint8_t *restrict levels, const uint8_t *restrict fail,
-                                     uint8_t below, size_t count)
-{
-    size_t i;
-    uint8_t any = 0;
-    for (i = 0; i < count; i++) {
-        uint8_t advance = (uint8_t)((levels[i] == below) & (fail[i] == 0));
-        levels[i] = (uint8_t)(levels[i] + advance);
-        any |= advance;
+    const uint32_t *c = an->cell_dims[j];
+    const size_t n1 = an->dims[1], n2 = an->dims[2];
+    const float *cm = an->cell_max[j];
+    size_t k0, k1, k2, v1, v2, w, cell_rows = (size_t)c[1] * c[2];
+    int left = 0;
+    /* x: each rough cell ORs its interval into its row */
+    memset(x_rows, 0, cell_rows * words * sizeof *x_rows);
+    for (k1 = 0; k1 < cell_rows; k1++) {
+        const float *row = cm + k1 * c[0];
+        word_t *dst = x_rows + k1 * words;
+        uint8_t any = 0;
+        for (k0 = 0; k0 < c[0]; k0++)
+            if (!((double)row[k0] <= threshold)) { /* NaN counts as rough */
+                uint32_t lo, hi;
+                cell_interval(an, rule, j, 0, (uint32_t)k0, &lo, &hi);
+                row_set_range(dst, lo, hi);
+                any = 1;
+            }
+        x_any[k1] = any;
     }
-    return any;
+    /* y: voxel row v1 of cell slice k2 ORs the rows of its cells */
+    for (k2 = 0; k2 < c[2]; k2++)
+        for (v1 = 0; v1 < n1; v1++) {
+            word_t *dst = y_rows + (k2 * n1 + v1) * words;
+            uint32_t at;
+            uint8_t any = 0;
+            for (at = ly->first[v1]; at < ly->first[v1 + 1]; at++) {
+                size_t src_row = k2 * c[1] + ly->cell[at];
+                const word_t *src = x_rows + src_row * words;
+                if (!x_any[src_row]) continue;
+                if (!any) memcpy(dst, src, words * sizeof *dst);
+                else
+                    for (w = 0; w < words; w++) dst[w] |= src[w];
+                any = 1;
+            }
+            y_any[k2 * n1 + v1] = any;
+        }
+    /* z: voxel slice v2 loses the rows of its cells */
+    for (v2 = 0; v2 < n2; v2++)
+        for (v1 = 0; v1 < n1; v1++) {
+            word_t *dst = smooth + (v2 * n1 + v1) * words;
+            uint32_t at;
+            for (at = lz->first[v2]; at < lz->first[v2 + 1]; at++) {
+                size_t src_row = (size_t)lz->cell[at] * n1 + v1;
+                const word_t *src = y_rows + src_row * words;
+                if (!y_any[src_row]) continue;
+                for (w = 0; w < words; w++) dst[w] &= ~src[w];
+            }
+            for (w = 0; w < words; w++) left |= dst[w] != 0;
+        }
+    return left;
 }
 
-/* One separable OR pass. `in` is [outer][cells][inner] flags, `out` gets
- * [outer][n][inner] with out[o][v][w] = OR over k in K(v) of in[o][k][w]. */
-static void range_or_pass(const uint8_t *in, uint8_t *out, size_t outer, size_t cells, size_t n,
-                          size_t inner, const cover_runs *runs, uint16_t *prefix)
+static size_t plane_popcount(const word_t *p, size_t words)
 {
-    size_t o, b, k, v, w, r;
-    for (o = 0; o < outer; o++)
-        for (b = 0; b < inner; b += INDEX_BLOCK) {
-            size_t width = inner - b < INDEX_BLOCK ? inner - b : INDEX_BLOCK;
-            const uint8_t *src = in + o * cells * inner + b;
-            uint8_t *dst = out + o * n * inner + b;
-            for (w = 0; w < width; w++) prefix[w] = 0;
-            for (k = 0; k < cells; k++) {
-                const uint16_t *p0 = prefix + k * width;
-                uint16_t *p1 = prefix + (k + 1) * width;
-                const uint8_t *row = src + k * inner;
-                if (width == INDEX_BLOCK) add_flags(p1, p0, row, INDEX_BLOCK);
-                else add_flags(p1, p0, row, width);
-            }
-            for (v = 0; v < n; v++) {
-                uint8_t *row = dst + v * inner;
-                for (w = 0; w < width; w++) row[w] = 0;
-                for (r = runs->first[v]; r < runs->first[v + 1]; r++) {
-                    const uint16_t *pb = prefix + (size_t)runs->begin[r] * width;
-                    const uint16_t *pe = prefix + (size_t)runs->end[r] * width;
-                    if (width == INDEX_BLOCK) or_range(row, pe, pb, INDEX_BLOCK);
-                    else or_range(row, pe, pb, width);
-                }
-            }
-        }
+    size_t i, c = 0;
+    for (i = 0; i < words; i++) c += (size_t)word_popcount(p[i]);
+    return c;
 }
 
-/* One separable pass of the guard. `in` and `out` are [outer][n][inner]
- * levels; out[v] = the largest l <= in[v] such that every u on this axis
- * with |u - v| <= radius[l] has in[u] >= l. Applied along x, y, z in turn
- * this gives the largest l whose Chebyshev ball of radius[l] around the
- * voxel holds only levels >= l (the condition is monotone in l because the
- * radius grows with l, so the passes compose). */
-static void guard_pass(const uint8_t *in, uint8_t *out, size_t outer, size_t n, size_t inner,
-                       const int64_t radius[WCAST_LEVEL_COUNT], uint16_t *prefix)
+/* Writes the packed levels from the binary planes bits[0..3] (NULL for
+ * planes not needed). */
+static void pack_planes(wcast_index *ix, word_t *const bits[4], size_t words)
 {
-    size_t o, b, v, w;
-    for (o = 0; o < outer; o++)
-        for (b = 0; b < inner; b += INDEX_BLOCK) {
-            size_t width = inner - b < INDEX_BLOCK ? inner - b : INDEX_BLOCK;
-            const uint8_t *src = in + o * n * inner + b;
-            uint8_t *dst = out + o * n * inner + b;
-            uint32_t l, top = 0;
-            for (v = 0; v < n; v++) {
-                const uint8_t *row = src + v * inner;
-                uint8_t *orow = dst + v * inner;
-                for (w = 0; w < width; w++) {
-                    orow[w] = 0;
-                    if (row[w] > top) top = row[w];
-                }
+    /* bit i of a nibble -> bit 4i */
+    static const uint32_t spread4[16] = {0x0000, 0x0001, 0x0010, 0x0011, 0x0100, 0x0101, 0x0110, 0x0111,
+                                         0x1000, 0x1001, 0x1010, 0x1011, 0x1100, 0x1101, 0x1110, 0x1111};
+    const size_t n0 = ix->dims[0], rows = (size_t)ix->dims[1] * ix->dims[2];
+    size_t r, x, b;
+    memset(ix->packed, 0, ix->packed_bytes);
+    for (r = 0; r < rows; r++) {
+        size_t base = r * n0;
+        const word_t *row[4];
+        for (b = 0; b < 4; b++) row[b] = bits[b] ? bits[b] + r * words : NULL;
+        if (n0 % 8 == 0) { /* 8 voxels -> 4 whole bytes */
+            uint8_t *out = ix->packed + base / 2;
+            for (x = 0; x < n0; x += 8) {
+                uint32_t v = 0;
+                for (b = 0; b < 4; b++)
+                    if (row[b]) {
+                        uint32_t byte = (uint32_t)(row[b][x / WORD_BITS] >> (x % WORD_BITS)) & 0xffu;
+                        v |= (spread4[byte & 15u] | spread4[byte >> 4] << 16) << b;
+                    }
+                out[x / 2] = (uint8_t)v;
+                out[x / 2 + 1] = (uint8_t)(v >> 8);
+                out[x / 2 + 2] = (uint8_t)(v >> 16);
+                out[x / 2 + 3] = (uint8_t)(v >> 24);
             }
-            for (l = 1; l <= top; l++) {
-                int64_t rad = radius[l];
-                /* prefix[v][w]: voxels below v (on this line) with level < l */
-                for (w = 0; w < width; w++) prefix[w] = 0;
-                if (width == 1) {
-                    for (v = 0; v < n; v++) prefix[v + 1] = (uint16_t)(prefix[v] + (src[v * inner] < l));
-                } else {
-                    for (v = 0; v < n; v++) {
-                        const uint8_t *row = src + v * inner;
-                        const uint16_t *p0 = prefix + v * width;
-                        uint16_t *p1 = prefix + (v + 1) * width;
-                        if (width == INDEX_BLOCK) add_below(p1, p0, row, (uint8_t)l, INDEX_BLOCK);
-                        else add_below(p1, p0, row, (uint8_t)l, width);
-                    }
-                }
-                for (v = 0; v < n; v++) {
-                    int64_t lo = (int64_t)v - rad, hi = (int64_t)v + rad + 1;
-                    const uint16_t *pl = prefix + (size_t)(lo < 0 ? 0 : lo) * width;
-                    const uint16_t *ph = prefix + (size_t)(hi > (int64_t)n ? (int64_t)n : hi) * width;
-                    uint8_t *orow = dst + v * inner;
-                    if (width == 1) { /* x pass: no inner loop to set up */
-                        if (ph[0] == pl[0]) orow[0] = (uint8_t)l;
-                        continue;
-                    }
-                    if (width == INDEX_BLOCK) set_if_clear(orow, ph, pl, (uint8_t)l, INDEX_BLOCK);
-                    else set_if_clear(orow, ph, pl, (uint8_t)l, width);
-                }
+        } else {
+            for (x = 0; x < n0; x++) {
+                uint32_t level = 0;
+                size_t i = base + x;
+                for (b = 0; b < 4; b++)
+                    if (row[b]) level |= (uint32_t)((row[b][x / WORD_BITS] >> (x % WORD_BITS)) & 1u) << b;
+                ix->packed[i >> 1] |= (uint8_t)((i & 1) ? level << 4 : level);
             }
         }
+    }
 }
 
 static wcast_status check_index_options(const wcast_index_options *opts, wcast_error *err)
@@ -399,16 +515,15 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     wcast_status st;
     wcast_index *ix = NULL;
     const wcast_analysis *an = analysis;
-    uint8_t *levels = NULL, *rough = NULL, *pass1 = NULL, *pass2 = NULL, *fail = NULL;
-    uint8_t *transposed = NULL; /* two n0 x n1 slices for the guard's x pass */
-    uint16_t *prefix = NULL; /* counts <= WCAST_MAX_DIM fit in 16 bits */
-    cover_runs runs[3];
-    size_t voxels, n0, n1, n2, i, prefix_rows;
-    uint32_t top, j, steps, done = 0;
+    word_t *smooth = NULL, *work_a = NULL, *work_b = NULL, *x_rows = NULL, *y_rows = NULL;
+    word_t *g = NULL, *h = NULL, *bits[4] = {NULL, NULL, NULL, NULL};
+    uint8_t *x_any = NULL, *y_any = NULL;
+    axis_lists ly = {NULL, NULL}, lz = {NULL, NULL};
+    size_t n0, n1, n2, words = 0, rows, plane_words = 0, i, r, b;
+    size_t count[WCAST_LEVEL_COUNT + 1];
+    uint32_t top, j, steps, reached = 0;
     double threshold;
-    int a;
 
-    memset(runs, 0, sizeof runs);
     if (out) *out = NULL;
     if (!analysis || !opts || !out)
         return wcast__fail(err, WCAST_ERR_NULL, "wcast_index_create: %s is NULL",
@@ -416,123 +531,99 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     if ((st = check_index_options(opts, err)) != WCAST_OK) return st;
     if ((st = wcast__alloc_from(&alloc, opts->allocator, err)) != WCAST_OK) return st;
     if ((st = index_alloc(an->dims, &alloc, &ix, err)) != WCAST_OK) return st;
-    voxels = ix->voxels;
     n0 = an->dims[0];
     n1 = an->dims[1];
     n2 = an->dims[2];
+    rows = n1 * n2;
     top = an->levels < opts->max_level ? an->levels : opts->max_level;
     threshold = (double)opts->error_bound + an->zero_tolerance;
-    steps = top + (opts->guard ? 3 : 0) + 1; /* levels, guard passes, end */
+    steps = top + 1; /* levels, then packing */
+    memset(count, 0, sizeof count);
 
-    levels = (uint8_t *)wcast__calloc(&alloc, voxels, 1);
-    if (!levels) goto no_memory;
     if (top > 0) {
         /* level-1 sizes bound every later level's */
         const uint32_t *c = an->cell_dims[1];
-        size_t tallest = n0 > n1 ? n0 : n1;
-        if (n2 > tallest) tallest = n2;
-        rough = (uint8_t *)wcast__malloc(&alloc, (size_t)c[0] * c[1] * c[2]);
-        fail = (uint8_t *)wcast__malloc(&alloc, voxels);
-        if (opts->rule == WCAST_RULE_FULL) {
-            pass1 = (uint8_t *)wcast__malloc(&alloc, n0 * c[1] * c[2]);
-            pass2 = (uint8_t *)wcast__malloc(&alloc, n0 * n1 * c[2]);
+        size_t tallest = n1 > n2 ? n1 : n2, x_count, y_count, planes;
+        words = (n0 + WORD_BITS - 1) / WORD_BITS;
+        if (!wcast__mul_size(words, rows, &plane_words) ||
+            !wcast__mul3_size(words, c[1], c[2], &x_count) ||
+            !wcast__mul3_size(words, n1, c[2], &y_count) || plane_words > SIZE_MAX / sizeof(word_t) ||
+            x_count > SIZE_MAX / sizeof(word_t) || y_count > SIZE_MAX / sizeof(word_t) ||
+            tallest > SIZE_MAX / sizeof(word_t) / ERODE_STRIP)
+            goto overflow;
+        planes = top >= 8 ? 4 : top >= 4 ? 3 : top >= 2 ? 2 : 1; /* binary digits of top */
+        smooth = (word_t *)wcast__malloc(&alloc, plane_words * sizeof(word_t));
+        x_rows = (word_t *)wcast__malloc(&alloc, x_count * sizeof(word_t));
+        y_rows = (word_t *)wcast__malloc(&alloc, y_count * sizeof(word_t));
+        x_any = (uint8_t *)wcast__malloc(&alloc, (size_t)c[1] * c[2]);
+        y_any = (uint8_t *)wcast__malloc(&alloc, n1 * c[2]);
+        if (!smooth || !x_rows || !y_rows || !x_any || !y_any) goto no_memory;
+        for (b = 0; b < planes; b++)
+            if (!(bits[b] = (word_t *)wcast__calloc(&alloc, plane_words, sizeof(word_t)))) goto no_memory;
+        if (opts->guard) {
+            work_a = (word_t *)wcast__malloc(&alloc, plane_words * sizeof(word_t));
+            work_b = (word_t *)wcast__malloc(&alloc, plane_words * sizeof(word_t));
+            g = (word_t *)wcast__malloc(&alloc, tallest * ERODE_STRIP * sizeof(word_t));
+            h = (word_t *)wcast__malloc(&alloc, tallest * ERODE_STRIP * sizeof(word_t));
+            if (!work_a || !work_b || !g || !h) goto no_memory;
         }
-        prefix_rows = tallest + 1;
-        prefix = (uint16_t *)wcast__malloc(&alloc, prefix_rows * INDEX_BLOCK * sizeof(uint16_t));
-        if (!rough || !fail || !prefix || (opts->rule == WCAST_RULE_FULL && (!pass1 || !pass2)))
-            goto no_memory;
+        /* S_0: every voxel (bits past n0 stay 0) */
+        for (r = 0; r < rows; r++) {
+            word_t *row = smooth + r * words;
+            for (i = 0; i + 1 < words; i++) row[i] = ~(word_t)0;
+            row[words - 1] = (n0 % WORD_BITS) ? ~(word_t)0 >> (WORD_BITS - n0 % WORD_BITS) : ~(word_t)0;
+        }
     }
 
     for (j = 1; j <= top; j++) {
-        const uint32_t *c = an->cell_dims[j];
-        size_t cells = (size_t)c[0] * c[1] * c[2], any_rough = 0, alive = 0;
-        const float *cm = an->cell_max[j];
-        if (wcast__progress(opts->progress, opts->progress_user, (float)done / (float)steps))
+        const word_t *kept = smooth;
+        int left;
+        if (wcast__progress(opts->progress, opts->progress_user, (float)(j - 1) / (float)steps))
             goto cancelled;
-        for (i = 0; i < cells; i++) {
-            rough[i] = (uint8_t)!((double)cm[i] <= threshold); /* NaN counts as rough */
-            any_rough += rough[i];
-        }
-        if (!any_rough) {
-            memset(fail, 0, voxels);
-        } else if (opts->rule == WCAST_RULE_FOOTPRINT) {
-            size_t x, y, z, v = 0;
+        if ((st = axis_lists_build(an, opts->rule, j, 1, &alloc, &ly, err)) != WCAST_OK ||
+            (st = axis_lists_build(an, opts->rule, j, 2, &alloc, &lz, err)) != WCAST_OK)
+            goto fail;
+        left = remove_rough(an, opts->rule, j, threshold, &ly, &lz, smooth, words, x_rows, x_any,
+                            y_rows, y_any);
+        axis_lists_free(&alloc, &ly);
+        axis_lists_free(&alloc, &lz);
+        if (!left) break; /* nobody passes levels 1..j: no higher level either */
+        if (opts->guard) {
+            size_t radius = (size_t)ceil(ldexp((double)opts->guard_step_voxels, (int)j)) + 1, z;
+            erode_axis(smooth, work_a, n2, words * n1, words * n1, radius, g, h);
             for (z = 0; z < n2; z++)
-                for (y = 0; y < n1; y++) {
-                    const uint8_t *row = rough + c[0] * ((y >> j) + c[1] * (z >> j));
-                    for (x = 0; x < n0; x++) fail[v++] = row[x >> j];
-                }
-        } else {
-            for (a = 0; a < 3; a++)
-                if ((st = cover_runs_build(an, j, a, &alloc, &runs[a], err)) != WCAST_OK) goto fail;
-            range_or_pass(rough, pass1, (size_t)c[1] * c[2], c[0], n0, 1, &runs[0], prefix);
-            range_or_pass(pass1, pass2, c[2], c[1], n1, n0, &runs[1], prefix);
-            range_or_pass(pass2, fail, 1, c[2], n2, n0 * n1, &runs[2], prefix);
-            for (a = 0; a < 3; a++) cover_runs_free(&alloc, &runs[a]);
+                erode_axis(work_a + z * n1 * words, work_b + z * n1 * words, n1, words, words, radius,
+                           g, h);
+            for (r = 0; r < rows; r++)
+                erode_row(work_b + r * words, work_a + r * words, words, n0, radius);
+            kept = work_a;
         }
-        {
-            const uint8_t below = (uint8_t)(j - 1);
-            uint8_t any = 0;
-            for (i = 0; i + INDEX_BLOCK <= voxels; i += INDEX_BLOCK)
-                any |= advance_levels(levels + i, fail + i, below, INDEX_BLOCK);
-            any |= advance_levels(levels + i, fail + i, below, voxels - i);
-            alive = any;
-        }
-        done++;
-        if (!alive) break; /* nobody reached level j: no higher level can pass */
+        count[j] = plane_popcount(kept, plane_words);
+        if (count[j] == 0) break; /* G_j empty: so are the later, smaller ones */
+        reached = j;
+        for (b = 0; b < 4; b++)
+            if (bits[b] && j % (1u << b) == 0)
+                for (i = 0; i < plane_words; i++) bits[b][i] ^= kept[i];
     }
 
-    if (opts->guard && top > 0) {
-        int64_t radius[WCAST_LEVEL_COUNT];
-        uint8_t *tmp = fail; /* voxels bytes, free now */
-        transposed = (uint8_t *)wcast__malloc(&alloc, 2 * n0 * n1);
-        if (!transposed) goto no_memory;
-        for (j = 0; j < WCAST_LEVEL_COUNT; j++)
-            radius[j] = (int64_t)ceil(ldexp((double)opts->guard_step_voxels, (int)j)) + 1;
-        if (wcast__progress(opts->progress, opts->progress_user, (float)(top + 1) / (float)steps))
-            goto cancelled;
-        /* x pass: per z slice, transposed so the pass runs along rows of
-         * y and its inner loops are contiguous (as for y and z) */
-        for (i = 0; i < n2; i++) {
-            const uint8_t *slice = levels + i * n0 * n1;
-            uint8_t *slice_out = tmp + i * n0 * n1;
-            size_t x, y;
-            for (y = 0; y < n1; y++)
-                for (x = 0; x < n0; x++) transposed[x * n1 + y] = slice[y * n0 + x];
-            guard_pass(transposed, transposed + n0 * n1, 1, n0, n1, radius, prefix);
-            for (y = 0; y < n1; y++)
-                for (x = 0; x < n0; x++) slice_out[y * n0 + x] = transposed[n0 * n1 + x * n1 + y];
-        }
-        if (wcast__progress(opts->progress, opts->progress_user, (float)(top + 2) / (float)steps))
-            goto cancelled;
-        guard_pass(tmp, levels, n2, n1, n0, radius, prefix);
-        if (wcast__progress(opts->progress, opts->progress_user, (float)(top + 3) / (float)steps))
-            goto cancelled;
-        guard_pass(levels, tmp, 1, n2, n0 * n1, radius, prefix);
-        memcpy(levels, tmp, voxels);
-    }
-
-    index_pack(ix, levels);
+    memset(ix->histogram, 0, sizeof ix->histogram);
+    ix->histogram[0] = ix->voxels - count[1];
+    for (j = 1; j <= reached; j++) ix->histogram[j] = count[j] - count[j + 1];
+    ix->max_level = reached;
+    if (reached > 0) pack_planes(ix, bits, words);
     ix->wavelet = an->wavelet;
     ix->rule = opts->rule;
     ix->guard = opts->guard;
     ix->error_bound = opts->error_bound;
     ix->guard_step_voxels = opts->guard_step_voxels;
     ix->volume_fingerprint = an->volume_fingerprint;
-    wcast__free(&alloc, levels);
-    wcast__free(&alloc, rough);
-    wcast__free(&alloc, pass1);
-    wcast__free(&alloc, pass2);
-    wcast__free(&alloc, fail);
-    wcast__free(&alloc, prefix);
-    wcast__free(&alloc, transposed);
-    if (wcast__progress(opts->progress, opts->progress_user, 1.0f)) {
-        wcast_index_destroy(ix);
-        return wcast__fail(err, WCAST_ERR_CANCELLED, "index build cancelled by the progress callback");
-    }
-    *out = ix;
-    return wcast__ok(err);
+    st = WCAST_OK;
+    goto done;
 
+overflow:
+    st = wcast__fail(err, WCAST_ERR_OVERFLOW, "index of %ux%ux%u: size overflows size_t",
+                     (unsigned)an->dims[0], (unsigned)an->dims[1], (unsigned)an->dims[2]);
+    goto fail;
 no_memory:
     st = wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory building the index of %ux%ux%u",
                      (unsigned)an->dims[0], (unsigned)an->dims[1], (unsigned)an->dims[2]);
@@ -540,16 +631,29 @@ no_memory:
 cancelled:
     st = wcast__fail(err, WCAST_ERR_CANCELLED, "index build cancelled by the progress callback");
 fail:
-    for (a = 0; a < 3; a++) cover_runs_free(&alloc, &runs[a]);
-    wcast__free(&alloc, levels);
-    wcast__free(&alloc, rough);
-    wcast__free(&alloc, pass1);
-    wcast__free(&alloc, pass2);
-    wcast__free(&alloc, fail);
-    wcast__free(&alloc, prefix);
-    wcast__free(&alloc, transposed);
-    wcast_index_destroy(ix);
-    return st;
+done:
+    axis_lists_free(&alloc, &ly);
+    axis_lists_free(&alloc, &lz);
+    wcast__free(&alloc, smooth);
+    wcast__free(&alloc, work_a);
+    wcast__free(&alloc, work_b);
+    wcast__free(&alloc, x_rows);
+    wcast__free(&alloc, y_rows);
+    wcast__free(&alloc, x_any);
+    wcast__free(&alloc, y_any);
+    wcast__free(&alloc, g);
+    wcast__free(&alloc, h);
+    for (b = 0; b < 4; b++) wcast__free(&alloc, bits[b]);
+    if (st != WCAST_OK) {
+        wcast_index_destroy(ix);
+        return st;
+    }
+    if (wcast__progress(opts->progress, opts->progress_user, 1.0f)) {
+        wcast_index_destroy(ix);
+        return wcast__fail(err, WCAST_ERR_CANCELLED, "index build cancelled by the progress callback");
+    }
+    *out = ix;
+    return wcast__ok(err);
 }
 
 /* ---- The index file ------------------------------------------------------
