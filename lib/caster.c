@@ -158,6 +158,37 @@ static void entry_range(const wcast__tf_tables *t, double lo, double hi, double 
     *last = (int64_t)floor((hi + margin) * t->value_scale + t->value_offset + slack) + 2;
 }
 
+/* One pass of the capped chessboard distance transform along one axis of
+ * the block grid: d'(b) = min over b' on b's line within `cap` of
+ * max(|b - b'|, d(b')), capped at `cap`. Three passes (x, y, z) give
+ * min over occupied o of max |b - o| per axis, the chessboard distance
+ * (max distributes over the min), capped; capping only lowers values,
+ * which is safe. `line` holds one line's values (scratch). */
+static void distance_pass(uint8_t *dist, const uint32_t dims[3], int axis, uint32_t cap,
+                          uint8_t *line)
+{
+    size_t stride = axis == 0 ? 1 : axis == 1 ? dims[0] : (size_t)dims[0] * dims[1];
+    uint32_t len = dims[axis], other0 = dims[axis == 0 ? 1 : 0], other1 = dims[axis == 2 ? 1 : 2];
+    size_t s0 = axis == 0 ? dims[0] : 1;
+    size_t s1 = axis == 2 ? dims[0] : (size_t)dims[0] * dims[1];
+    uint32_t u, w, k;
+    for (w = 0; w < other1; w++)
+        for (u = 0; u < other0; u++) {
+            uint8_t *p = dist + s0 * u + s1 * w;
+            for (k = 0; k < len; k++) line[k] = p[stride * k];
+            for (k = 0; k < len; k++) {
+                uint32_t best = line[k], j, lo = k > cap ? k - cap : 0;
+                uint32_t hi = len - 1 - k > cap ? k + cap : len - 1;
+                for (j = lo; j <= hi && best > 0; j++) {
+                    uint32_t gap = j > k ? j - k : k - j;
+                    uint32_t v = line[j] > gap ? line[j] : gap;
+                    if (v < best) best = v;
+                }
+                p[stride * k] = (uint8_t)best;
+            }
+        }
+}
+
 static wcast_status build_blocks(wcast_renderer *r, wcast_error *err)
 {
     const wcast_volume *v = r->volume;
@@ -197,10 +228,24 @@ static wcast_status build_blocks(wcast_renderer *r, wcast_error *err)
                         }
                     }
                 entry_range(&r->tf, mn, mx, max_abs, &first, &last);
+                /* Empty: "infinitely" far from an occupied block, before the transform. */
                 r->block_empty[b[0] + (size_t)r->block_dims[0] *
                                           (b[1] + (size_t)r->block_dims[1] * b[2])] =
-                    (uint8_t)!wcast__tf_range_visible(&r->tf, first, last);
+                    (uint8_t)(wcast__tf_range_visible(&r->tf, first, last) ? 0
+                                                                           : WCAST__BLOCK_DIST_CAP);
             }
+    {
+        uint32_t longest = r->block_dims[0];
+        uint8_t *line;
+        for (a = 1; a < 3; a++)
+            if (r->block_dims[a] > longest) longest = r->block_dims[a];
+        line = (uint8_t *)wcast__malloc(&r->alloc, longest);
+        if (!line)
+            return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for the block distances");
+        for (a = 0; a < 3; a++)
+            distance_pass(r->block_empty, r->block_dims, (int)a, WCAST__BLOCK_DIST_CAP, line);
+        wcast__free(&r->alloc, line);
+    }
     return WCAST_OK;
 }
 
@@ -344,29 +389,46 @@ static inline int64_t grid_coord(int64_t base, int64_t step, int64_t i)
     return base + i * step;
 }
 
-/* The last grid point j >= i whose cell is in the same block as point i's.
- * Exact integer arithmetic: along an axis with step > 0 the cell stays at
- * or below the block's last cell hi while base + j*step < (hi+1) * 2^32;
- * with step < 0 it stays at or above lo while base + j*step >= lo * 2^32.
+/* Empty-space skipping: block distances (see build_blocks) say that every
+ * block within chessboard distance dist - 1 of the current one is empty;
+ * the ray jumps to the last grid point inside that box of blocks. Exact
+ * integer arithmetic: along an axis with step > 0 the cell stays at or
+ * below the box's last cell hi while p + j*step < (hi+1) * 2^32; with step
+ * < 0 it stays at or above its first cell lo while p + j*step >= lo * 2^32.
  * (The top block also holds coordinates up to the last voxel, where the
- * cell is clamped, and the bottom one starts at 0: no limit there.) */
-static int64_t block_run_end(const march_ctx *m, const ray_in *ray, int64_t i,
-                             const int32_t block[3])
+ * cell is clamped, and the bottom one starts at 0: no limit there.) The
+ * quotient is estimated in double and corrected exactly. */
+static inline int64_t empty_run_end(const march_ctx *m, const ray_in *ray,
+                                    const double inv_step[3], int64_t i, const uint64_t p[3],
+                                    const int32_t cell[3], int32_t dist)
 {
     int64_t last = ray->count - 1;
     int axis;
     for (axis = 0; axis < 3; axis++) {
-        int32_t lo = block[axis] << WCAST__BLOCK_SHIFT, hi = lo + (int32_t)WCAST__BLOCK - 1;
-        int64_t step = ray->step[axis], base = ray->base[axis], lim;
-        if (step > 0 && hi < m->cell_max[axis])
-            lim = ((int64_t)(hi + 1) * FIXED_ONE - base - 1) / step;
-        else if (step < 0 && lo > 0)
-            lim = (base - (int64_t)lo * FIXED_ONE) / -step;
-        else
+        int64_t step = ray->step[axis], num, abs_step, j;
+        int32_t block = cell[axis] >> WCAST__BLOCK_SHIFT;
+        double q;
+        if (step > 0) {
+            int32_t hi = (block + dist) * (int32_t)WCAST__BLOCK - 1;
+            if (hi >= m->cell_max[axis]) continue;
+            num = (int64_t)(((uint64_t)(hi + 1) << FIXED_SHIFT) - p[axis] - 1);
+            abs_step = step;
+        } else if (step < 0) {
+            int32_t lo = (block - dist + 1) * (int32_t)WCAST__BLOCK;
+            if (lo <= 0) continue;
+            num = (int64_t)(p[axis] - ((uint64_t)lo << FIXED_SHIFT));
+            abs_step = -step;
+        } else {
             continue;
-        if (lim < last) last = lim;
+        }
+        q = (double)num * inv_step[axis];
+        if (q >= (double)(last - i)) continue;
+        j = (int64_t)q;
+        while (j > 0 && j * abs_step > num) j--;
+        while ((j + 1) * abs_step <= num) j++;
+        if (i + j < last) last = i + j;
     }
-    return last < i ? i : last;
+    return last;
 }
 
 /* Trilinear interpolation of the cell at linear index c, one function per
@@ -435,9 +497,13 @@ typedef struct shade_terms {
         return t;                                                                          \
     }
 
-/* The per-ray loop, one per sample type. Per grid point: position, cell,
- * (empty block? skip the run), trilinear value, table entry, (level from
- * the index), table lookup, (shading), composite. Everything the loop
+/* The per-ray loop, one per sample type. The ray is walked block by block
+ * when skipping (an empty block's points are jumped in one go, an occupied
+ * block's are sampled with no further block test), else in one run. Per
+ * sampled grid point: cell, trilinear value, table entry, (level from the
+ * index), table lookup, (shading), composite. Positions are unsigned:
+ * every point lies in the box (coordinates >= 0), so adding a negative
+ * step modulo 2^64 is exact and 2^L steps are shifts. Everything the loop
  * reads is copied into locals first, so it stays in registers. */
 #define DEFINE_MARCH(SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING)                \
     static void march_##SUFFIX##_##VARIANT(const march_ctx *m, const ray_in *ray,          \
@@ -446,109 +512,134 @@ typedef struct shade_terms {
         const TYPE *vox = (const TYPE *)m->voxels;                                         \
         const float *byte_value = m->byte_value;                                           \
         const uint32_t level_max = m->level_max;                                           \
+        const uint8_t *packed = ADAPTIVE ? m->index->packed : NULL;                        \
         const float *tables = m->tables;                                                   \
         /* Uniform renderers have one table level: entries are 4 floats apart. */        \
         const size_t entry_stride = ADAPTIVE ? m->entry_stride : 4u;                       \
         const size_t sy = m->stride_y, sz = m->stride_z;                                   \
         const size_t nx = m->next_x, ny = m->next_y, nz = m->next_z;                       \
         const int64_t bx = ray->base[0], by = ray->base[1], bz = ray->base[2];             \
-        const int64_t dx = ray->step[0], dy = ray->step[1], dz = ray->step[2];             \
+        const uint64_t dx = (uint64_t)ray->step[0], dy = (uint64_t)ray->step[1];           \
+        const uint64_t dz = (uint64_t)ray->step[2];                                        \
         const int32_t cxmax = m->cell_max[0], cymax = m->cell_max[1], czmax = m->cell_max[2]; \
         const float value_offset = m->value_offset, value_scale = m->value_scale;          \
         const float entry_top = m->entry_top, stop = m->stop_transmittance;                \
         const int adaptive = ADAPTIVE, skip_empty = SKIP_EMPTY, shading = SHADING;         \
         const float fraction_scale = 1.0f / (float)FIXED_ONE;                              \
         float cr = 0.0f, cg = 0.0f, cb = 0.0f, tr = 1.0f;                                  \
-        int64_t px = bx, py = by, pz = bz;                                                 \
-        int64_t i = 0, n = ray->count, samples = 0, skip_e = 0, skip_a = 0;                \
+        uint64_t px = (uint64_t)bx, py = (uint64_t)by, pz = (uint64_t)bz;                  \
+        int64_t i = 0, n = ray->count, samples = 0, skip_e = 0;                            \
+        int64_t skip_a = 0;                                                                \
         uint64_t level_sum = 0;                                                            \
         int terminated = 0;                                                                \
+        const uint8_t *block_map = m->block_empty;                                         \
+        const size_t block_dx = m->block_dx, block_dy = m->block_dy;                       \
+        double inv_step[3];                                                                \
+        (void)packed;                                                                      \
+        if (skip_empty) {                                                                  \
+            int a_;                                                                        \
+            for (a_ = 0; a_ < 3; a_++)                                                     \
+                inv_step[a_] = ray->step[a_] ? 1.0 / fabs((double)ray->step[a_]) : 0.0;    \
+        }                                                                                  \
         while (i < n) {                                                                    \
-            /* (px, py, pz) == grid_coord(i) exactly; ray_setup() put every point */       \
-            /* inside the box, so the voxel is in range and the cell is clamped   */       \
-            /* only on the last voxel plane (where the fraction becomes 1).       */       \
-            int32_t vx = (int32_t)(px >> FIXED_SHIFT), vy = (int32_t)(py >> FIXED_SHIFT);  \
-            int32_t vz = (int32_t)(pz >> FIXED_SHIFT);                                     \
-            int32_t cx = vx < cxmax ? vx : cxmax;                                          \
-            int32_t cy = vy < cymax ? vy : cymax;                                          \
-            int32_t cz = vz < czmax ? vz : czmax;                                          \
-            float fx = (float)(px - (int64_t)cx * FIXED_ONE) * fraction_scale;             \
-            float fy = (float)(py - (int64_t)cy * FIXED_ONE) * fraction_scale;             \
-            float fz = (float)(pz - (int64_t)cz * FIXED_ONE) * fraction_scale;             \
-            float value, r, g, b, alpha;                                                   \
-            const float *entry;                                                            \
-            uint32_t level = 0;                                                            \
-            if (skip_empty) {                                                              \
-                int32_t block[3];                                                          \
-                block[0] = cx >> WCAST__BLOCK_SHIFT;                                       \
-                block[1] = cy >> WCAST__BLOCK_SHIFT;                                       \
-                block[2] = cz >> WCAST__BLOCK_SHIFT;                                       \
-                if (m->block_empty[(size_t)block[0] +                                      \
-                                   m->block_dx * ((size_t)block[1] +                       \
-                                                  m->block_dy * (size_t)block[2])]) {      \
-                    int64_t last = block_run_end(m, ray, i, block);                        \
-                    skip_e += last - i + 1;                                                \
-                    i = last + 1;                                                          \
-                    px = grid_coord(bx, dx, i);                                            \
-                    py = grid_coord(by, dy, i);                                            \
-                    pz = grid_coord(bz, dz, i);                                            \
-                    continue;                                                              \
+            {                                                                              \
+                /* (px, py, pz) == grid_coord(i) exactly; ray_setup() put every point */   \
+                /* inside the box, so the voxel is in range and the cell is clamped   */   \
+                /* only on the last voxel plane (where the fraction becomes 1).       */   \
+                int32_t vx = (int32_t)(px >> FIXED_SHIFT), vy = (int32_t)(py >> FIXED_SHIFT); \
+                int32_t vz = (int32_t)(pz >> FIXED_SHIFT);                                 \
+                int32_t cx = vx < cxmax ? vx : cxmax;                                      \
+                int32_t cy = vy < cymax ? vy : cymax;                                      \
+                int32_t cz = vz < czmax ? vz : czmax;                                      \
+                float fx, fy, fz;                                                          \
+                float value, r, g, b, alpha;                                               \
+                const float *entry;                                                        \
+                uint32_t level = 0;                                                        \
+                if (skip_empty) {                                                          \
+                    int32_t dist = block_map[(size_t)(cx >> WCAST__BLOCK_SHIFT) +          \
+                                             block_dx * ((size_t)(cy >> WCAST__BLOCK_SHIFT) + \
+                                                         block_dy *                        \
+                                                             (size_t)(cz >> WCAST__BLOCK_SHIFT))]; \
+                    if (dist) {                                                            \
+                        uint64_t p[3];                                                     \
+                        int32_t cell[3];                                                   \
+                        int64_t end;                                                       \
+                        p[0] = px;                                                         \
+                        p[1] = py;                                                         \
+                        p[2] = pz;                                                         \
+                        cell[0] = cx;                                                      \
+                        cell[1] = cy;                                                      \
+                        cell[2] = cz;                                                      \
+                        end = empty_run_end(m, ray, inv_step, i, p, cell, dist);           \
+                        skip_e += end - i + 1;                                             \
+                        i = end + 1;                                                       \
+                        px = (uint64_t)grid_coord(bx, (int64_t)dx, i);                     \
+                        py = (uint64_t)grid_coord(by, (int64_t)dy, i);                     \
+                        pz = (uint64_t)grid_coord(bz, (int64_t)dz, i);                     \
+                        continue;                                                          \
+                    }                                                                      \
+                }                                                                          \
+                fx = (float)(int64_t)(px - ((uint64_t)cx << FIXED_SHIFT)) * fraction_scale; \
+                fy = (float)(int64_t)(py - ((uint64_t)cy << FIXED_SHIFT)) * fraction_scale; \
+                fz = (float)(int64_t)(pz - ((uint64_t)cz << FIXED_SHIFT)) * fraction_scale; \
+                if (adaptive) {                                                            \
+                    size_t v = (size_t)vx + sy * (size_t)vy + sz * (size_t)vz;             \
+                    level = (uint32_t)(packed[v >> 1] >> ((v & 1u) << 2)) & 15u;           \
+                    level = level < level_max ? level : level_max;                         \
+                    per_level[level]++;                                                    \
+                    level_sum += level;                                                    \
+                }                                                                          \
+                {                                                                          \
+                    const TYPE *c = vox + (size_t)cx + sy * (size_t)cy + sz * (size_t)cz;  \
+                    float gx = 1.0f - fx, gy = 1.0f - fy, gz = 1.0f - fz;                  \
+                    float x00 = TO_FLOAT_##SUFFIX(c[0]) * gx + TO_FLOAT_##SUFFIX(c[nx]) * fx; \
+                    float x10 =                                                            \
+                        TO_FLOAT_##SUFFIX(c[ny]) * gx + TO_FLOAT_##SUFFIX(c[ny + nx]) * fx; \
+                    float x01 =                                                            \
+                        TO_FLOAT_##SUFFIX(c[nz]) * gx + TO_FLOAT_##SUFFIX(c[nz + nx]) * fx; \
+                    float x11 = TO_FLOAT_##SUFFIX(c[nz + ny]) * gx +                       \
+                                TO_FLOAT_##SUFFIX(c[nz + ny + nx]) * fx;                   \
+                    value = (x00 * gy + x10 * fy) * gz + (x01 * gy + x11 * fy) * fz;       \
+                }                                                                          \
+                entry = tables + 4u * level +                                              \
+                        entry_stride * (uint32_t)clampf(value * value_scale + value_offset, \
+                                                        0.0f, entry_top);                  \
+                r = entry[0];                                                              \
+                g = entry[1];                                                              \
+                b = entry[2];                                                              \
+                alpha = entry[3];                                                          \
+                if (shading && alpha > 0.0f) {                                             \
+                    shade_terms t = shade_##SUFFIX(vox, m, ray, (float)cx + fx,            \
+                                                   (float)cy + fy, (float)cz + fz, alpha); \
+                    r = r * t.scale + t.add;                                               \
+                    g = g * t.scale + t.add;                                               \
+                    b = b * t.scale + t.add;                                               \
+                }                                                                          \
+                cr += tr * r;                                                              \
+                cg += tr * g;                                                              \
+                cb += tr * b;                                                              \
+                tr -= tr * alpha;                                                          \
+                if (adaptive) samples++;                                                   \
+                if (tr <= stop) {                                                          \
+                    terminated = 1;                                                        \
+                    goto done;                                                             \
+                }                                                                          \
+                /* A predicted branch, not a select: the next position then does  */      \
+                /* not wait for this sample's index read.                         */      \
+                if (!adaptive || level == 0) {                                             \
+                    i++;                                                                   \
+                    px += dx;                                                              \
+                    py += dy;                                                              \
+                    pz += dz;                                                              \
+                } else {                                                                   \
+                    i += (int64_t)1 << level;                                              \
+                    px += dx << level;                                                     \
+                    py += dy << level;                                                     \
+                    pz += dz << level;                                                     \
                 }                                                                          \
             }                                                                              \
-            {                                                                              \
-                const TYPE *c = vox + (size_t)cx + sy * (size_t)cy + sz * (size_t)cz;      \
-                float gx = 1.0f - fx, gy = 1.0f - fy, gz = 1.0f - fz;                      \
-                float x00 = TO_FLOAT_##SUFFIX(c[0]) * gx + TO_FLOAT_##SUFFIX(c[nx]) * fx;  \
-                float x10 =                                                                \
-                    TO_FLOAT_##SUFFIX(c[ny]) * gx + TO_FLOAT_##SUFFIX(c[ny + nx]) * fx;    \
-                float x01 =                                                                \
-                    TO_FLOAT_##SUFFIX(c[nz]) * gx + TO_FLOAT_##SUFFIX(c[nz + nx]) * fx;    \
-                float x11 = TO_FLOAT_##SUFFIX(c[nz + ny]) * gx +                           \
-                            TO_FLOAT_##SUFFIX(c[nz + ny + nx]) * fx;                       \
-                value = (x00 * gy + x10 * fy) * gz + (x01 * gy + x11 * fy) * fz;           \
-            }                                                                              \
-            if (adaptive) {                                                                \
-                level = wcast__index_level_at(                                             \
-                    m->index, (size_t)vx + sy * (size_t)vy + sz * (size_t)vz);             \
-                level = level < level_max ? level : level_max;                             \
-                per_level[level]++;                                                        \
-                level_sum += level;                                                        \
-            }                                                                              \
-            entry = tables + 4u * level +                                                  \
-                    entry_stride * (uint32_t)clampf(value * value_scale + value_offset,    \
-                                                    0.0f, entry_top);                      \
-            r = entry[0];                                                                  \
-            g = entry[1];                                                                  \
-            b = entry[2];                                                                  \
-            alpha = entry[3];                                                              \
-            if (shading && alpha > 0.0f) {                                                 \
-                shade_terms t = shade_##SUFFIX(vox, m, ray, (float)cx + fx, (float)cy + fy, \
-                                               (float)cz + fz, alpha);                     \
-                r = r * t.scale + t.add;                                                   \
-                g = g * t.scale + t.add;                                                   \
-                b = b * t.scale + t.add;                                                   \
-            }                                                                              \
-            cr += tr * r;                                                                  \
-            cg += tr * g;                                                                  \
-            cb += tr * b;                                                                  \
-            tr -= tr * alpha;                                                              \
-            if (adaptive) samples++;                                                       \
-            if (tr <= stop) {                                                              \
-                terminated = 1;                                                            \
-                break;                                                                     \
-            }                                                                              \
-            if (adaptive) {                                                                \
-                i += (int64_t)1 << level;                                                  \
-                px = grid_coord(bx, dx, i);                                                \
-                py = grid_coord(by, dy, i);                                                \
-                pz = grid_coord(bz, dz, i);                                                \
-            } else {                                                                       \
-                i++;                                                                       \
-                px += dx;                                                                  \
-                py += dy;                                                                  \
-                pz += dz;                                                                  \
-            }                                                                              \
         }                                                                                  \
+    done:                                                                                  \
         /* Grid points consumed: through the terminating sample, or all n. Without */     \
         /* the index every consumed point was sampled or skipped as empty.         */     \
         if (!adaptive) {                                                                   \

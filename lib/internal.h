@@ -298,8 +298,10 @@ WCAST_HIDDEN void wcast__view_ray(const wcast__view *view, uint32_t x, uint32_t 
 
 /* Empty-space blocks: WCAST__BLOCK^3 trilinear cells (cell c reads voxels c
  * and c+1 per axis). */
-#define WCAST__BLOCK_SHIFT 3u
+#define WCAST__BLOCK_SHIFT 1u
 #define WCAST__BLOCK (1u << WCAST__BLOCK_SHIFT)
+/* Largest stored distance to an occupied block, in blocks. */
+#define WCAST__BLOCK_DIST_CAP 16u
 
 struct wcast_renderer {
     wcast__alloc alloc;
@@ -317,8 +319,10 @@ struct wcast_renderer {
     wcast__tf_tables tf;
     uint8_t level_cap[WCAST_LEVEL_COUNT]; /* min(L, max_level), a table not a branch */
     float byte_value[256];     /* (float)b: uint8 samples by lookup, not conversion */
-    /* skip_empty: blocks along each axis and one byte per block, 1 = the
-     * transfer function is transparent over the block's value range. */
+    /* skip_empty: blocks along each axis and one byte per block: 0 = the
+     * transfer function may be visible over the block's value range, k > 0
+     * = every block within chessboard distance k - 1 (k at most
+     * WCAST__BLOCK_DIST_CAP) is transparent, so a ray may jump that box. */
     uint32_t block_dims[3];
     uint8_t *block_empty;
 };

@@ -503,9 +503,9 @@ static void check_block_map(const char *what, const wcast_volume *vol,
                 total++;
                 if (!r->block_empty[id]) continue;
                 empty++;
-                for (z = b[2] * 8; z <= b[2] * 8 + 8 && z < vol->dims[2]; z++)
-                    for (y = b[1] * 8; y <= b[1] * 8 + 8 && y < vol->dims[1]; y++)
-                        for (x = b[0] * 8; x <= b[0] * 8 + 8 && x < vol->dims[0]; x++) {
+                for (z = b[2] * WCAST__BLOCK; z <= b[2] * WCAST__BLOCK + WCAST__BLOCK && z < vol->dims[2]; z++)
+                    for (y = b[1] * WCAST__BLOCK; y <= b[1] * WCAST__BLOCK + WCAST__BLOCK && y < vol->dims[1]; y++)
+                        for (x = b[0] * WCAST__BLOCK; x <= b[0] * WCAST__BLOCK + WCAST__BLOCK && x < vol->dims[0]; x++) {
                             double c[4];
                             wcast__tf_eval(ro->tf_points, ro->tf_point_count,
                                            wcast__volume_value(
@@ -517,6 +517,38 @@ static void check_block_map(const char *what, const wcast_volume *vol,
             }
     CHECK(wrong == 0, "%s: %zu voxels in 'empty' blocks are visible", what, wrong);
     CHECK(empty > 0 && empty < total, "%s: %zu of %zu blocks empty", what, empty, total);
+    /* The stored distance k of each block is the chessboard distance to the
+     * nearest occupied block, capped at WCAST__BLOCK_DIST_CAP: brute force
+     * over the cube of radius k around it (nothing occupied nearer than k,
+     * and one at k unless k is the cap). */
+    wrong = 0;
+    for (b[2] = 0; b[2] < r->block_dims[2]; b[2]++)
+        for (b[1] = 0; b[1] < r->block_dims[1]; b[1]++)
+            for (b[0] = 0; b[0] < r->block_dims[0]; b[0]++) {
+                size_t id = b[0] + r->block_dims[0] * (b[1] + (size_t)r->block_dims[1] * b[2]);
+                uint32_t o[3], lo[3], hi[3], k = r->block_empty[id], a;
+                uint32_t best = WCAST__BLOCK_DIST_CAP;
+                for (a = 0; a < 3; a++) {
+                    lo[a] = b[a] > k ? b[a] - k : 0;
+                    hi[a] = b[a] + k < r->block_dims[a] ? b[a] + k : r->block_dims[a] - 1;
+                }
+                for (o[2] = lo[2]; o[2] <= hi[2]; o[2]++)
+                    for (o[1] = lo[1]; o[1] <= hi[1]; o[1]++)
+                        for (o[0] = lo[0]; o[0] <= hi[0]; o[0]++) {
+                            uint32_t d = 0;
+                            if (r->block_empty[o[0] + r->block_dims[0] *
+                                                          (o[1] + (size_t)r->block_dims[1] * o[2])])
+                                continue;
+                            for (a = 0; a < 3; a++) {
+                                uint32_t g = b[a] > o[a] ? b[a] - o[a] : o[a] - b[a];
+                                if (g > d) d = g;
+                            }
+                            if (d < best) best = d;
+                        }
+                if (k > WCAST__BLOCK_DIST_CAP || k != best) wrong++;
+            }
+    CHECK(wrong == 0, "%s: %zu blocks with a wrong distance to the nearest occupied one", what,
+          wrong);
     wcast_renderer_destroy(r);
 }
 
