@@ -360,6 +360,23 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
                "image is not background), worst of frames %s. MSE vs ref: against our own uniform "
                "reference (RGB, 0..255 units), worst frame.\n" % ", ".join(str(f) for f in dump_frames))
 
+    out.append("## Summary\n")
+    out.append("| mode | target (ours/VTK) | cases met | best ratio | worst ratio | worst PSNR vs VTK dB | "
+               "worst MSE vs ref |")
+    out.append("|---|---|---|---|---|---|---|")
+    for mode in MODES:
+        ms = [r["modes"][mode] for r in rows if mode in r["modes"]]
+        if not ms:
+            continue
+        target = TARGETS.get(mode)
+        ratios = [m["ratio"] for m in ms]
+        met_cases = sum(1 for x in ratios if target is not None and x <= target)
+        out.append("| %s | %s | %s | %.3f | %.3f | %s | %s |" % (
+            MODE_TITLES[mode], "%.3f" % target if target else "-",
+            "%d of %d" % (met_cases, len(ms)) if target else "-", min(ratios), max(ratios),
+            fmt_db(min(m["psnr"] for m in ms)),
+            "-" if mode == "reference" else "%.3f" % max(m["mse_ref"] for m in ms)))
+    out.append("")
     out.append("## Ratios against the targets of issue 5\n")
     out.append("| volume | image | threads | shading | VTK ms | mode | ours ms | ours/VTK | target | "
                "PSNR vs VTK dB (fg) | MSE vs ref (max abs) | our samples/frame |")
