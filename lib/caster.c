@@ -19,6 +19,7 @@
 #include <math.h>
 #include <string.h>
 
+
 /* Shading constants: ambient, diffuse, specular weights; the specular
  * exponent is 2^SPECULAR_SQUARINGS (32), by repeated squaring. */
 #define SHADE_AMBIENT 0.25f
@@ -497,14 +498,146 @@ typedef struct shade_terms {
         return t;                                                                          \
     }
 
-/* The per-ray loop, one per sample type. The ray is walked block by block
- * when skipping (an empty block's points are jumped in one go, an occupied
- * block's are sampled with no further block test), else in one run. Per
- * sampled grid point: cell, trilinear value, table entry, (level from the
- * index), table lookup, (shading), composite. Positions are unsigned:
- * every point lies in the box (coordinates >= 0), so adding a negative
- * step modulo 2^64 is exact and 2^L steps are shifts. Everything the loop
- * reads is copied into locals first, so it stays in registers. */
+/* The grid points [*first, *last] of the ray that need no cell clamping
+ * (see MARCH_LOOP); an empty range when the ray runs inside a top face. */
+static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first, int64_t *last)
+{
+    int a;
+    *first = 0;
+    *last = ray->count - 1;
+    for (a = 0; a < 3; a++) {
+        int64_t top = (int64_t)(m->cell_max[a] + 1) * FIXED_ONE, step = ray->step[a];
+        if (m->next_x == 0 || m->next_y == 0 || m->next_z == 0 || (step == 0 && ray->base[a] == top)) {
+            *first = ray->count;
+            *last = ray->count - 1;
+            return;
+        }
+        if (step < 0 && ray->base[a] == top && *first < 1) *first = 1;
+        if (step > 0 && grid_coord(ray->base[a], step, ray->count - 1) == top &&
+            *last > ray->count - 2)
+            *last = ray->count - 2;
+    }
+}
+
+/* The per-ray loop, one per sample type and mode. Per grid point: cell,
+ * (empty block? jump the empty box), trilinear value, table entry, (level
+ * from the index), table lookup, (shading), composite. Positions are
+ * unsigned: every point lies in the box (coordinates >= 0), so adding a
+ * negative step modulo 2^64 is exact and 2^L steps are shifts.
+ *
+ * A cell is clamped only for points on a box face at the top voxel plane
+ * (where the fraction becomes 1 in the last cell). Coordinates are
+ * monotonic along a ray, so only its first or last point can lie there,
+ * unless the ray runs inside such a face: the loop body comes in two
+ * versions, MARCH_LOOP(..., 1, ...) with clamping for those points and
+ * MARCH_LOOP(..., 0, ...) without for the rest, which then needs no
+ * per-axis limits and reads the +1 neighbours at constant offsets (every
+ * axis has >= 2 voxels there). Both compute identical values. */
+#define MARCH_LOOP(SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, CLAMP, LAST)              \
+    while (i <= (LAST)) {                                                                  \
+        /* (px, py, pz) == grid_coord(i) exactly, inside the box. */                     \
+        int32_t vx = (int32_t)(px >> FIXED_SHIFT), vy = (int32_t)(py >> FIXED_SHIFT);      \
+        int32_t vz = (int32_t)(pz >> FIXED_SHIFT);                                         \
+        int32_t cx = CLAMP ? (vx < m->cell_max[0] ? vx : m->cell_max[0]) : vx;             \
+        int32_t cy = CLAMP ? (vy < m->cell_max[1] ? vy : m->cell_max[1]) : vy;             \
+        int32_t cz = CLAMP ? (vz < m->cell_max[2] ? vz : m->cell_max[2]) : vz;             \
+        const size_t nx = CLAMP ? m->next_x : 1u, ny = CLAMP ? m->next_y : sy;             \
+        const size_t nz = CLAMP ? m->next_z : sz;                                          \
+        float fx, fy, fz, value, r, g, b, alpha;                                           \
+        const float *entry;                                                                \
+        size_t cell;                                                                       \
+        int32_t e;                                                                         \
+        uint32_t level = 0;                                                                \
+        if (SKIP_EMPTY) {                                                                  \
+            int32_t dist = block_map[(size_t)(cx >> WCAST__BLOCK_SHIFT) +                  \
+                                     block_dx * ((size_t)(cy >> WCAST__BLOCK_SHIFT) +      \
+                                                 block_dy * (size_t)(cz >> WCAST__BLOCK_SHIFT))]; \
+            if (dist) {                                                                    \
+                uint64_t p[3];                                                             \
+                int32_t cells[3];                                                          \
+                int64_t end;                                                               \
+                p[0] = px;                                                                 \
+                p[1] = py;                                                                 \
+                p[2] = pz;                                                                 \
+                cells[0] = cx;                                                             \
+                cells[1] = cy;                                                             \
+                cells[2] = cz;                                                             \
+                end = empty_run_end(m, ray, inv_step, i, p, cells, dist);                  \
+                skip_e += end - i + 1;                                                     \
+                i = end + 1;                                                               \
+                px = (uint64_t)grid_coord(bx, (int64_t)dx, i);                             \
+                py = (uint64_t)grid_coord(by, (int64_t)dy, i);                             \
+                pz = (uint64_t)grid_coord(bz, (int64_t)dz, i);                             \
+                continue;                                                                  \
+            }                                                                              \
+        }                                                                                  \
+        if (CLAMP) {                                                                       \
+            fx = (float)(int64_t)(px - ((uint64_t)cx << FIXED_SHIFT)) * fraction_scale;    \
+            fy = (float)(int64_t)(py - ((uint64_t)cy << FIXED_SHIFT)) * fraction_scale;    \
+            fz = (float)(int64_t)(pz - ((uint64_t)cz << FIXED_SHIFT)) * fraction_scale;    \
+        } else {                                                                           \
+            fx = (float)(uint32_t)px * fraction_scale;                                     \
+            fy = (float)(uint32_t)py * fraction_scale;                                     \
+            fz = (float)(uint32_t)pz * fraction_scale;                                     \
+        }                                                                                  \
+        cell = (size_t)cx + sy * (size_t)cy + sz * (size_t)cz;                             \
+        if (ADAPTIVE) {                                                                    \
+            /* The voxel's level; without clamping the voxel is the cell's corner. */      \
+            size_t v = CLAMP ? (size_t)vx + sy * (size_t)vy + sz * (size_t)vz : cell;      \
+            level = (uint32_t)(packed[v >> 1] >> ((v & 1u) << 2)) & 15u;                   \
+            level = level < level_max ? level : level_max;                                 \
+            ray_levels[level]++;                                                           \
+        }                                                                                  \
+        {                                                                                  \
+            const TYPE *c = vox + cell;                                                    \
+            float gx = 1.0f - fx, gy = 1.0f - fy, gz = 1.0f - fz;                          \
+            float x00 = TO_FLOAT_##SUFFIX(c[0]) * gx + TO_FLOAT_##SUFFIX(c[nx]) * fx;      \
+            float x10 = TO_FLOAT_##SUFFIX(c[ny]) * gx + TO_FLOAT_##SUFFIX(c[ny + nx]) * fx; \
+            float x01 = TO_FLOAT_##SUFFIX(c[nz]) * gx + TO_FLOAT_##SUFFIX(c[nz + nx]) * fx; \
+            float x11 =                                                                    \
+                TO_FLOAT_##SUFFIX(c[nz + ny]) * gx + TO_FLOAT_##SUFFIX(c[nz + ny + nx]) * fx; \
+            value = (x00 * gy + x10 * fy) * gz + (x01 * gy + x11 * fy) * fz;               \
+        }                                                                                  \
+        /* Nearest entry: truncate, then clamp as integers (the same entry as     */    \
+        /* clamping the float first, NaN included, and no float compare branch).  */    \
+        e = (int32_t)(value * value_scale + value_offset);                                 \
+        e = e > 0 ? e : 0;                                                                 \
+        e = e < entry_last ? e : entry_last;                                               \
+        entry = tables + 4u * level + entry_stride * (uint32_t)e;                          \
+        r = entry[0];                                                                      \
+        g = entry[1];                                                                      \
+        b = entry[2];                                                                      \
+        alpha = entry[3];                                                                  \
+        if (SHADING && alpha > 0.0f) {                                                     \
+            shade_terms t = shade_##SUFFIX(vox, m, ray, (float)cx + fx, (float)cy + fy,    \
+                                           (float)cz + fz, alpha);                         \
+            r = r * t.scale + t.add;                                                       \
+            g = g * t.scale + t.add;                                                       \
+            b = b * t.scale + t.add;                                                       \
+        }                                                                                  \
+        cr += tr * r;                                                                      \
+        cg += tr * g;                                                                      \
+        cb += tr * b;                                                                      \
+        tr -= tr * alpha;                                                                  \
+        if (tr <= stop) {                                                                  \
+            terminated = 1;                                                                \
+            goto done;                                                                     \
+        }                                                                                  \
+        /* A predicted branch, not a select: the next position then does not */          \
+        /* wait for this sample's index read.                                */          \
+        if (!ADAPTIVE || level == 0) {                                                     \
+            i++;                                                                           \
+            px += dx;                                                                      \
+            py += dy;                                                                      \
+            pz += dz;                                                                      \
+        } else {                                                                           \
+            i += (int64_t)1 << level;                                                      \
+            px += dx << level;                                                             \
+            py += dy << level;                                                             \
+            pz += dz << level;                                                             \
+        }                                                                                  \
+    }
+
 #define DEFINE_MARCH(SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING)                \
     static void march_##SUFFIX##_##VARIANT(const march_ctx *m, const ray_in *ray,          \
                                            ray_out *out, uint64_t *per_level)              \
@@ -517,143 +650,57 @@ typedef struct shade_terms {
         /* Uniform renderers have one table level: entries are 4 floats apart. */        \
         const size_t entry_stride = ADAPTIVE ? m->entry_stride : 4u;                       \
         const size_t sy = m->stride_y, sz = m->stride_z;                                   \
-        const size_t nx = m->next_x, ny = m->next_y, nz = m->next_z;                       \
         const int64_t bx = ray->base[0], by = ray->base[1], bz = ray->base[2];             \
         const uint64_t dx = (uint64_t)ray->step[0], dy = (uint64_t)ray->step[1];           \
         const uint64_t dz = (uint64_t)ray->step[2];                                        \
-        const int32_t cxmax = m->cell_max[0], cymax = m->cell_max[1], czmax = m->cell_max[2]; \
         const float value_offset = m->value_offset, value_scale = m->value_scale;          \
-        const float entry_top = m->entry_top, stop = m->stop_transmittance;                \
-        const int adaptive = ADAPTIVE, skip_empty = SKIP_EMPTY, shading = SHADING;         \
+        const int32_t entry_last = (int32_t)m->entry_top;                                  \
+        const float stop = m->stop_transmittance;                                          \
         const float fraction_scale = 1.0f / (float)FIXED_ONE;                              \
-        float cr = 0.0f, cg = 0.0f, cb = 0.0f, tr = 1.0f;                                  \
-        uint64_t px = (uint64_t)bx, py = (uint64_t)by, pz = (uint64_t)bz;                  \
-        int64_t i = 0, n = ray->count, samples = 0, skip_e = 0;                            \
-        int64_t skip_a = 0;                                                                \
-        uint64_t level_sum = 0;                                                            \
-        int terminated = 0;                                                                \
         const uint8_t *block_map = m->block_empty;                                         \
         const size_t block_dx = m->block_dx, block_dy = m->block_dy;                       \
+        float cr = 0.0f, cg = 0.0f, cb = 0.0f, tr = 1.0f;                                  \
+        uint64_t px = (uint64_t)bx, py = (uint64_t)by, pz = (uint64_t)bz;                  \
+        int64_t i = 0, n = ray->count, samples = 0, skip_e = 0, first_fast, last_fast;     \
+        uint64_t level_sum = 0;                                                            \
+        uint32_t ray_levels[WCAST_LEVEL_COUNT];                                            \
         double inv_step[3];                                                                \
+        int terminated = 0, a;                                                             \
         (void)packed;                                                                      \
-        if (skip_empty) {                                                                  \
-            int a_;                                                                        \
-            for (a_ = 0; a_ < 3; a_++)                                                     \
-                inv_step[a_] = ray->step[a_] ? 1.0 / fabs((double)ray->step[a_]) : 0.0;    \
-        }                                                                                  \
-        while (i < n) {                                                                    \
-            {                                                                              \
-                /* (px, py, pz) == grid_coord(i) exactly; ray_setup() put every point */   \
-                /* inside the box, so the voxel is in range and the cell is clamped   */   \
-                /* only on the last voxel plane (where the fraction becomes 1).       */   \
-                int32_t vx = (int32_t)(px >> FIXED_SHIFT), vy = (int32_t)(py >> FIXED_SHIFT); \
-                int32_t vz = (int32_t)(pz >> FIXED_SHIFT);                                 \
-                int32_t cx = vx < cxmax ? vx : cxmax;                                      \
-                int32_t cy = vy < cymax ? vy : cymax;                                      \
-                int32_t cz = vz < czmax ? vz : czmax;                                      \
-                float fx, fy, fz;                                                          \
-                float value, r, g, b, alpha;                                               \
-                const float *entry;                                                        \
-                uint32_t level = 0;                                                        \
-                if (skip_empty) {                                                          \
-                    int32_t dist = block_map[(size_t)(cx >> WCAST__BLOCK_SHIFT) +          \
-                                             block_dx * ((size_t)(cy >> WCAST__BLOCK_SHIFT) + \
-                                                         block_dy *                        \
-                                                             (size_t)(cz >> WCAST__BLOCK_SHIFT))]; \
-                    if (dist) {                                                            \
-                        uint64_t p[3];                                                     \
-                        int32_t cell[3];                                                   \
-                        int64_t end;                                                       \
-                        p[0] = px;                                                         \
-                        p[1] = py;                                                         \
-                        p[2] = pz;                                                         \
-                        cell[0] = cx;                                                      \
-                        cell[1] = cy;                                                      \
-                        cell[2] = cz;                                                      \
-                        end = empty_run_end(m, ray, inv_step, i, p, cell, dist);           \
-                        skip_e += end - i + 1;                                             \
-                        i = end + 1;                                                       \
-                        px = (uint64_t)grid_coord(bx, (int64_t)dx, i);                     \
-                        py = (uint64_t)grid_coord(by, (int64_t)dy, i);                     \
-                        pz = (uint64_t)grid_coord(bz, (int64_t)dz, i);                     \
-                        continue;                                                          \
-                    }                                                                      \
-                }                                                                          \
-                fx = (float)(int64_t)(px - ((uint64_t)cx << FIXED_SHIFT)) * fraction_scale; \
-                fy = (float)(int64_t)(py - ((uint64_t)cy << FIXED_SHIFT)) * fraction_scale; \
-                fz = (float)(int64_t)(pz - ((uint64_t)cz << FIXED_SHIFT)) * fraction_scale; \
-                if (adaptive) {                                                            \
-                    size_t v = (size_t)vx + sy * (size_t)vy + sz * (size_t)vz;             \
-                    level = (uint32_t)(packed[v >> 1] >> ((v & 1u) << 2)) & 15u;           \
-                    level = level < level_max ? level : level_max;                         \
-                    per_level[level]++;                                                    \
-                    level_sum += level;                                                    \
-                }                                                                          \
-                {                                                                          \
-                    const TYPE *c = vox + (size_t)cx + sy * (size_t)cy + sz * (size_t)cz;  \
-                    float gx = 1.0f - fx, gy = 1.0f - fy, gz = 1.0f - fz;                  \
-                    float x00 = TO_FLOAT_##SUFFIX(c[0]) * gx + TO_FLOAT_##SUFFIX(c[nx]) * fx; \
-                    float x10 =                                                            \
-                        TO_FLOAT_##SUFFIX(c[ny]) * gx + TO_FLOAT_##SUFFIX(c[ny + nx]) * fx; \
-                    float x01 =                                                            \
-                        TO_FLOAT_##SUFFIX(c[nz]) * gx + TO_FLOAT_##SUFFIX(c[nz + nx]) * fx; \
-                    float x11 = TO_FLOAT_##SUFFIX(c[nz + ny]) * gx +                       \
-                                TO_FLOAT_##SUFFIX(c[nz + ny + nx]) * fx;                   \
-                    value = (x00 * gy + x10 * fy) * gz + (x01 * gy + x11 * fy) * fz;       \
-                }                                                                          \
-                entry = tables + 4u * level +                                              \
-                        entry_stride * (uint32_t)clampf(value * value_scale + value_offset, \
-                                                        0.0f, entry_top);                  \
-                r = entry[0];                                                              \
-                g = entry[1];                                                              \
-                b = entry[2];                                                              \
-                alpha = entry[3];                                                          \
-                if (shading && alpha > 0.0f) {                                             \
-                    shade_terms t = shade_##SUFFIX(vox, m, ray, (float)cx + fx,            \
-                                                   (float)cy + fy, (float)cz + fz, alpha); \
-                    r = r * t.scale + t.add;                                               \
-                    g = g * t.scale + t.add;                                               \
-                    b = b * t.scale + t.add;                                               \
-                }                                                                          \
-                cr += tr * r;                                                              \
-                cg += tr * g;                                                              \
-                cb += tr * b;                                                              \
-                tr -= tr * alpha;                                                          \
-                if (adaptive) samples++;                                                   \
-                if (tr <= stop) {                                                          \
-                    terminated = 1;                                                        \
-                    goto done;                                                             \
-                }                                                                          \
-                /* A predicted branch, not a select: the next position then does  */      \
-                /* not wait for this sample's index read.                         */      \
-                if (!adaptive || level == 0) {                                             \
-                    i++;                                                                   \
-                    px += dx;                                                              \
-                    py += dy;                                                              \
-                    pz += dz;                                                              \
-                } else {                                                                   \
-                    i += (int64_t)1 << level;                                              \
-                    px += dx << level;                                                     \
-                    py += dy << level;                                                     \
-                    pz += dz << level;                                                     \
-                }                                                                          \
-            }                                                                              \
-        }                                                                                  \
+        (void)byte_value;                                                                  \
+        (void)level_max;                                                                   \
+        (void)block_map;                                                                   \
+        (void)block_dx;                                                                    \
+        (void)block_dy;                                                                    \
+        if (ADAPTIVE) memset(ray_levels, 0, sizeof ray_levels);                            \
+        if (SKIP_EMPTY)                                                                    \
+            for (a = 0; a < 3; a++)                                                        \
+                inv_step[a] = ray->step[a] ? 1.0 / fabs((double)ray->step[a]) : 0.0;       \
+        ray_fast_range(m, ray, &first_fast, &last_fast);                                   \
+        MARCH_LOOP(SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, 1, first_fast - 1)         \
+        MARCH_LOOP(SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, 0, last_fast)              \
+        MARCH_LOOP(SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, 1, n - 1)                  \
     done:                                                                                  \
         /* Grid points consumed: through the terminating sample, or all n. Without */     \
         /* the index every consumed point was sampled or skipped as empty.         */     \
-        if (!adaptive) {                                                                   \
+        if (ADAPTIVE) {                                                                    \
+            uint32_t l;                                                                    \
+            for (l = 0; l < WCAST_LEVEL_COUNT; l++) {                                      \
+                samples += ray_levels[l];                                                  \
+                level_sum += (uint64_t)l * ray_levels[l];                                  \
+                per_level[l] += ray_levels[l];                                             \
+            }                                                                              \
+        } else {                                                                           \
             samples = (terminated ? i + 1 : n) - skip_e;                                   \
             per_level[0] += (uint64_t)samples;                                             \
         }                                                                                  \
-        skip_a = (terminated ? i + 1 : n) - samples - skip_e;                              \
         out->rgb[0] = cr;                                                                  \
         out->rgb[1] = cg;                                                                  \
         out->rgb[2] = cb;                                                                  \
         out->transmittance = tr;                                                           \
         out->samples = samples;                                                            \
         out->skipped_empty = skip_e;                                                       \
-        out->skipped_adaptive = skip_a;                                                    \
+        out->skipped_adaptive = (terminated ? i + 1 : n) - samples - skip_e;               \
         out->level_sum = level_sum;                                                        \
         out->terminated = terminated;                                                      \
     }
