@@ -191,17 +191,16 @@ typedef uint64_t word_t;
 /* Columns of words handled together by the y and z erosions. */
 #define ERODE_STRIP 64u
 
-static int word_popcount(word_t w)
+static size_t word_popcount(word_t w)
 {
-#if defined(__GNUC__)
-    return __builtin_popcountll(w);
+#if defined(__GNUC__) && defined(__POPCNT__)
+    return (size_t)__builtin_popcountll(w);
 #else
-    int c = 0;
-    while (w) {
-        w &= w - 1;
-        c++;
-    }
-    return c;
+    /* bits per pair, nibble, byte, then the bytes summed by a multiply */
+    w -= (w >> 1) & 0x5555555555555555ull;
+    w = (w & 0x3333333333333333ull) + ((w >> 2) & 0x3333333333333333ull);
+    w = (w + (w >> 4)) & 0x0f0f0f0f0f0f0f0full;
+    return (size_t)((w * 0x0101010101010101ull) >> 56);
 #endif
 }
 
@@ -279,40 +278,42 @@ static void erode_row(const word_t *in, word_t *out, size_t words, size_t n, siz
  * a vector of `width` words: out[i] = AND of in over positions
  * [i - r, i + r] clipped to [0, count). Van Herk / Gil-Werman: with blocks
  * of 2r+1 positions, prefix ANDs g from each block's start and suffix ANDs
- * h to its end give any window as h[first] & g[last]. g and h hold
- * count * ERODE_STRIP words. */
+ * h to its end give any window as h[first] & g[last]. Columns go in strips
+ * of at most ERODE_STRIP words; g and h hold count * ERODE_STRIP words.
+ * out may be in: a strip is read whole before it is written. */
 static void erode_axis(const word_t *in, word_t *out, size_t count, size_t stride, size_t width,
                        size_t r, word_t *g, word_t *h)
 {
     size_t block = 2 * r + 1, c, i, w;
     if (r >= count) block = count; /* every window is the whole line */
     for (c = 0; c < width; c += ERODE_STRIP) {
-        size_t cw = width - c < ERODE_STRIP ? width - c : ERODE_STRIP;
+        const size_t cw = width - c < ERODE_STRIP ? width - c : ERODE_STRIP;
         for (i = 0; i < count; i++) {
             const word_t *src = in + i * stride + c;
-            word_t *gi = g + i * ERODE_STRIP;
-            if (i % block == 0) memcpy(gi, src, cw * sizeof *gi);
+            word_t *gi = g + i * cw;
+            if (i % block == 0)
+                for (w = 0; w < cw; w++) gi[w] = src[w];
             else
-                for (w = 0; w < cw; w++) gi[w] = gi[w - ERODE_STRIP] & src[w];
+                for (w = 0; w < cw; w++) gi[w] = gi[w - cw] & src[w];
         }
         for (i = count; i-- > 0;) {
             const word_t *src = in + i * stride + c;
-            word_t *hi = h + i * ERODE_STRIP;
-            if (i % block == block - 1 || i == count - 1) memcpy(hi, src, cw * sizeof *hi);
+            word_t *hi = h + i * cw;
+            if (i % block == block - 1 || i == count - 1)
+                for (w = 0; w < cw; w++) hi[w] = src[w];
             else
-                for (w = 0; w < cw; w++) hi[w] = hi[w + ERODE_STRIP] & src[w];
+                for (w = 0; w < cw; w++) hi[w] = hi[w + cw] & src[w];
         }
         for (i = 0; i < count; i++) {
             word_t *dst = out + i * stride + c;
             size_t lo = i >= r ? i - r : 0, top = i + r < count ? i + r : count - 1;
-            if (lo / block != top / block) { /* two neighbouring blocks */
-                const word_t *hl = h + lo * ERODE_STRIP, *gt = g + top * ERODE_STRIP;
+            const word_t *hl = h + lo * cw, *gt = g + top * cw;
+            if (lo / block != top / block) /* two neighbouring blocks */
                 for (w = 0; w < cw; w++) dst[w] = hl[w] & gt[w];
-            } else if (lo % block == 0) { /* from a block's start */
-                memcpy(dst, g + top * ERODE_STRIP, cw * sizeof *dst);
-            } else { /* to a block's end or the line's: where h starts */
-                memcpy(dst, h + lo * ERODE_STRIP, cw * sizeof *dst);
-            }
+            else if (lo % block == 0) /* from a block's start */
+                for (w = 0; w < cw; w++) dst[w] = gt[w];
+            else /* to a block's end or the line's: where h starts */
+                for (w = 0; w < cw; w++) dst[w] = hl[w];
         }
     }
 }
@@ -373,31 +374,42 @@ no_memory:
     return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for the cover lists");
 }
 
-/* Removes fail_j from the plane `smooth`. x_rows: c1*c2 rows, y_rows:
- * n1*c2 rows, each `words` words; x_any / y_any flag non-zero rows.
+/* Removes fail_j from the plane `smooth`: cells with !(cell_max <=
+ * threshold) are rough. x_rows: c1*c2 rows, y_rows: n1*c2 rows, each
+ * `words` words; x_any / y_any flag non-zero rows; flags: c0 bytes.
  * Returns non-zero if any bit of `smooth` is left. */
-static int remove_rough(const wcast_analysis *an, uint32_t rule, uint32_t j, double threshold,
+static int remove_rough(const wcast_analysis *an, uint32_t rule, uint32_t j, float threshold,
                         const axis_lists *ly, const axis_lists *lz, word_t *smooth, size_t words,
-                        word_t *x_rows, uint8_t *x_any, word_t *y_rows, uint8_t *y_any)
+                        word_t *x_rows, uint8_t *x_any, word_t *y_rows, uint8_t *y_any,
+                        uint8_t *flags)
 {
     const uint32_t *c = an->cell_dims[j];
     const size_t n1 = an->dims[1], n2 = an->dims[2];
     const float *cm = an->cell_max[j];
     size_t k0, k1, k2, v1, v2, w, cell_rows = (size_t)c[1] * c[2];
     int left = 0;
-    /* x: each rough cell ORs its interval into its row */
+    /* x: each rough cell ORs its interval into its row. The flags of a
+     * row first (a loop that vectorises), then the rough ones by 8 at a
+     * time, skipping smooth runs. */
     memset(x_rows, 0, cell_rows * words * sizeof *x_rows);
     for (k1 = 0; k1 < cell_rows; k1++) {
         const float *row = cm + k1 * c[0];
         word_t *dst = x_rows + k1 * words;
         uint8_t any = 0;
-        for (k0 = 0; k0 < c[0]; k0++)
-            if (!((double)row[k0] <= threshold)) { /* NaN counts as rough */
-                uint32_t lo, hi;
-                cell_interval(an, rule, j, 0, (uint32_t)k0, &lo, &hi);
-                row_set_range(dst, lo, hi);
-                any = 1;
-            }
+        for (k0 = 0; k0 < c[0]; k0++) flags[k0] = (uint8_t)!(row[k0] <= threshold); /* NaN: rough */
+        for (k0 = 0; k0 < c[0]; k0 += 8) {
+            uint64_t eight = 0;
+            size_t i, m = c[0] - k0 < 8 ? c[0] - k0 : 8;
+            memcpy(&eight, flags + k0, m);
+            if (!eight) continue;
+            for (i = 0; i < m; i++)
+                if (flags[k0 + i]) {
+                    uint32_t lo, hi;
+                    cell_interval(an, rule, j, 0, (uint32_t)(k0 + i), &lo, &hi);
+                    row_set_range(dst, lo, hi);
+                }
+            any = 1;
+        }
         x_any[k1] = any;
     }
     /* y: voxel row v1 of cell slice k2 ORs the rows of its cells */
@@ -433,40 +445,55 @@ static int remove_rough(const wcast_analysis *an, uint32_t rule, uint32_t j, dou
     return left;
 }
 
-static size_t plane_popcount(const word_t *p, size_t words)
+/* Bit i of the low 16 bits -> bit 4i. */
+static uint64_t spread_nibbles(uint64_t x)
 {
-    size_t i, c = 0;
-    for (i = 0; i < words; i++) c += (size_t)word_popcount(p[i]);
-    return c;
+    x &= 0xffffu;
+    x = (x | x << 24) & 0x000000ff000000ffull;
+    x = (x | x << 12) & 0x000f000f000f000full;
+    x = (x | x << 6) & 0x0303030303030303ull;
+    x = (x | x << 3) & 0x1111111111111111ull;
+    return x;
 }
 
 /* Writes the packed levels from the binary planes bits[0..3] (NULL for
  * planes not needed). */
 static void pack_planes(wcast_index *ix, word_t *const bits[4], size_t words)
 {
-    /* bit i of a nibble -> bit 4i */
-    static const uint32_t spread4[16] = {0x0000, 0x0001, 0x0010, 0x0011, 0x0100, 0x0101, 0x0110, 0x0111,
-                                         0x1000, 0x1001, 0x1010, 0x1011, 0x1100, 0x1101, 0x1110, 0x1111};
     const size_t n0 = ix->dims[0], rows = (size_t)ix->dims[1] * ix->dims[2];
-    size_t r, x, b;
-    memset(ix->packed, 0, ix->packed_bytes);
+    const union { uint16_t u; uint8_t c[2]; } probe = {1};
+    const int little_endian = probe.c[0] == 1; /* then v's bytes are in memory order */
+    size_t r, x, b, t;
+    /* ix->packed starts zeroed (index_alloc) */
     for (r = 0; r < rows; r++) {
         size_t base = r * n0;
         const word_t *row[4];
         for (b = 0; b < 4; b++) row[b] = bits[b] ? bits[b] + r * words : NULL;
-        if (n0 % 8 == 0) { /* 8 voxels -> 4 whole bytes */
+        if (n0 % 16 == 0) { /* 16 voxels -> 8 whole bytes */
             uint8_t *out = ix->packed + base / 2;
-            for (x = 0; x < n0; x += 8) {
-                uint32_t v = 0;
-                for (b = 0; b < 4; b++)
-                    if (row[b]) {
-                        uint32_t byte = (uint32_t)(row[b][x / WORD_BITS] >> (x % WORD_BITS)) & 0xffu;
-                        v |= (spread4[byte & 15u] | spread4[byte >> 4] << 16) << b;
+            for (x = 0; x < n0; x += 16) {
+                uint64_t v = 0;
+                if (x % WORD_BITS == 0 && x + WORD_BITS <= n0) {
+                    /* 64 voxels of one level (levels are smooth): each digit
+                     * word all 0 or all 1 */
+                    uint32_t level = 0, uniform = 1;
+                    for (b = 0; b < 4 && uniform; b++)
+                        if (row[b]) {
+                            word_t d = row[b][x / WORD_BITS];
+                            uniform = d == 0 || d == ~(word_t)0;
+                            level |= (uint32_t)(d != 0) << b;
+                        }
+                    if (uniform) {
+                        memset(out + x / 2, (int)(level * 0x11u), WORD_BITS / 2);
+                        x += WORD_BITS - 16;
+                        continue;
                     }
-                out[x / 2] = (uint8_t)v;
-                out[x / 2 + 1] = (uint8_t)(v >> 8);
-                out[x / 2 + 2] = (uint8_t)(v >> 16);
-                out[x / 2 + 3] = (uint8_t)(v >> 24);
+                }
+                for (b = 0; b < 4; b++)
+                    if (row[b]) v |= spread_nibbles(row[b][x / WORD_BITS] >> (x % WORD_BITS)) << b;
+                if (little_endian) memcpy(out + x / 2, &v, 8);
+                else
+                    for (t = 0; t < 8; t++) out[x / 2 + t] = (uint8_t)(v >> (8 * t));
             }
         } else {
             for (x = 0; x < n0; x++) {
@@ -515,14 +542,15 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     wcast_status st;
     wcast_index *ix = NULL;
     const wcast_analysis *an = analysis;
-    word_t *smooth = NULL, *work_a = NULL, *work_b = NULL, *x_rows = NULL, *y_rows = NULL;
+    word_t *smooth = NULL, *work_a = NULL, *row_buf = NULL, *x_rows = NULL, *y_rows = NULL;
     word_t *g = NULL, *h = NULL, *bits[4] = {NULL, NULL, NULL, NULL};
     uint8_t *x_any = NULL, *y_any = NULL;
     axis_lists ly = {NULL, NULL}, lz = {NULL, NULL};
     size_t n0, n1, n2, words = 0, rows, plane_words = 0, i, r, b;
     size_t count[WCAST_LEVEL_COUNT + 1];
     uint32_t top, j, steps, reached = 0;
-    double threshold;
+    float threshold;
+    uint8_t *flags = NULL;
 
     if (out) *out = NULL;
     if (!analysis || !opts || !out)
@@ -536,7 +564,13 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     n2 = an->dims[2];
     rows = n1 * n2;
     top = an->levels < opts->max_level ? an->levels : opts->max_level;
-    threshold = (double)opts->error_bound + an->zero_tolerance;
+    {
+        /* cells are floats: (double)c <= E + tolerance iff c <= the largest
+         * float not above it */
+        double bound = (double)opts->error_bound + an->zero_tolerance;
+        threshold = (float)bound;
+        if ((double)threshold > bound) threshold = nextafterf(threshold, -INFINITY);
+    }
     steps = top + 1; /* levels, then packing */
     memset(count, 0, sizeof count);
 
@@ -557,15 +591,16 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
         y_rows = (word_t *)wcast__malloc(&alloc, y_count * sizeof(word_t));
         x_any = (uint8_t *)wcast__malloc(&alloc, (size_t)c[1] * c[2]);
         y_any = (uint8_t *)wcast__malloc(&alloc, n1 * c[2]);
-        if (!smooth || !x_rows || !y_rows || !x_any || !y_any) goto no_memory;
+        flags = (uint8_t *)wcast__malloc(&alloc, c[0]);
+        if (!smooth || !x_rows || !y_rows || !x_any || !y_any || !flags) goto no_memory;
         for (b = 0; b < planes; b++)
             if (!(bits[b] = (word_t *)wcast__calloc(&alloc, plane_words, sizeof(word_t)))) goto no_memory;
         if (opts->guard) {
             work_a = (word_t *)wcast__malloc(&alloc, plane_words * sizeof(word_t));
-            work_b = (word_t *)wcast__malloc(&alloc, plane_words * sizeof(word_t));
+            row_buf = (word_t *)wcast__malloc(&alloc, words * sizeof(word_t));
             g = (word_t *)wcast__malloc(&alloc, tallest * ERODE_STRIP * sizeof(word_t));
             h = (word_t *)wcast__malloc(&alloc, tallest * ERODE_STRIP * sizeof(word_t));
-            if (!work_a || !work_b || !g || !h) goto no_memory;
+            if (!work_a || !row_buf || !g || !h) goto no_memory;
         }
         /* S_0: every voxel (bits past n0 stay 0) */
         for (r = 0; r < rows; r++) {
@@ -576,7 +611,6 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     }
 
     for (j = 1; j <= top; j++) {
-        const word_t *kept = smooth;
         int left;
         if (wcast__progress(opts->progress, opts->progress_user, (float)(j - 1) / (float)steps))
             goto cancelled;
@@ -584,26 +618,42 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
             (st = axis_lists_build(an, opts->rule, j, 2, &alloc, &lz, err)) != WCAST_OK)
             goto fail;
         left = remove_rough(an, opts->rule, j, threshold, &ly, &lz, smooth, words, x_rows, x_any,
-                            y_rows, y_any);
+                            y_rows, y_any, flags);
         axis_lists_free(&alloc, &ly);
         axis_lists_free(&alloc, &lz);
         if (!left) break; /* nobody passes levels 1..j: no higher level either */
-        if (opts->guard) {
-            size_t radius = (size_t)ceil(ldexp((double)opts->guard_step_voxels, (int)j)) + 1, z;
-            erode_axis(smooth, work_a, n2, words * n1, words * n1, radius, g, h);
-            for (z = 0; z < n2; z++)
-                erode_axis(work_a + z * n1 * words, work_b + z * n1 * words, n1, words, words, radius,
-                           g, h);
-            for (r = 0; r < rows; r++)
-                erode_row(work_b + r * words, work_a + r * words, words, n0, radius);
-            kept = work_a;
+        {
+            size_t radius = (size_t)ceil(ldexp((double)opts->guard_step_voxels, (int)j)) + 1, z, w;
+            word_t *toggle[4];
+            size_t toggles = 0, total = 0;
+            if (opts->guard) { /* z into work_a, then y in place */
+                erode_axis(smooth, work_a, n2, words * n1, words * n1, radius, g, h);
+                for (z = 0; z < n2; z++)
+                    erode_axis(work_a + z * n1 * words, work_a + z * n1 * words, n1, words, words,
+                               radius, g, h);
+            }
+            for (b = 0; b < 4; b++)
+                if (bits[b] && j % (1u << b) == 0) toggle[toggles++] = bits[b];
+            /* x last, a row at a time, straight into the level's binary
+             * digits (G_j toggles digit b when 2^b divides j) */
+            for (r = 0; r < rows; r++) {
+                const word_t *kept = smooth + r * words;
+                if (opts->guard) {
+                    erode_row(work_a + r * words, row_buf, words, n0, radius);
+                    kept = row_buf;
+                }
+                for (w = 0; w < words; w++) {
+                    word_t v = kept[w];
+                    size_t t;
+                    if (!v) continue;
+                    total += word_popcount(v);
+                    for (t = 0; t < toggles; t++) toggle[t][r * words + w] ^= v;
+                }
+            }
+            count[j] = total;
         }
-        count[j] = plane_popcount(kept, plane_words);
         if (count[j] == 0) break; /* G_j empty: so are the later, smaller ones */
         reached = j;
-        for (b = 0; b < 4; b++)
-            if (bits[b] && j % (1u << b) == 0)
-                for (i = 0; i < plane_words; i++) bits[b][i] ^= kept[i];
     }
 
     memset(ix->histogram, 0, sizeof ix->histogram);
@@ -636,11 +686,12 @@ done:
     axis_lists_free(&alloc, &lz);
     wcast__free(&alloc, smooth);
     wcast__free(&alloc, work_a);
-    wcast__free(&alloc, work_b);
+    wcast__free(&alloc, row_buf);
     wcast__free(&alloc, x_rows);
     wcast__free(&alloc, y_rows);
     wcast__free(&alloc, x_any);
     wcast__free(&alloc, y_any);
+    wcast__free(&alloc, flags);
     wcast__free(&alloc, g);
     wcast__free(&alloc, h);
     for (b = 0; b < 4; b++) wcast__free(&alloc, bits[b]);
