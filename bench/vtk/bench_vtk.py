@@ -176,6 +176,8 @@ def main():
     ap.add_argument("--quick", action="store_true", help="5 frames, neghip only: a smoke run")
     ap.add_argument("--repeat", type=int, default=2,
                     help="runs of each case per renderer; the fastest median counts")
+    ap.add_argument("--source", help="what the driver was built from, for the report "
+                    "(default: this tree's commit and whether lib/ has uncommitted changes)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary frames and scenes")
     ap.add_argument("--only", choices=["neghip", "protein256"], help="one volume only")
     ap.add_argument("--report", default=os.path.join(REPO, "bench", "vtk.md"))
@@ -205,13 +207,20 @@ def main():
         volumes.append(("protein 256^3", "protein256", protein_path, (256, 256, 256), [512]))
     spacing = (1.0, 1.0, 1.0)
 
-    rows, pictures = [], {}
+    rows, pictures, floors = [], {}, []
     driver_version, window_class = "?", "?"
     for title, key, path, dims, sizes in volumes:
         samples = np.fromfile(path, dtype=np.uint8)
         assert samples.size == dims[0] * dims[1] * dims[2], path
         samples = samples.reshape(dims[2], dims[1], dims[0])
         for size in sizes:
+            # VTK's cost when nothing is visible: the same TF with opacity 0
+            # everywhere (one thread, no shading). What it still spends is
+            # stepping through samples its min-max volume lets it skip.
+            clear_tf = [(p[0], p[1], p[2], p[3], 0.0) for p in scene.TF_POINTS]
+            vc = vtk_frames.render_frames(samples, dims, spacing, size, size, 0, 1, frames, [],
+                                          clear_tf)
+            floors.append((title, size, vc["median_ms"]))
             for shading in (0, 1):
                 for threads in (1, 2):
                     label = "%s %dx%d %dT shading %s" % (title, size, size, threads,
@@ -313,7 +322,8 @@ def main():
             picture_files.append(os.path.relpath(out, REPO))
 
     load = (load_before, os.getloadavg())
-    write_report(args, rows, frames, dump_frames, driver_version, window_class, picture_files, load)
+    write_report(args, rows, frames, dump_frames, driver_version, window_class, picture_files, load,
+                 floors)
     if args.keep:
         print("bench-vtk: frames and scenes kept in %s" % tmp)
     else:
@@ -322,7 +332,7 @@ def main():
 
 
 def write_report(args, rows, frames, dump_frames, driver_version, window_class, picture_files,
-                 load):
+                 load, floors):
     out = []
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     out.append("# wavecast vs VTK's CPU ray caster (vtkFixedPointVolumeRayCastMapper)\n")
@@ -333,7 +343,7 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
                "(Mesa llvmpipe; OpenGL only shows the finished image, the ray casting is VTK's CPU code)."
                % (vtk.vtkVersion.GetVTKVersion(), window_class))
     out.append("- wavecast %s (%s), %s, the project's CFLAGS (default `-O2 -g`)." %
-               (driver_version, source_description(), compiler_description()))
+               (driver_version, args.source or source_description(), compiler_description()))
     out.append("- Command: `make bench-vtk` (bench/vtk/vtk.mk; `VTK_BENCH_ARGS=\"--frames N --repeat R\"` "
                "to change the run; `--quick` for a smoke run).")
     out.append("- Scene (bench/vtk/scene.py): orthographic orbit, azimuth from %g deg in %g-degree "
@@ -431,6 +441,16 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
         out.append("| %s | %dx%d | %d | %s | %.1f | %.1f | %.1f |" % (
             r["volume"], r["size"], r["size"], r["threads"], "on" if r["shading"] else "off",
             r["vtk_ms"], r["vtk_wall_ms"], r["vtk_cpu_ms"]))
+    out.append("")
+    out.append("VTK with the same transfer function made fully transparent (opacity 0 everywhere; one "
+               "thread, no shading), i.e. what it spends when there is nothing to see:\n")
+    out.append("| volume | image | VTK ms, nothing visible | share of its normal 1-thread unshaded frame |")
+    out.append("|---|---|---|---|")
+    for title, size, ms in floors:
+        normal = [r["vtk_ms"] for r in rows if r["volume"] == title and r["size"] == size
+                  and r["threads"] == 1 and not r["shading"]]
+        out.append("| %s | %dx%d | %.1f | %s |" % (title, size, size, ms,
+                                                   "%.0f %%" % (100.0 * ms / normal[0]) if normal else "-"))
     out.append("")
     out.append("## CPU time, a cross-check on a shared machine\n")
     out.append("CPU time of all threads per frame (median), which counts only each renderer's own "

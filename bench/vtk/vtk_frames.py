@@ -36,11 +36,11 @@ def make_image_data(samples, dims, spacing):
     return img
 
 
-def make_property(shading):
+def make_property(shading, tf_points=None):
     opacity = vtk.vtkPiecewiseFunction()
     color = vtk.vtkColorTransferFunction()
     color.SetColorSpaceToRGB()
-    for value, r, g, b, a in scene.TF_POINTS:
+    for value, r, g, b, a in (tf_points or scene.TF_POINTS):
         opacity.AddPoint(value, a)
         color.AddRGBPoint(value, r, g, b)
     prop = vtk.vtkVolumeProperty()
@@ -61,7 +61,7 @@ def make_property(shading):
 
 
 class VtkRenderer:
-    def __init__(self, samples, dims, spacing, width, height, shading, threads):
+    def __init__(self, samples, dims, spacing, width, height, shading, threads, tf_points=None):
         self.width, self.height = width, height
         self.image_data = make_image_data(samples, dims, spacing)
         self.mapper = m = vtk.vtkFixedPointVolumeRayCastMapper()
@@ -79,7 +79,7 @@ class VtkRenderer:
         m.SetNumberOfThreads(threads)
         self.volume = vtk.vtkVolume()
         self.volume.SetMapper(m)
-        self.volume.SetProperty(make_property(shading))
+        self.volume.SetProperty(make_property(shading, tf_points))
         self.ren = vtk.vtkRenderer()
         self.ren.SetBackground(*scene.BACKGROUND[:3])
         self.ren.AddVolume(self.volume)
@@ -139,10 +139,10 @@ class VtkRenderer:
 
 
 def render_frames(samples, dims, spacing, width, height, shading, threads, frames,
-                  dump_frames):
+                  dump_frames, tf_points=None):
     """Renders the orbit; returns dict with per-frame times and the dumped
-    frames' images."""
-    r = VtkRenderer(samples, dims, spacing, width, height, shading, threads)
+    frames' images. tf_points overrides the scene's transfer function."""
+    r = VtkRenderer(samples, dims, spacing, width, height, shading, threads, tf_points)
     cams = scene.cameras(dims, spacing, frames)
     # Warm-up frame (not timed): builds VTK's tables, min-max volume and,
     # when shading, the encoded gradients, which it then reuses.
