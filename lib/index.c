@@ -219,6 +219,41 @@ static unsigned word_ctz(word_t w)
 #endif
 }
 
+/* Word loops unrolled by four: -O2's block vectoriser turns each group
+ * into vector operations (the trip counts here are mostly small and
+ * unknown, which keeps its loop vectoriser away). */
+#if defined(__GNUC__)
+#define INDEX_INLINE static inline __attribute__((always_inline))
+#else
+#define INDEX_INLINE static inline
+#endif
+
+INDEX_INLINE void words_copy(word_t *restrict d, const word_t *restrict a, size_t n)
+{
+    size_t w = 0;
+    for (; w + 4 <= n; w += 4) {
+        d[w] = a[w];
+        d[w + 1] = a[w + 1];
+        d[w + 2] = a[w + 2];
+        d[w + 3] = a[w + 3];
+    }
+    for (; w < n; w++) d[w] = a[w];
+}
+
+INDEX_INLINE void words_and(word_t *restrict d, const word_t *a, const word_t *b, size_t n)
+{
+    size_t w = 0;
+    for (; w + 4 <= n; w += 4) {
+        word_t x0 = a[w] & b[w], x1 = a[w + 1] & b[w + 1];
+        word_t x2 = a[w + 2] & b[w + 2], x3 = a[w + 3] & b[w + 3];
+        d[w] = x0;
+        d[w + 1] = x1;
+        d[w + 2] = x2;
+        d[w + 3] = x3;
+    }
+    for (; w < n; w++) d[w] = a[w] & b[w];
+}
+
 /* Sets bits [a, b] (inclusive) of a row. */
 static void row_set_range(word_t *row, size_t a, size_t b)
 {
@@ -253,14 +288,18 @@ static size_t row_find(const word_t *row, size_t words, size_t n, size_t pos, in
  * in the set). */
 static void erode_row(const word_t *in, word_t *out, size_t words, size_t n, size_t r)
 {
-    size_t w, pos = 0, ones = 0;
+    size_t w, pos = 0;
     word_t tail = (n % WORD_BITS) ? ~(word_t)0 >> (WORD_BITS - n % WORD_BITS) : ~(word_t)0;
-    for (w = 0; w < words; w++) ones += (in[w] == ((w + 1 == words) ? tail : ~(word_t)0));
-    if (ones == words) { /* all in: stays so */
-        memcpy(out, in, words * sizeof *out);
+    word_t all = in[words - 1] ^ tail, any = in[words - 1];
+    for (w = 0; w + 1 < words; w++) {
+        all |= ~in[w];
+        any |= in[w];
+    }
+    if (!all || !any) { /* all in or all out: stays so */
+        words_copy(out, in, words);
         return;
     }
-    memset(out, 0, words * sizeof *out);
+    for (w = 0; w < words; w++) out[w] = 0;
     while (pos < n) {
         size_t s = row_find(in, words, n, pos, 1), e, a, end;
         if (s >= n) break;
@@ -278,43 +317,49 @@ static void erode_row(const word_t *in, word_t *out, size_t words, size_t n, siz
  * a vector of `width` words: out[i] = AND of in over positions
  * [i - r, i + r] clipped to [0, count). Van Herk / Gil-Werman: with blocks
  * of 2r+1 positions, prefix ANDs g from each block's start and suffix ANDs
- * h to its end give any window as h[first] & g[last]. Columns go in strips
- * of at most ERODE_STRIP words; g and h hold count * ERODE_STRIP words.
- * out may be in: a strip is read whole before it is written. */
+ * h to its end give any window as h[first] & g[last]. phase[i] = i mod
+ * the block length (erode_phases; no division in the loops). Columns go in
+ * strips of at most ERODE_STRIP words; g and h hold count * ERODE_STRIP
+ * words. out may be in: a strip is read whole before it is written. */
 static void erode_axis(const word_t *in, word_t *out, size_t count, size_t stride, size_t width,
-                       size_t r, word_t *g, word_t *h)
+                       size_t r, const uint32_t *phase, word_t *g, word_t *h)
 {
-    size_t block = 2 * r + 1, c, i, w;
+    size_t block = 2 * r + 1, c, i;
     if (r >= count) block = count; /* every window is the whole line */
     for (c = 0; c < width; c += ERODE_STRIP) {
         const size_t cw = width - c < ERODE_STRIP ? width - c : ERODE_STRIP;
         for (i = 0; i < count; i++) {
             const word_t *src = in + i * stride + c;
             word_t *gi = g + i * cw;
-            if (i % block == 0)
-                for (w = 0; w < cw; w++) gi[w] = src[w];
-            else
-                for (w = 0; w < cw; w++) gi[w] = gi[w - cw] & src[w];
+            if (phase[i] == 0) words_copy(gi, src, cw);
+            else words_and(gi, gi - cw, src, cw);
         }
         for (i = count; i-- > 0;) {
             const word_t *src = in + i * stride + c;
             word_t *hi = h + i * cw;
-            if (i % block == block - 1 || i == count - 1)
-                for (w = 0; w < cw; w++) hi[w] = src[w];
-            else
-                for (w = 0; w < cw; w++) hi[w] = hi[w + cw] & src[w];
+            if (phase[i] == block - 1 || i == count - 1) words_copy(hi, src, cw);
+            else words_and(hi, hi + cw, src, cw);
         }
         for (i = 0; i < count; i++) {
             word_t *dst = out + i * stride + c;
             size_t lo = i >= r ? i - r : 0, top = i + r < count ? i + r : count - 1;
             const word_t *hl = h + lo * cw, *gt = g + top * cw;
-            if (lo / block != top / block) /* two neighbouring blocks */
-                for (w = 0; w < cw; w++) dst[w] = hl[w] & gt[w];
-            else if (lo % block == 0) /* from a block's start */
-                for (w = 0; w < cw; w++) dst[w] = gt[w];
-            else /* to a block's end or the line's: where h starts */
-                for (w = 0; w < cw; w++) dst[w] = hl[w];
+            if (top - lo >= block - phase[lo]) words_and(dst, hl, gt, cw); /* two neighbouring blocks */
+            else if (phase[lo] == 0) words_copy(dst, gt, cw); /* from a block's start */
+            else words_copy(dst, hl, cw); /* to a block's end or the line's: where h starts */
         }
+    }
+}
+
+/* phase[i] = i mod (2r+1) for i < count (the whole line when r >= count),
+ * as erode_axis wants them. */
+static void erode_phases(uint32_t *phase, size_t count, size_t r)
+{
+    size_t block = r >= count ? count : 2 * r + 1, i;
+    uint32_t p = 0;
+    for (i = 0; i < count; i++) {
+        phase[i] = p;
+        p = p + 1 == block ? 0 : p + 1;
     }
 }
 
@@ -432,8 +477,10 @@ static int remove_rough(const wcast_analysis *an, uint32_t rule, uint32_t j, flo
     /* z: voxel slice v2 loses the rows of its cells */
     for (v2 = 0; v2 < n2; v2++)
         for (v1 = 0; v1 < n1; v1++) {
-            word_t *dst = smooth + (v2 * n1 + v1) * words;
+            word_t *dst = smooth + (v2 * n1 + v1) * words, any = 0;
             uint32_t at;
+            for (w = 0; w < words; w++) any |= dst[w];
+            if (!any) continue; /* nothing left to remove */
             for (at = lz->first[v2]; at < lz->first[v2 + 1]; at++) {
                 size_t src_row = (size_t)lz->cell[at] * n1 + v1;
                 const word_t *src = y_rows + src_row * words;
@@ -551,6 +598,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     uint32_t top, j, steps, reached = 0;
     float threshold;
     uint8_t *flags = NULL;
+    uint32_t *phase = NULL;
 
     if (out) *out = NULL;
     if (!analysis || !opts || !out)
@@ -598,9 +646,10 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
         if (opts->guard) {
             work_a = (word_t *)wcast__malloc(&alloc, plane_words * sizeof(word_t));
             row_buf = (word_t *)wcast__malloc(&alloc, words * sizeof(word_t));
+            phase = (uint32_t *)wcast__malloc(&alloc, tallest * sizeof(uint32_t));
             g = (word_t *)wcast__malloc(&alloc, tallest * ERODE_STRIP * sizeof(word_t));
             h = (word_t *)wcast__malloc(&alloc, tallest * ERODE_STRIP * sizeof(word_t));
-            if (!work_a || !row_buf || !g || !h) goto no_memory;
+            if (!work_a || !row_buf || !phase || !g || !h) goto no_memory;
         }
         /* S_0: every voxel (bits past n0 stay 0) */
         for (r = 0; r < rows; r++) {
@@ -627,10 +676,12 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
             word_t *toggle[4];
             size_t toggles = 0, total = 0;
             if (opts->guard) { /* z into work_a, then y in place */
-                erode_axis(smooth, work_a, n2, words * n1, words * n1, radius, g, h);
+                erode_phases(phase, n2, radius);
+                erode_axis(smooth, work_a, n2, words * n1, words * n1, radius, phase, g, h);
+                erode_phases(phase, n1, radius);
                 for (z = 0; z < n2; z++)
                     erode_axis(work_a + z * n1 * words, work_a + z * n1 * words, n1, words, words,
-                               radius, g, h);
+                               radius, phase, g, h);
             }
             for (b = 0; b < 4; b++)
                 if (bits[b] && j % (1u << b) == 0) toggle[toggles++] = bits[b];
@@ -687,6 +738,7 @@ done:
     wcast__free(&alloc, smooth);
     wcast__free(&alloc, work_a);
     wcast__free(&alloc, row_buf);
+    wcast__free(&alloc, phase);
     wcast__free(&alloc, x_rows);
     wcast__free(&alloc, y_rows);
     wcast__free(&alloc, x_any);
