@@ -343,6 +343,8 @@ typedef struct march_ctx {
     float value_scale, value_offset, entry_top;
     float stop_transmittance;   /* early termination: stop at or below this */
     float gradient_scale[3];    /* 1 / (2 * spacing): voxel differences to world gradient */
+    uint32_t inner_cells[3];    /* dims - 3 (or 0): cells c with 1 <= c <= dims - 3, whose
+                                   shading neighbours need no clamping, satisfy c - 1 < this */
     int shading;                /* the mode (adaptive, skip_empty) picks the loop */
     const float *byte_value;    /* byte_value[b] == (float)b */
     uint32_t level_max;         /* the renderer's cap on step levels */
@@ -399,7 +401,14 @@ static inline int64_t grid_coord(int64_t base, int64_t step, int64_t i)
  * (The top block also holds coordinates up to the last voxel, where the
  * cell is clamped, and the bottom one starts at 0: no limit there.) The
  * quotient is estimated in double and corrected exactly. */
-static inline int64_t empty_run_end(const march_ctx *m, const ray_in *ray,
+#if defined(__GNUC__)
+#define WCAST__NOINLINE __attribute__((noinline))
+#else
+#define WCAST__NOINLINE
+#endif
+
+/* Kept out of line: inlined, its registers would crowd the sample loop's. */
+static WCAST__NOINLINE int64_t empty_run_end(const march_ctx *m, const ray_in *ray,
                                     const double inv_step[3], int64_t i, const uint64_t p[3],
                                     const int32_t cell[3], int32_t dist)
 {
@@ -424,9 +433,10 @@ static inline int64_t empty_run_end(const march_ctx *m, const ray_in *ray,
         }
         q = (double)num * inv_step[axis];
         if (q >= (double)(last - i)) continue;
+        /* |q - num/|step|| < 2^-26 here, so (int64)q is the exact quotient, one
+         * above it (fixed by the test) or one below (a shorter jump: safe). */
         j = (int64_t)q;
-        while (j > 0 && j * abs_step > num) j--;
-        while ((j + 1) * abs_step <= num) j++;
+        if (j * abs_step > num) j--;
         if (i + j < last) last = i + j;
     }
     return last;
@@ -470,12 +480,37 @@ typedef struct shade_terms {
     float scale, add;
 } shade_terms;
 
-/* Headlight shading of a visible sample: central differences of the
- * interpolated field one voxel either side, ambient + two-sided diffuse +
- * specular (half vector = light = view direction). */
+/* Ambient + two-sided diffuse + specular (half vector = light = view
+ * direction) for the world gradient g. */
+static inline shade_terms headlight(const ray_in *ray, float gx, float gy, float gz, float alpha)
+{
+    float g2 = gx * gx + gy * gy + gz * gz, diffuse = 1.0f, specular = 0.0f;
+    shade_terms t;
+    int q;
+    if (g2 > 0.0f) {
+        diffuse = (gx * ray->light[0] + gy * ray->light[1] + gz * ray->light[2]) / sqrtf(g2);
+        diffuse = clampf(fabsf(diffuse), 0.0f, 1.0f);
+        specular = diffuse;
+        for (q = 0; q < SPECULAR_SQUARINGS; q++) specular *= specular;
+    }
+    t.scale = SHADE_AMBIENT + SHADE_DIFFUSE * diffuse;
+    t.add = SHADE_SPECULAR * specular * alpha;
+    return t;
+}
+
+/* Headlight shading of a visible sample: the gradient is the central
+ * difference of the interpolated field one voxel either side,
+ * (T(p + e_a) - T(p - e_a)) / (2 spacing_a). In a cell with a full voxel
+ * of neighbours on every side (the usual case) the two points lie in the
+ * neighbouring cells at the same fractions, and by linearity their
+ * difference is the bilinear interpolation, over the other two axes, of
+ * (1 - f) (v[+1] - v[-1]) + f (v[+2] - v[0]) along the axis: no clamping,
+ * a third of the arithmetic of six interpolations. Elsewhere the points
+ * are clamped into the box and interpolated one by one. */
 #define DEFINE_SHADE(SUFFIX, TYPE)                                                         \
-    static shade_terms shade_##SUFFIX(const TYPE *v, const march_ctx *m, const ray_in *ray, \
-                                      float px, float py, float pz, float alpha)           \
+    static shade_terms shade_clamped_##SUFFIX(const TYPE *v, const march_ctx *m,           \
+                                              const ray_in *ray, float px, float py,       \
+                                              float pz, float alpha)                       \
     {                                                                                      \
         float gx = (value_at_##SUFFIX(v, m, px + 1.0f, py, pz) -                           \
                     value_at_##SUFFIX(v, m, px - 1.0f, py, pz)) * m->gradient_scale[0];    \
@@ -483,19 +518,62 @@ typedef struct shade_terms {
                     value_at_##SUFFIX(v, m, px, py - 1.0f, pz)) * m->gradient_scale[1];    \
         float gz = (value_at_##SUFFIX(v, m, px, py, pz + 1.0f) -                           \
                     value_at_##SUFFIX(v, m, px, py, pz - 1.0f)) * m->gradient_scale[2];    \
-        float g2 = gx * gx + gy * gy + gz * gz, diffuse = 1.0f, specular = 0.0f;           \
-        shade_terms t;                                                                     \
-        int q;                                                                             \
-        if (g2 > 0.0f) {                                                                   \
-            diffuse = (gx * ray->light[0] + gy * ray->light[1] + gz * ray->light[2]) /     \
-                      sqrtf(g2);                                                           \
-            diffuse = clampf(fabsf(diffuse), 0.0f, 1.0f);                                  \
-            specular = diffuse;                                                            \
-            for (q = 0; q < SPECULAR_SQUARINGS; q++) specular *= specular;                 \
+        return headlight(ray, gx, gy, gz, alpha);                                          \
+    }                                                                                      \
+    static shade_terms shade_##SUFFIX(const TYPE *v, const march_ctx *m, const ray_in *ray, \
+                                      size_t cell, int32_t cx, int32_t cy, int32_t cz,     \
+                                      float fx, float fy, float fz, float alpha)           \
+    {                                                                                      \
+        if ((uint32_t)(cx - 1) < m->inner_cells[0] && (uint32_t)(cy - 1) < m->inner_cells[1] && \
+            (uint32_t)(cz - 1) < m->inner_cells[2]) {                                      \
+            const TYPE *c = v + cell;                                                      \
+            const ptrdiff_t sy = (ptrdiff_t)m->stride_y, sz = (ptrdiff_t)m->stride_z;      \
+            const float ux = 1.0f - fx, uy = 1.0f - fy, uz = 1.0f - fz;                    \
+            float d0, d1, d2, d3, gx, gy, gz;                                              \
+            ptrdiff_t o;                                                                   \
+            /* along x at the corners (y, z) = 00, 10, 01, 11 */                           \
+            o = 0;                                                                         \
+            d0 = ux * ((float)c[o + 1] - (float)c[o - 1]) + fx * ((float)c[o + 2] - (float)c[o]); \
+            o = sy;                                                                        \
+            d1 = ux * ((float)c[o + 1] - (float)c[o - 1]) + fx * ((float)c[o + 2] - (float)c[o]); \
+            o = sz;                                                                        \
+            d2 = ux * ((float)c[o + 1] - (float)c[o - 1]) + fx * ((float)c[o + 2] - (float)c[o]); \
+            o = sz + sy;                                                                   \
+            d3 = ux * ((float)c[o + 1] - (float)c[o - 1]) + fx * ((float)c[o + 2] - (float)c[o]); \
+            gx = (d0 * uy + d1 * fy) * uz + (d2 * uy + d3 * fy) * fz;                      \
+            /* along y at the corners (x, z) = 00, 10, 01, 11 */                           \
+            o = 0;                                                                         \
+            d0 = uy * ((float)c[o + sy] - (float)c[o - sy]) +                              \
+                 fy * ((float)c[o + 2 * sy] - (float)c[o]);                                \
+            o = 1;                                                                         \
+            d1 = uy * ((float)c[o + sy] - (float)c[o - sy]) +                              \
+                 fy * ((float)c[o + 2 * sy] - (float)c[o]);                                \
+            o = sz;                                                                        \
+            d2 = uy * ((float)c[o + sy] - (float)c[o - sy]) +                              \
+                 fy * ((float)c[o + 2 * sy] - (float)c[o]);                                \
+            o = sz + 1;                                                                    \
+            d3 = uy * ((float)c[o + sy] - (float)c[o - sy]) +                              \
+                 fy * ((float)c[o + 2 * sy] - (float)c[o]);                                \
+            gy = (d0 * ux + d1 * fx) * uz + (d2 * ux + d3 * fx) * fz;                      \
+            /* along z at the corners (x, y) = 00, 10, 01, 11 */                           \
+            o = 0;                                                                         \
+            d0 = uz * ((float)c[o + sz] - (float)c[o - sz]) +                              \
+                 fz * ((float)c[o + 2 * sz] - (float)c[o]);                                \
+            o = 1;                                                                         \
+            d1 = uz * ((float)c[o + sz] - (float)c[o - sz]) +                              \
+                 fz * ((float)c[o + 2 * sz] - (float)c[o]);                                \
+            o = sy;                                                                        \
+            d2 = uz * ((float)c[o + sz] - (float)c[o - sz]) +                              \
+                 fz * ((float)c[o + 2 * sz] - (float)c[o]);                                \
+            o = sy + 1;                                                                    \
+            d3 = uz * ((float)c[o + sz] - (float)c[o - sz]) +                              \
+                 fz * ((float)c[o + 2 * sz] - (float)c[o]);                                \
+            gz = (d0 * ux + d1 * fx) * uy + (d2 * ux + d3 * fx) * fy;                      \
+            return headlight(ray, gx * m->gradient_scale[0], gy * m->gradient_scale[1],    \
+                             gz * m->gradient_scale[2], alpha);                            \
         }                                                                                  \
-        t.scale = SHADE_AMBIENT + SHADE_DIFFUSE * diffuse;                                 \
-        t.add = SHADE_SPECULAR * specular * alpha;                                         \
-        return t;                                                                          \
+        return shade_clamped_##SUFFIX(v, m, ray, (float)cx + fx, (float)cy + fy,           \
+                                      (float)cz + fz, alpha);                              \
     }
 
 /* The grid points [*first, *last] of the ray that need no cell clamping
@@ -609,8 +687,7 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         b = entry[2];                                                                      \
         alpha = entry[3];                                                                  \
         if (SHADING && alpha > 0.0f) {                                                     \
-            shade_terms t = shade_##SUFFIX(vox, m, ray, (float)cx + fx, (float)cy + fy,    \
-                                           (float)cz + fz, alpha);                         \
+            shade_terms t = shade_##SUFFIX(vox, m, ray, cell, cx, cy, cz, fx, fy, fz, alpha); \
             r = r * t.scale + t.add;                                                       \
             g = g * t.scale + t.add;                                                       \
             b = b * t.scale + t.add;                                                       \
@@ -797,6 +874,7 @@ static void march_setup(const wcast_renderer *r, march_ctx *m)
         m->pmax[a] = (float)(v->dims[a] - 1);
         m->cell_max[a] = v->dims[a] > 1 ? (int32_t)v->dims[a] - 2 : 0;
         m->gradient_scale[a] = 0.5f / v->spacing[a];
+        m->inner_cells[a] = v->dims[a] > 3 ? v->dims[a] - 3 : 0;
     }
     m->value_offset = r->tf.value_offset;
     m->value_scale = r->tf.value_scale;
