@@ -441,7 +441,11 @@ static int remove_rough(const wcast_analysis *an, uint32_t rule, uint32_t j, flo
         const float *row = cm + k1 * c[0];
         word_t *dst = x_rows + k1 * words;
         uint8_t any = 0;
-        for (k0 = 0; k0 < c[0]; k0++) flags[k0] = (uint8_t)!(row[k0] <= threshold); /* NaN: rough */
+        for (k0 = 0; k0 + 8 <= c[0]; k0 += 8) { /* unrolled for the block vectoriser */
+            size_t q;
+            for (q = 0; q < 8; q++) flags[k0 + q] = (uint8_t)!(row[k0 + q] <= threshold); /* NaN: rough */
+        }
+        for (; k0 < c[0]; k0++) flags[k0] = (uint8_t)!(row[k0] <= threshold);
         for (k0 = 0; k0 < c[0]; k0 += 8) {
             uint64_t eight = 0;
             size_t i, m = c[0] - k0 < 8 ? c[0] - k0 : 8;
@@ -492,62 +496,100 @@ static int remove_rough(const wcast_analysis *an, uint32_t rule, uint32_t j, flo
     return left;
 }
 
+/* Bit i of a byte -> bit 4i: 8 voxels' digit -> their 8 nibbles. */
+static const uint32_t nibble_spread[256] = {
+    0x00000000u, 0x00000001u, 0x00000010u, 0x00000011u, 0x00000100u, 0x00000101u,
+    0x00000110u, 0x00000111u, 0x00001000u, 0x00001001u, 0x00001010u, 0x00001011u,
+    0x00001100u, 0x00001101u, 0x00001110u, 0x00001111u, 0x00010000u, 0x00010001u,
+    0x00010010u, 0x00010011u, 0x00010100u, 0x00010101u, 0x00010110u, 0x00010111u,
+    0x00011000u, 0x00011001u, 0x00011010u, 0x00011011u, 0x00011100u, 0x00011101u,
+    0x00011110u, 0x00011111u, 0x00100000u, 0x00100001u, 0x00100010u, 0x00100011u,
+    0x00100100u, 0x00100101u, 0x00100110u, 0x00100111u, 0x00101000u, 0x00101001u,
+    0x00101010u, 0x00101011u, 0x00101100u, 0x00101101u, 0x00101110u, 0x00101111u,
+    0x00110000u, 0x00110001u, 0x00110010u, 0x00110011u, 0x00110100u, 0x00110101u,
+    0x00110110u, 0x00110111u, 0x00111000u, 0x00111001u, 0x00111010u, 0x00111011u,
+    0x00111100u, 0x00111101u, 0x00111110u, 0x00111111u, 0x01000000u, 0x01000001u,
+    0x01000010u, 0x01000011u, 0x01000100u, 0x01000101u, 0x01000110u, 0x01000111u,
+    0x01001000u, 0x01001001u, 0x01001010u, 0x01001011u, 0x01001100u, 0x01001101u,
+    0x01001110u, 0x01001111u, 0x01010000u, 0x01010001u, 0x01010010u, 0x01010011u,
+    0x01010100u, 0x01010101u, 0x01010110u, 0x01010111u, 0x01011000u, 0x01011001u,
+    0x01011010u, 0x01011011u, 0x01011100u, 0x01011101u, 0x01011110u, 0x01011111u,
+    0x01100000u, 0x01100001u, 0x01100010u, 0x01100011u, 0x01100100u, 0x01100101u,
+    0x01100110u, 0x01100111u, 0x01101000u, 0x01101001u, 0x01101010u, 0x01101011u,
+    0x01101100u, 0x01101101u, 0x01101110u, 0x01101111u, 0x01110000u, 0x01110001u,
+    0x01110010u, 0x01110011u, 0x01110100u, 0x01110101u, 0x01110110u, 0x01110111u,
+    0x01111000u, 0x01111001u, 0x01111010u, 0x01111011u, 0x01111100u, 0x01111101u,
+    0x01111110u, 0x01111111u, 0x10000000u, 0x10000001u, 0x10000010u, 0x10000011u,
+    0x10000100u, 0x10000101u, 0x10000110u, 0x10000111u, 0x10001000u, 0x10001001u,
+    0x10001010u, 0x10001011u, 0x10001100u, 0x10001101u, 0x10001110u, 0x10001111u,
+    0x10010000u, 0x10010001u, 0x10010010u, 0x10010011u, 0x10010100u, 0x10010101u,
+    0x10010110u, 0x10010111u, 0x10011000u, 0x10011001u, 0x10011010u, 0x10011011u,
+    0x10011100u, 0x10011101u, 0x10011110u, 0x10011111u, 0x10100000u, 0x10100001u,
+    0x10100010u, 0x10100011u, 0x10100100u, 0x10100101u, 0x10100110u, 0x10100111u,
+    0x10101000u, 0x10101001u, 0x10101010u, 0x10101011u, 0x10101100u, 0x10101101u,
+    0x10101110u, 0x10101111u, 0x10110000u, 0x10110001u, 0x10110010u, 0x10110011u,
+    0x10110100u, 0x10110101u, 0x10110110u, 0x10110111u, 0x10111000u, 0x10111001u,
+    0x10111010u, 0x10111011u, 0x10111100u, 0x10111101u, 0x10111110u, 0x10111111u,
+    0x11000000u, 0x11000001u, 0x11000010u, 0x11000011u, 0x11000100u, 0x11000101u,
+    0x11000110u, 0x11000111u, 0x11001000u, 0x11001001u, 0x11001010u, 0x11001011u,
+    0x11001100u, 0x11001101u, 0x11001110u, 0x11001111u, 0x11010000u, 0x11010001u,
+    0x11010010u, 0x11010011u, 0x11010100u, 0x11010101u, 0x11010110u, 0x11010111u,
+    0x11011000u, 0x11011001u, 0x11011010u, 0x11011011u, 0x11011100u, 0x11011101u,
+    0x11011110u, 0x11011111u, 0x11100000u, 0x11100001u, 0x11100010u, 0x11100011u,
+    0x11100100u, 0x11100101u, 0x11100110u, 0x11100111u, 0x11101000u, 0x11101001u,
+    0x11101010u, 0x11101011u, 0x11101100u, 0x11101101u, 0x11101110u, 0x11101111u,
+    0x11110000u, 0x11110001u, 0x11110010u, 0x11110011u, 0x11110100u, 0x11110101u,
+    0x11110110u, 0x11110111u, 0x11111000u, 0x11111001u, 0x11111010u, 0x11111011u,
+    0x11111100u, 0x11111101u, 0x11111110u, 0x11111111u,
+};
+
 /* Bit i of the low 16 bits -> bit 4i. */
-static uint64_t spread_nibbles(uint64_t x)
+static uint64_t spread16(word_t x)
 {
-    x &= 0xffffu;
-    x = (x | x << 24) & 0x000000ff000000ffull;
-    x = (x | x << 12) & 0x000f000f000f000full;
-    x = (x | x << 6) & 0x0303030303030303ull;
-    x = (x | x << 3) & 0x1111111111111111ull;
-    return x;
+    return (uint64_t)nibble_spread[x & 0xffu] | (uint64_t)nibble_spread[(x >> 8) & 0xffu] << 32;
 }
 
-/* Writes the packed levels from the binary planes bits[0..3] (NULL for
- * planes not needed). */
-static void pack_planes(wcast_index *ix, word_t *const bits[4], size_t words)
+/* Writes the packed levels from the binary planes bits[0..digits-1]. */
+static void pack_planes(wcast_index *ix, word_t *const bits[4], size_t digits, size_t words)
 {
     const size_t n0 = ix->dims[0], rows = (size_t)ix->dims[1] * ix->dims[2];
     const union { uint16_t u; uint8_t c[2]; } probe = {1};
     const int little_endian = probe.c[0] == 1; /* then v's bytes are in memory order */
-    size_t r, x, b, t;
+    size_t r, x, b, t, q;
     /* ix->packed starts zeroed (index_alloc) */
     for (r = 0; r < rows; r++) {
         size_t base = r * n0;
         const word_t *row[4];
-        for (b = 0; b < 4; b++) row[b] = bits[b] ? bits[b] + r * words : NULL;
+        for (b = 0; b < digits; b++) row[b] = bits[b] + r * words;
         if (n0 % 16 == 0) { /* 16 voxels -> 8 whole bytes */
             uint8_t *out = ix->packed + base / 2;
-            for (x = 0; x < n0; x += 16) {
-                uint64_t v = 0;
-                if (x % WORD_BITS == 0 && x + WORD_BITS <= n0) {
-                    /* 64 voxels of one level (levels are smooth): each digit
-                     * word all 0 or all 1 */
-                    uint32_t level = 0, uniform = 1;
-                    for (b = 0; b < 4 && uniform; b++)
-                        if (row[b]) {
-                            word_t d = row[b][x / WORD_BITS];
-                            uniform = d == 0 || d == ~(word_t)0;
-                            level |= (uint32_t)(d != 0) << b;
-                        }
-                    if (uniform) {
-                        memset(out + x / 2, (int)(level * 0x11u), WORD_BITS / 2);
-                        x += WORD_BITS - 16;
-                        continue;
-                    }
+            for (x = 0; x < n0; x += WORD_BITS) {
+                word_t d[4];
+                uint32_t level = 0, uniform = 1;
+                size_t chunks = (n0 - x) / 16 < 4 ? (n0 - x) / 16 : 4;
+                for (b = 0; b < digits; b++) {
+                    d[b] = row[b][x / WORD_BITS];
+                    uniform &= d[b] == 0 || d[b] == ~(word_t)0;
+                    level |= (uint32_t)(d[b] != 0) << b;
                 }
-                for (b = 0; b < 4; b++)
-                    if (row[b]) v |= spread_nibbles(row[b][x / WORD_BITS] >> (x % WORD_BITS)) << b;
-                if (little_endian) memcpy(out + x / 2, &v, 8);
-                else
-                    for (t = 0; t < 8; t++) out[x / 2 + t] = (uint8_t)(v >> (8 * t));
+                if (uniform && chunks == 4) { /* 64 voxels of one level: common, levels are smooth */
+                    memset(out + x / 2, (int)(level * 0x11u), WORD_BITS / 2);
+                    continue;
+                }
+                for (q = 0; q < chunks; q++) {
+                    uint64_t v = 0;
+                    for (b = 0; b < digits; b++) v |= spread16(d[b] >> (16 * q)) << b;
+                    if (little_endian) memcpy(out + x / 2 + 8 * q, &v, 8);
+                    else
+                        for (t = 0; t < 8; t++) out[x / 2 + 8 * q + t] = (uint8_t)(v >> (8 * t));
+                }
             }
         } else {
             for (x = 0; x < n0; x++) {
                 uint32_t level = 0;
                 size_t i = base + x;
-                for (b = 0; b < 4; b++)
-                    if (row[b]) level |= (uint32_t)((row[b][x / WORD_BITS] >> (x % WORD_BITS)) & 1u) << b;
+                for (b = 0; b < digits; b++)
+                    level |= (uint32_t)((row[b][x / WORD_BITS] >> (x % WORD_BITS)) & 1u) << b;
                 ix->packed[i >> 1] |= (uint8_t)((i & 1) ? level << 4 : level);
             }
         }
@@ -593,7 +635,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     word_t *g = NULL, *h = NULL, *bits[4] = {NULL, NULL, NULL, NULL};
     uint8_t *x_any = NULL, *y_any = NULL;
     axis_lists ly = {NULL, NULL}, lz = {NULL, NULL};
-    size_t n0, n1, n2, words = 0, rows, plane_words = 0, i, r, b;
+    size_t n0, n1, n2, words = 0, rows, plane_words = 0, i, r, b, digits = 0;
     size_t count[WCAST_LEVEL_COUNT + 1];
     uint32_t top, j, steps, reached = 0;
     float threshold;
@@ -625,7 +667,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     if (top > 0) {
         /* level-1 sizes bound every later level's */
         const uint32_t *c = an->cell_dims[1];
-        size_t tallest = n1 > n2 ? n1 : n2, x_count, y_count, planes;
+        size_t tallest = n1 > n2 ? n1 : n2, x_count, y_count;
         words = (n0 + WORD_BITS - 1) / WORD_BITS;
         if (!wcast__mul_size(words, rows, &plane_words) ||
             !wcast__mul3_size(words, c[1], c[2], &x_count) ||
@@ -633,7 +675,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
             x_count > SIZE_MAX / sizeof(word_t) || y_count > SIZE_MAX / sizeof(word_t) ||
             tallest > SIZE_MAX / sizeof(word_t) / ERODE_STRIP)
             goto overflow;
-        planes = top >= 8 ? 4 : top >= 4 ? 3 : top >= 2 ? 2 : 1; /* binary digits of top */
+        digits = top >= 8 ? 4 : top >= 4 ? 3 : top >= 2 ? 2 : 1; /* binary digits of top */
         smooth = (word_t *)wcast__malloc(&alloc, plane_words * sizeof(word_t));
         x_rows = (word_t *)wcast__malloc(&alloc, x_count * sizeof(word_t));
         y_rows = (word_t *)wcast__malloc(&alloc, y_count * sizeof(word_t));
@@ -641,7 +683,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
         y_any = (uint8_t *)wcast__malloc(&alloc, n1 * c[2]);
         flags = (uint8_t *)wcast__malloc(&alloc, c[0]);
         if (!smooth || !x_rows || !y_rows || !x_any || !y_any || !flags) goto no_memory;
-        for (b = 0; b < planes; b++)
+        for (b = 0; b < digits; b++)
             if (!(bits[b] = (word_t *)wcast__calloc(&alloc, plane_words, sizeof(word_t)))) goto no_memory;
         if (opts->guard) {
             work_a = (word_t *)wcast__malloc(&alloc, plane_words * sizeof(word_t));
@@ -711,7 +753,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     ix->histogram[0] = ix->voxels - count[1];
     for (j = 1; j <= reached; j++) ix->histogram[j] = count[j] - count[j + 1];
     ix->max_level = reached;
-    if (reached > 0) pack_planes(ix, bits, words);
+    if (reached > 0) pack_planes(ix, bits, digits, words);
     ix->wavelet = an->wavelet;
     ix->rule = opts->rule;
     ix->guard = opts->guard;
