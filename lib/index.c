@@ -573,7 +573,8 @@ static void pack_planes(wcast_index *ix, word_t *const bits[4], size_t digits, s
                     level |= (uint32_t)(d[b] != 0) << b;
                 }
                 if (uniform && chunks == 4) { /* 64 voxels of one level: common, levels are smooth */
-                    memset(out + x / 2, (int)(level * 0x11u), WORD_BITS / 2);
+                    uint64_t v = (uint64_t)level * 0x1111111111111111ull;
+                    for (q = 0; q < 4; q++) memcpy(out + x / 2 + 8 * q, &v, 8); /* any byte order */
                     continue;
                 }
                 for (q = 0; q < chunks; q++) {
