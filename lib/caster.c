@@ -522,52 +522,46 @@ static inline shade_terms headlight(const ray_in *ray, float gx, float gy, float
     }                                                                                      \
     static shade_terms shade_##SUFFIX(const TYPE *v, const march_ctx *m, const ray_in *ray, \
                                       size_t cell, int32_t cx, int32_t cy, int32_t cz,     \
-                                      float fx, float fy, float fz, float alpha)           \
+                                      float fx, float fy, float fz, const float k[8],      \
+                                      float alpha)                                         \
     {                                                                                      \
         if ((uint32_t)(cx - 1) < m->inner_cells[0] && (uint32_t)(cy - 1) < m->inner_cells[1] && \
             (uint32_t)(cz - 1) < m->inner_cells[2]) {                                      \
+            /* k: the cell's corners, x + 2y + 4z, already read by the sample. */         \
+            const float *byte_value = m->byte_value;                                       \
             const TYPE *c = v + cell;                                                      \
             const ptrdiff_t sy = (ptrdiff_t)m->stride_y, sz = (ptrdiff_t)m->stride_z;      \
             const float ux = 1.0f - fx, uy = 1.0f - fy, uz = 1.0f - fz;                    \
             float d0, d1, d2, d3, gx, gy, gz;                                              \
-            ptrdiff_t o;                                                                   \
+            (void)byte_value;                                                              \
             /* along x at the corners (y, z) = 00, 10, 01, 11 */                           \
-            o = 0;                                                                         \
-            d0 = ux * ((float)c[o + 1] - (float)c[o - 1]) + fx * ((float)c[o + 2] - (float)c[o]); \
-            o = sy;                                                                        \
-            d1 = ux * ((float)c[o + 1] - (float)c[o - 1]) + fx * ((float)c[o + 2] - (float)c[o]); \
-            o = sz;                                                                        \
-            d2 = ux * ((float)c[o + 1] - (float)c[o - 1]) + fx * ((float)c[o + 2] - (float)c[o]); \
-            o = sz + sy;                                                                   \
-            d3 = ux * ((float)c[o + 1] - (float)c[o - 1]) + fx * ((float)c[o + 2] - (float)c[o]); \
+            d0 = ux * (k[1] - TO_FLOAT_##SUFFIX(c[-1])) + fx * (TO_FLOAT_##SUFFIX(c[2]) - k[0]); \
+            d1 = ux * (k[3] - TO_FLOAT_##SUFFIX(c[sy - 1])) +                              \
+                 fx * (TO_FLOAT_##SUFFIX(c[sy + 2]) - k[2]);                               \
+            d2 = ux * (k[5] - TO_FLOAT_##SUFFIX(c[sz - 1])) +                              \
+                 fx * (TO_FLOAT_##SUFFIX(c[sz + 2]) - k[4]);                               \
+            d3 = ux * (k[7] - TO_FLOAT_##SUFFIX(c[sz + sy - 1])) +                         \
+                 fx * (TO_FLOAT_##SUFFIX(c[sz + sy + 2]) - k[6]);                          \
             gx = (d0 * uy + d1 * fy) * uz + (d2 * uy + d3 * fy) * fz;                      \
             /* along y at the corners (x, z) = 00, 10, 01, 11 */                           \
-            o = 0;                                                                         \
-            d0 = uy * ((float)c[o + sy] - (float)c[o - sy]) +                              \
-                 fy * ((float)c[o + 2 * sy] - (float)c[o]);                                \
-            o = 1;                                                                         \
-            d1 = uy * ((float)c[o + sy] - (float)c[o - sy]) +                              \
-                 fy * ((float)c[o + 2 * sy] - (float)c[o]);                                \
-            o = sz;                                                                        \
-            d2 = uy * ((float)c[o + sy] - (float)c[o - sy]) +                              \
-                 fy * ((float)c[o + 2 * sy] - (float)c[o]);                                \
-            o = sz + 1;                                                                    \
-            d3 = uy * ((float)c[o + sy] - (float)c[o - sy]) +                              \
-                 fy * ((float)c[o + 2 * sy] - (float)c[o]);                                \
+            d0 = uy * (k[2] - TO_FLOAT_##SUFFIX(c[-sy])) +                                 \
+                 fy * (TO_FLOAT_##SUFFIX(c[2 * sy]) - k[0]);                               \
+            d1 = uy * (k[3] - TO_FLOAT_##SUFFIX(c[1 - sy])) +                              \
+                 fy * (TO_FLOAT_##SUFFIX(c[1 + 2 * sy]) - k[1]);                           \
+            d2 = uy * (k[6] - TO_FLOAT_##SUFFIX(c[sz - sy])) +                             \
+                 fy * (TO_FLOAT_##SUFFIX(c[sz + 2 * sy]) - k[4]);                          \
+            d3 = uy * (k[7] - TO_FLOAT_##SUFFIX(c[sz + 1 - sy])) +                         \
+                 fy * (TO_FLOAT_##SUFFIX(c[sz + 1 + 2 * sy]) - k[5]);                      \
             gy = (d0 * ux + d1 * fx) * uz + (d2 * ux + d3 * fx) * fz;                      \
             /* along z at the corners (x, y) = 00, 10, 01, 11 */                           \
-            o = 0;                                                                         \
-            d0 = uz * ((float)c[o + sz] - (float)c[o - sz]) +                              \
-                 fz * ((float)c[o + 2 * sz] - (float)c[o]);                                \
-            o = 1;                                                                         \
-            d1 = uz * ((float)c[o + sz] - (float)c[o - sz]) +                              \
-                 fz * ((float)c[o + 2 * sz] - (float)c[o]);                                \
-            o = sy;                                                                        \
-            d2 = uz * ((float)c[o + sz] - (float)c[o - sz]) +                              \
-                 fz * ((float)c[o + 2 * sz] - (float)c[o]);                                \
-            o = sy + 1;                                                                    \
-            d3 = uz * ((float)c[o + sz] - (float)c[o - sz]) +                              \
-                 fz * ((float)c[o + 2 * sz] - (float)c[o]);                                \
+            d0 = uz * (k[4] - TO_FLOAT_##SUFFIX(c[-sz])) +                                 \
+                 fz * (TO_FLOAT_##SUFFIX(c[2 * sz]) - k[0]);                               \
+            d1 = uz * (k[5] - TO_FLOAT_##SUFFIX(c[1 - sz])) +                              \
+                 fz * (TO_FLOAT_##SUFFIX(c[1 + 2 * sz]) - k[1]);                           \
+            d2 = uz * (k[6] - TO_FLOAT_##SUFFIX(c[sy - sz])) +                             \
+                 fz * (TO_FLOAT_##SUFFIX(c[sy + 2 * sz]) - k[2]);                          \
+            d3 = uz * (k[7] - TO_FLOAT_##SUFFIX(c[sy + 1 - sz])) +                         \
+                 fz * (TO_FLOAT_##SUFFIX(c[sy + 1 + 2 * sz]) - k[3]);                      \
             gz = (d0 * ux + d1 * fx) * uy + (d2 * ux + d3 * fx) * fy;                      \
             return headlight(ray, gx * m->gradient_scale[0], gy * m->gradient_scale[1],    \
                              gz * m->gradient_scale[2], alpha);                            \
@@ -621,7 +615,7 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         int32_t cz = CLAMP ? (vz < m->cell_max[2] ? vz : m->cell_max[2]) : vz;             \
         const size_t nx = CLAMP ? m->next_x : 1u, ny = CLAMP ? m->next_y : sy;             \
         const size_t nz = CLAMP ? m->next_z : sz;                                          \
-        float fx, fy, fz, value, r, g, b, alpha;                                           \
+        float fx, fy, fz, value, r, g, b, alpha, k0, k1, k2, k3, k4, k5, k6, k7;           \
         const float *entry;                                                                \
         size_t cell;                                                                       \
         int32_t e;                                                                         \
@@ -669,11 +663,19 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         {                                                                                  \
             const TYPE *c = vox + cell;                                                    \
             float gx = 1.0f - fx, gy = 1.0f - fy, gz = 1.0f - fz;                          \
-            float x00 = TO_FLOAT_##SUFFIX(c[0]) * gx + TO_FLOAT_##SUFFIX(c[nx]) * fx;      \
-            float x10 = TO_FLOAT_##SUFFIX(c[ny]) * gx + TO_FLOAT_##SUFFIX(c[ny + nx]) * fx; \
-            float x01 = TO_FLOAT_##SUFFIX(c[nz]) * gx + TO_FLOAT_##SUFFIX(c[nz + nx]) * fx; \
-            float x11 =                                                                    \
-                TO_FLOAT_##SUFFIX(c[nz + ny]) * gx + TO_FLOAT_##SUFFIX(c[nz + ny + nx]) * fx; \
+            float x00, x10, x01, x11;                                                      \
+            k0 = TO_FLOAT_##SUFFIX(c[0]);                                                  \
+            k1 = TO_FLOAT_##SUFFIX(c[nx]);                                                 \
+            k2 = TO_FLOAT_##SUFFIX(c[ny]);                                                 \
+            k3 = TO_FLOAT_##SUFFIX(c[ny + nx]);                                            \
+            k4 = TO_FLOAT_##SUFFIX(c[nz]);                                                 \
+            k5 = TO_FLOAT_##SUFFIX(c[nz + nx]);                                            \
+            k6 = TO_FLOAT_##SUFFIX(c[nz + ny]);                                            \
+            k7 = TO_FLOAT_##SUFFIX(c[nz + ny + nx]);                                       \
+            x00 = k0 * gx + k1 * fx;                                                       \
+            x10 = k2 * gx + k3 * fx;                                                       \
+            x01 = k4 * gx + k5 * fx;                                                       \
+            x11 = k6 * gx + k7 * fx;                                                       \
             value = (x00 * gy + x10 * fy) * gz + (x01 * gy + x11 * fy) * fz;               \
         }                                                                                  \
         /* Nearest entry: truncate, then clamp as integers (the same entry as     */    \
@@ -687,7 +689,17 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         b = entry[2];                                                                      \
         alpha = entry[3];                                                                  \
         if (SHADING && alpha > 0.0f) {                                                     \
-            shade_terms t = shade_##SUFFIX(vox, m, ray, cell, cx, cy, cz, fx, fy, fz, alpha); \
+            float k[8];                                                                    \
+            shade_terms t;                                                                 \
+            k[0] = k0;                                                                     \
+            k[1] = k1;                                                                     \
+            k[2] = k2;                                                                     \
+            k[3] = k3;                                                                     \
+            k[4] = k4;                                                                     \
+            k[5] = k5;                                                                     \
+            k[6] = k6;                                                                     \
+            k[7] = k7;                                                                     \
+            t = shade_##SUFFIX(vox, m, ray, cell, cx, cy, cz, fx, fy, fz, k, alpha);       \
             r = r * t.scale + t.add;                                                       \
             g = g * t.scale + t.add;                                                       \
             b = b * t.scale + t.add;                                                       \
