@@ -419,14 +419,23 @@ no_memory:
     return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for the cover lists");
 }
 
+/* Do voxels a and b select the same cells? */
+static int same_cells(const axis_lists *l, size_t a, size_t b)
+{
+    uint32_t n = l->first[a + 1] - l->first[a];
+    return n == l->first[b + 1] - l->first[b] &&
+           !memcmp(l->cell + l->first[a], l->cell + l->first[b], n * sizeof *l->cell);
+}
+
 /* Removes fail_j from the plane `smooth`: cells with !(cell_max <=
  * threshold) are rough. x_rows: c1*c2 rows, y_rows: n1*c2 rows, each
- * `words` words; x_any / y_any flag non-zero rows; flags: c0 bytes.
+ * `words` words; x_any / y_any flag non-zero rows; flags: c0 bytes;
+ * rep: n1 entries; acc: n1 rows; acc_any: n1 bytes.
  * Returns non-zero if any bit of `smooth` is left. */
 static int remove_rough(const wcast_analysis *an, uint32_t rule, uint32_t j, float threshold,
                         const axis_lists *ly, const axis_lists *lz, word_t *smooth, size_t words,
                         word_t *x_rows, uint8_t *x_any, word_t *y_rows, uint8_t *y_any,
-                        uint8_t *flags)
+                        uint8_t *flags, uint32_t *rep, word_t *acc, uint8_t *acc_any)
 {
     const uint32_t *c = an->cell_dims[j];
     const size_t n1 = an->dims[1], n2 = an->dims[2];
@@ -461,9 +470,16 @@ static int remove_rough(const wcast_analysis *an, uint32_t rule, uint32_t j, flo
         }
         x_any[k1] = any;
     }
-    /* y: voxel row v1 of cell slice k2 ORs the rows of its cells */
-    for (k2 = 0; k2 < c[2]; k2++)
-        for (v1 = 0; v1 < n1; v1++) {
+    /* y: voxel row v1 of cell slice k2 ORs the rows of its cells; voxel
+     * rows with the same cells as the one before (most of them: the cells
+     * change at two places per 2^j voxels) share its rows through rep */
+    for (v1 = 0; v1 < n1; v1++) {
+        if (v1 > 0 && same_cells(ly, v1, v1 - 1)) {
+            rep[v1] = rep[v1 - 1];
+            continue;
+        }
+        rep[v1] = (uint32_t)v1;
+        for (k2 = 0; k2 < c[2]; k2++) {
             word_t *dst = y_rows + (k2 * n1 + v1) * words;
             uint32_t at;
             uint8_t any = 0;
@@ -471,28 +487,46 @@ static int remove_rough(const wcast_analysis *an, uint32_t rule, uint32_t j, flo
                 size_t src_row = k2 * c[1] + ly->cell[at];
                 const word_t *src = x_rows + src_row * words;
                 if (!x_any[src_row]) continue;
-                if (!any) memcpy(dst, src, words * sizeof *dst);
+                if (!any) words_copy(dst, src, words);
                 else
                     for (w = 0; w < words; w++) dst[w] |= src[w];
                 any = 1;
             }
             y_any[k2 * n1 + v1] = any;
         }
-    /* z: voxel slice v2 loses the rows of its cells */
-    for (v2 = 0; v2 < n2; v2++)
+    }
+    /* z: voxel slice v2 loses the OR of its cells' rows, made once per run
+     * of slices with the same cells (acc, one slice of rows) */
+    for (v2 = 0; v2 < n2; v2++) {
+        if (v2 == 0 || !same_cells(lz, v2, v2 - 1))
+            for (v1 = 0; v1 < n1; v1++) {
+                word_t *dst = acc + v1 * words;
+                uint32_t at;
+                uint8_t any = 0;
+                for (at = lz->first[v2]; at < lz->first[v2 + 1]; at++) {
+                    size_t src_row = (size_t)lz->cell[at] * n1 + rep[v1];
+                    const word_t *src = y_rows + src_row * words;
+                    if (!y_any[src_row]) continue;
+                    if (!any) words_copy(dst, src, words);
+                    else
+                        for (w = 0; w < words; w++) dst[w] |= src[w];
+                    any = 1;
+                }
+                acc_any[v1] = any;
+            }
         for (v1 = 0; v1 < n1; v1++) {
             word_t *dst = smooth + (v2 * n1 + v1) * words, any = 0;
-            uint32_t at;
-            for (w = 0; w < words; w++) any |= dst[w];
-            if (!any) continue; /* nothing left to remove */
-            for (at = lz->first[v2]; at < lz->first[v2 + 1]; at++) {
-                size_t src_row = (size_t)lz->cell[at] * n1 + v1;
-                const word_t *src = y_rows + src_row * words;
-                if (!y_any[src_row]) continue;
-                for (w = 0; w < words; w++) dst[w] &= ~src[w];
-            }
-            for (w = 0; w < words; w++) left |= dst[w] != 0;
+            const word_t *src = acc + v1 * words;
+            if (acc_any[v1])
+                for (w = 0; w < words; w++) {
+                    dst[w] &= ~src[w];
+                    any |= dst[w];
+                }
+            else
+                for (w = 0; w < words; w++) any |= dst[w];
+            left |= any != 0;
         }
+    }
     return left;
 }
 
@@ -640,8 +674,9 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     size_t count[WCAST_LEVEL_COUNT + 1];
     uint32_t top, j, steps, reached = 0;
     float threshold;
-    uint8_t *flags = NULL;
-    uint32_t *phase = NULL;
+    uint8_t *flags = NULL, *acc_any = NULL;
+    uint32_t *phase = NULL, *rep = NULL;
+    word_t *acc = NULL;
 
     if (out) *out = NULL;
     if (!analysis || !opts || !out)
@@ -683,7 +718,11 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
         x_any = (uint8_t *)wcast__malloc(&alloc, (size_t)c[1] * c[2]);
         y_any = (uint8_t *)wcast__malloc(&alloc, n1 * c[2]);
         flags = (uint8_t *)wcast__malloc(&alloc, c[0]);
-        if (!smooth || !x_rows || !y_rows || !x_any || !y_any || !flags) goto no_memory;
+        rep = (uint32_t *)wcast__malloc(&alloc, n1 * sizeof(uint32_t));
+        acc = (word_t *)wcast__malloc(&alloc, n1 * words * sizeof(word_t));
+        acc_any = (uint8_t *)wcast__malloc(&alloc, n1);
+        if (!smooth || !x_rows || !y_rows || !x_any || !y_any || !flags || !rep || !acc || !acc_any)
+            goto no_memory;
         for (b = 0; b < digits; b++)
             if (!(bits[b] = (word_t *)wcast__calloc(&alloc, plane_words, sizeof(word_t)))) goto no_memory;
         if (opts->guard) {
@@ -710,7 +749,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
             (st = axis_lists_build(an, opts->rule, j, 2, &alloc, &lz, err)) != WCAST_OK)
             goto fail;
         left = remove_rough(an, opts->rule, j, threshold, &ly, &lz, smooth, words, x_rows, x_any,
-                            y_rows, y_any, flags);
+                            y_rows, y_any, flags, rep, acc, acc_any);
         axis_lists_free(&alloc, &ly);
         axis_lists_free(&alloc, &lz);
         if (!left) break; /* nobody passes levels 1..j: no higher level either */
@@ -787,6 +826,9 @@ done:
     wcast__free(&alloc, x_any);
     wcast__free(&alloc, y_any);
     wcast__free(&alloc, flags);
+    wcast__free(&alloc, rep);
+    wcast__free(&alloc, acc);
+    wcast__free(&alloc, acc_any);
     wcast__free(&alloc, g);
     wcast__free(&alloc, h);
     for (b = 0; b < 4; b++) wcast__free(&alloc, bits[b]);
