@@ -1041,7 +1041,7 @@ static void test_neghip(void)
 
 int main(void)
 {
-    test_volume vols[7] = {
+    test_volume vols[9] = {
         {"random 8^3", {8, 8, 8}, NULL},          {"random 12x10x9", {12, 10, 9}, NULL},
         {"block 16^3", {16, 16, 16}, NULL},       {"plate 16x12x16", {16, 12, 16}, NULL},
         {"noise 8x9x10", {8, 9, 10}, NULL},       {"random 16x8x11", {16, 8, 11}, NULL},
@@ -1049,6 +1049,12 @@ int main(void)
          * span the axis, so its high-pass reach (one voxel beyond the
          * low-pass one) matters */
         {"random 64x8x8", {64, 8, 8}, NULL},
+        /* rows of several 64-bit words (the index works on bit planes with
+         * 64 voxels a word): runs and covers across word boundaries; 144 =
+         * 9 x 16 (whole bytes of packed nibbles, a part word at the end)
+         * and 130 (neither) */
+        {"random 144x6x5", {144, 6, 5}, NULL},
+        {"random 130x5x6", {130, 5, 6}, NULL},
     };
     size_t i;
     fill_random(&vols[0]);
@@ -1058,7 +1064,9 @@ int main(void)
     fill_uniform_noise(&vols[4]);
     fill_random(&vols[5]);
     fill_random(&vols[6]);
-    for (i = 0; i < 7; i++) test_against_brute_force(&vols[i]);
+    fill_random(&vols[7]);
+    fill_random(&vols[8]);
+    for (i = 0; i < 9; i++) test_against_brute_force(&vols[i]);
     test_packing();
     test_rethreshold_and_monotone(&vols[1]);
     test_rethreshold_and_monotone(&vols[2]);
@@ -1068,7 +1076,7 @@ int main(void)
     test_cancel(&vols[5]);
     test_bad_options(&vols[1]);
     test_neghip();
-    for (i = 0; i < 7; i++) free(vols[i].values);
+    for (i = 0; i < 9; i++) free(vols[i].values);
     CHECK(live_blocks == 0, "%ld blocks leaked", live_blocks);
     return check_summary("test_index");
 }
