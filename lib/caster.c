@@ -624,6 +624,16 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
             int32_t dist = block_map[(size_t)(cx >> WCAST__BLOCK_SHIFT) +                  \
                                      block_dx * ((size_t)(cy >> WCAST__BLOCK_SHIFT) +      \
                                                  block_dy * (size_t)(cz >> WCAST__BLOCK_SHIFT))]; \
+            if (dist == 1) {                                                               \
+                /* Next to an occupied block the empty box is one block: stepping */      \
+                /* its few points costs less than computing where it ends.         */      \
+                skip_e++;                                                                  \
+                i++;                                                                       \
+                px += dx;                                                                  \
+                py += dy;                                                                  \
+                pz += dz;                                                                  \
+                continue;                                                                  \
+            }                                                                              \
             if (dist) {                                                                    \
                 uint64_t p[3];                                                             \
                 int32_t cells[3];                                                          \
