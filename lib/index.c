@@ -779,7 +779,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
                     word_t v = kept[w];
                     size_t t;
                     if (!v) continue;
-                    total += word_popcount(v);
+                    total += v == ~(word_t)0 ? WORD_BITS : word_popcount(v); /* mostly all in */
                     for (t = 0; t < toggles; t++) toggle[t][r * words + w] ^= v;
                 }
             }
