@@ -317,10 +317,11 @@ static void erode_row(const word_t *in, word_t *out, size_t words, size_t n, siz
  * a vector of `width` words: out[i] = AND of in over positions
  * [i - r, i + r] clipped to [0, count). Van Herk / Gil-Werman: with blocks
  * of 2r+1 positions, prefix ANDs g from each block's start and suffix ANDs
- * h to its end give any window as h[first] & g[last]. phase[i] = i mod
- * the block length (erode_phases; no division in the loops). Columns go in
- * strips of at most ERODE_STRIP words; g and h hold count * ERODE_STRIP
- * words. out may be in: a strip is read whole before it is written. */
+ * h to its end give any window as h[first] & g[last]; g comes forward,
+ * then h backward, and out[i] as soon as h[i - r] is known. phase[i] = i
+ * mod the block length (erode_phases; no division in the loops). Columns
+ * go in strips of at most ERODE_STRIP words; g and h hold count *
+ * ERODE_STRIP words. out may be in: out[i] is written after in[i] is read. */
 static void erode_axis(const word_t *in, word_t *out, size_t count, size_t stride, size_t width,
                        size_t r, const uint32_t *phase, word_t *g, word_t *h)
 {
@@ -337,16 +338,23 @@ static void erode_axis(const word_t *in, word_t *out, size_t count, size_t strid
         for (i = count; i-- > 0;) {
             const word_t *src = in + i * stride + c;
             word_t *hi = h + i * cw;
+            size_t at = i + r, top;
             if (phase[i] == block - 1 || i == count - 1) words_copy(hi, src, cw);
             else words_and(hi, hi + cw, src, cw);
+            if (at >= count) continue;
+            /* out[at]: window [i, top] */
+            top = at + r < count ? at + r : count - 1;
+            if (top - i >= block - phase[i]) /* two neighbouring blocks */
+                words_and(out + at * stride + c, hi, g + top * cw, cw);
+            else if (phase[i] == 0) /* from a block's start */
+                words_copy(out + at * stride + c, g + top * cw, cw);
+            else /* to a block's end or the line's: where h starts */
+                words_copy(out + at * stride + c, hi, cw);
         }
-        for (i = 0; i < count; i++) {
-            word_t *dst = out + i * stride + c;
-            size_t lo = i >= r ? i - r : 0, top = i + r < count ? i + r : count - 1;
-            const word_t *hl = h + lo * cw, *gt = g + top * cw;
-            if (top - lo >= block - phase[lo]) words_and(dst, hl, gt, cw); /* two neighbouring blocks */
-            else if (phase[lo] == 0) words_copy(dst, gt, cw); /* from a block's start */
-            else words_copy(dst, hl, cw); /* to a block's end or the line's: where h starts */
+        /* windows clipped at 0: [0, top] lies in the first block */
+        for (i = 0; i < r && i < count; i++) {
+            size_t top = i + r < count ? i + r : count - 1;
+            words_copy(out + i * stride + c, g + top * cw, cw);
         }
     }
 }
