@@ -190,6 +190,38 @@ static void distance_pass(uint8_t *dist, const uint32_t dims[3], int axis, uint3
         }
 }
 
+/* ADAPTIVE: flags the occupied blocks where a ray may step longer than d,
+ * i.e. some voxel a point of the block's cells reads its level from
+ * (voxels 2b .. 2b + 2 per axis, the +2 for points on the top face) has a
+ * capped level > 0. Elsewhere the loop need not read the index. */
+static void mark_stepping_blocks(wcast_renderer *r)
+{
+    const wcast_index *ix = r->index;
+    uint32_t b[3], a;
+    for (b[2] = 0; b[2] < r->block_dims[2]; b[2]++)
+        for (b[1] = 0; b[1] < r->block_dims[1]; b[1]++)
+            for (b[0] = 0; b[0] < r->block_dims[0]; b[0]++) {
+                uint8_t *code = &r->block_empty[b[0] + (size_t)r->block_dims[0] *
+                                                           (b[1] + (size_t)r->block_dims[1] * b[2])];
+                uint32_t lo[3], hi[3], x, y, z, steps = 0;
+                if (*code) continue;
+                for (a = 0; a < 3; a++) {
+                    lo[a] = b[a] * WCAST__BLOCK;
+                    hi[a] = lo[a] + WCAST__BLOCK;
+                    if (hi[a] > ix->dims[a] - 1) hi[a] = ix->dims[a] - 1;
+                }
+                for (z = lo[2]; z <= hi[2] && !steps; z++)
+                    for (y = lo[1]; y <= hi[1] && !steps; y++)
+                        for (x = lo[0]; x <= hi[0]; x++)
+                            if (r->level_cap[wcast__index_level_at(
+                                    ix, x + (size_t)ix->dims[0] * (y + (size_t)ix->dims[1] * z))]) {
+                                steps = 1;
+                                break;
+                            }
+                if (steps) *code = (uint8_t)WCAST__BLOCK_STEPS;
+            }
+}
+
 static wcast_status build_blocks(wcast_renderer *r, wcast_error *err)
 {
     const wcast_volume *v = r->volume;
@@ -247,6 +279,7 @@ static wcast_status build_blocks(wcast_renderer *r, wcast_error *err)
             distance_pass(r->block_empty, r->block_dims, (int)a, WCAST__BLOCK_DIST_CAP, line);
         wcast__free(&r->alloc, line);
     }
+    if (r->index) mark_stepping_blocks(r);
     return WCAST_OK;
 }
 
@@ -317,6 +350,23 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
                                 volume->max_value, r->base_step, r->opacity_unit_distance,
                                 levels, &alloc, &r->tf, err);
     if (st == WCAST_OK && r->skip_empty) st = build_blocks(r, err);
+    r->adaptive_loop = r->mode == WCAST_MODE_ADAPTIVE;
+    if (st == WCAST_OK && r->adaptive_loop && r->skip_empty) {
+        /* Rays sample only in occupied blocks. If none of them may step (often
+         * so at small E: the index then steps only through empty space), every
+         * sample has level 0 and the uniform loop gives the same pixels and
+         * counts without reading the index. Level 0's table entries are the
+         * same whatever the number of levels; the loop needs only those. */
+        size_t k, blocks = (size_t)r->block_dims[0] * r->block_dims[1] * r->block_dims[2];
+        for (k = 0; k < blocks && r->block_empty[k] != WCAST__BLOCK_STEPS; k++) continue;
+        if (k == blocks) {
+            wcast__tf_tables_free(&alloc, &r->tf);
+            st = wcast__tf_tables_build(r->tf_points, r->tf_point_count, volume->min_value,
+                                        volume->max_value, r->base_step,
+                                        r->opacity_unit_distance, 1, &alloc, &r->tf, err);
+            r->adaptive_loop = 0;
+        }
+    }
     if (st != WCAST_OK) {
         wcast_renderer_destroy(r);
         return st;
@@ -619,11 +669,14 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         const float *entry;                                                                \
         size_t cell;                                                                       \
         int32_t e;                                                                         \
+        uint32_t block_steps = 1;                                                          \
         uint32_t level = 0;                                                                \
         if (SKIP_EMPTY) {                                                                  \
-            int32_t dist = block_map[(size_t)(cx >> WCAST__BLOCK_SHIFT) +                  \
-                                     block_dx * ((size_t)(cy >> WCAST__BLOCK_SHIFT) +      \
-                                                 block_dy * (size_t)(cz >> WCAST__BLOCK_SHIFT))]; \
+            uint32_t code = block_map[(size_t)(cx >> WCAST__BLOCK_SHIFT) +                 \
+                                      block_dx * ((size_t)(cy >> WCAST__BLOCK_SHIFT) +     \
+                                                  block_dy * (size_t)(cz >> WCAST__BLOCK_SHIFT))]; \
+            int32_t dist = (int32_t)(code & WCAST__BLOCK_DIST_MASK);                       \
+            block_steps = code & WCAST__BLOCK_STEPS;                                       \
             if (dist == 1) {                                                               \
                 /* Next to an occupied block the empty box is one block: stepping */      \
                 /* its few points costs less than computing where it ends.         */      \
@@ -664,10 +717,13 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         }                                                                                  \
         cell = (size_t)cx + sy * (size_t)cy + sz * (size_t)cz;                             \
         if (ADAPTIVE) {                                                                    \
-            /* The voxel's level; without clamping the voxel is the cell's corner. */      \
-            size_t v = CLAMP ? (size_t)vx + sy * (size_t)vy + sz * (size_t)vz : cell;      \
-            level = (uint32_t)(packed[v >> 1] >> ((v & 1u) << 2)) & 15u;                   \
-            level = level < level_max ? level : level_max;                                 \
+            /* The voxel's level (without clamping the voxel is the cell's corner), */     \
+            /* unless the block map says every level around is 0.                   */     \
+            if (!SKIP_EMPTY || block_steps) {                                              \
+                size_t v = CLAMP ? (size_t)vx + sy * (size_t)vy + sz * (size_t)vz : cell;  \
+                level = (uint32_t)(packed[v >> 1] >> ((v & 1u) << 2)) & 15u;               \
+                level = level < level_max ? level : level_max;                             \
+            }                                                                              \
             ray_levels[level]++;                                                           \
         }                                                                                  \
         {                                                                                  \
@@ -1047,7 +1103,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                            (unsigned)tile_width, (unsigned)tile_height, (unsigned)tile_x,
                            (unsigned)tile_y, (unsigned)frame->width, (unsigned)frame->height);
     march = march_table[renderer->volume->sample_type - 1]
-                       [(renderer->mode == WCAST_MODE_ADAPTIVE) * 4 +
+                       [(renderer->adaptive_loop != 0) * 4 +
                         (renderer->skip_empty != 0) * 2 + (renderer->shading != 0)];
     wcast__view_setup(camera, renderer->volume, frame->width, frame->height, &view);
     march_setup(renderer, &m);

@@ -181,6 +181,10 @@ struct wcast_analysis {
      * the mirrored cascade. Arrays of cell_dims[j][a] entries. */
     uint32_t *cover_lo[WCAST_LEVEL_COUNT][3];
     uint32_t *cover_hi[WCAST_LEVEL_COUNT][3];
+    /* Level j: row_max[j][k1 + cell_dims[j][1] * k2] is the largest cell_max
+     * of cell row (k1, k2) (NaN if the row has one), so the index passes
+     * over smooth rows without reading them. May be NULL (then it reads). */
+    float *row_max[WCAST_LEVEL_COUNT];
 };
 
 /* ---- index.c -------------------------------------------------------------- */
@@ -300,14 +304,20 @@ WCAST_HIDDEN void wcast__view_ray(const wcast__view *view, uint32_t x, uint32_t 
  * and c+1 per axis). */
 #define WCAST__BLOCK_SHIFT 1u
 #define WCAST__BLOCK (1u << WCAST__BLOCK_SHIFT)
-/* Largest stored distance to an occupied block, in blocks. */
+/* Largest stored distance to an occupied block, in blocks; the bits of a
+ * block byte that hold it; and, on occupied blocks of an ADAPTIVE renderer,
+ * the flag "some level the block's points read is > 0". */
 #define WCAST__BLOCK_DIST_CAP 16u
+#define WCAST__BLOCK_DIST_MASK 31u
+#define WCAST__BLOCK_STEPS 128u
 
 struct wcast_renderer {
     wcast__alloc alloc;
     const wcast_volume *volume;
     const wcast_index *index;  /* ADAPTIVE only, else NULL */
     uint32_t mode, shading, skip_empty;
+    uint32_t adaptive_loop;    /* 1: rays read the index; 0 for UNIFORM, and for ADAPTIVE with
+                                  skipping when no occupied block can step (see caster.c) */
     uint32_t max_level;        /* largest step level a ray may use */
     float step_voxels;
     double base_step;          /* d in world units: step_voxels * min(spacing) */
@@ -322,7 +332,9 @@ struct wcast_renderer {
     /* skip_empty: blocks along each axis and one byte per block: 0 = the
      * transfer function may be visible over the block's value range, k > 0
      * = every block within chessboard distance k - 1 (k at most
-     * WCAST__BLOCK_DIST_CAP) is transparent, so a ray may jump that box. */
+     * WCAST__BLOCK_DIST_CAP) is transparent, so a ray may jump that box.
+     * ADAPTIVE: occupied blocks whose points may read a level > 0 hold
+     * WCAST__BLOCK_STEPS instead of 0 (the others need no index read). */
     uint32_t block_dims[3];
     uint8_t *block_empty;
 };

@@ -628,6 +628,105 @@ static void test_skipping(const wcast_volume *vol, const wcast_volume *vol_f32,
     check_block_map("block map i16", vol_i16, &ro);
 }
 
+/* ADAPTIVE with skipping: the block map flags exactly the occupied blocks
+ * whose points may read a level > 0 (brute force over each block's voxels
+ * and apron); with such blocks the adaptive loop runs and the grid is the
+ * uniform one; an index stepping only through empty space is recognised
+ * and rendered by the uniform loop, identical (pixels and counters) to
+ * uniform + skipping. */
+static void test_adaptive_skip_loop(const wcast_volume *vol)
+{
+    wcast_render_options ro;
+    wcast_camera cam = orbit(vol, 30.0f, 20.0f, 1.0f, 35.0f);
+    wcast_renderer *r = NULL, *ru = NULL;
+    uint8_t *levels = (uint8_t *)malloc(vol->voxels);
+    wcast_index *ix;
+    image uni, uni_skip, ada_skip;
+    size_t i, wrong = 0, stepping = 0;
+    uint32_t b[3];
+    if (!levels) return;
+    default_options(&ro);
+    ro.early_termination = 1.0f;
+    uni = render(vol, NULL, &ro, &cam, 64, 64);
+    ro.skip_empty = 1;
+    uni_skip = render(vol, NULL, &ro, &cam, 64, 64);
+    CHECK(wcast_renderer_create(vol, NULL, &ro, &ru, NULL) == WCAST_OK, "uniform skip renderer");
+
+    /* Levels 0..3 by 4^3 voxel blocks, everywhere. */
+    for (i = 0; i < vol->voxels; i++) {
+        size_t x = i % vol->dims[0], y = (i / vol->dims[0]) % vol->dims[1];
+        size_t z = i / ((size_t)vol->dims[0] * vol->dims[1]);
+        levels[i] = (uint8_t)(((x / 4) * 7 + (y / 4) * 3 + (z / 4) * 5) % 4);
+    }
+    ix = make_index(vol, levels);
+    ro.mode = WCAST_MODE_ADAPTIVE;
+    ro.max_level = 2;
+    CHECK(ix && wcast_renderer_create(vol, ix, &ro, &r, NULL) == WCAST_OK, "adaptive skip renderer");
+    if (r && ru) {
+        for (b[2] = 0; b[2] < r->block_dims[2]; b[2]++)
+            for (b[1] = 0; b[1] < r->block_dims[1]; b[1]++)
+                for (b[0] = 0; b[0] < r->block_dims[0]; b[0]++) {
+                    size_t id = b[0] + r->block_dims[0] * (b[1] + (size_t)r->block_dims[1] * b[2]);
+                    uint32_t x, y, z, steps = 0, expect;
+                    for (z = b[2] * WCAST__BLOCK; z <= b[2] * WCAST__BLOCK + 2 && z < vol->dims[2]; z++)
+                        for (y = b[1] * WCAST__BLOCK; y <= b[1] * WCAST__BLOCK + 2 && y < vol->dims[1]; y++)
+                            for (x = b[0] * WCAST__BLOCK; x <= b[0] * WCAST__BLOCK + 2 && x < vol->dims[0]; x++) {
+                                uint32_t l = levels[x + vol->dims[0] * ((size_t)y + vol->dims[1] * (size_t)z)];
+                                if ((l < ro.max_level ? l : ro.max_level) > 0) steps = 1;
+                            }
+                    /* Empty blocks keep their distance; occupied ones get the flag. */
+                    expect = ru->block_empty[id] ? ru->block_empty[id] : steps ? WCAST__BLOCK_STEPS : 0;
+                    if (r->block_empty[id] != expect) wrong++;
+                    stepping += r->block_empty[id] == WCAST__BLOCK_STEPS;
+                }
+        CHECK(wrong == 0 && stepping > 0, "adaptive block map: %zu blocks wrong, %zu stepping",
+              wrong, stepping);
+        CHECK(r->adaptive_loop == 1, "stepping blocks, yet the adaptive loop is off");
+    }
+    wcast_renderer_destroy(r);
+    r = NULL;
+    ada_skip = render(vol, ix, &ro, &cam, 64, 64);
+    CHECK(ada_skip.status == WCAST_OK && counters_add_up(&ada_skip.counters) &&
+              ada_skip.counters.grid_points == uni.counters.grid_points &&
+              ada_skip.counters.skipped_adaptive > 0 &&
+              ada_skip.counters.samples < uni_skip.counters.samples,
+          "varied index + skipping: grid %llu vs %llu, samples %llu vs %llu",
+          (unsigned long long)ada_skip.counters.grid_points,
+          (unsigned long long)uni.counters.grid_points,
+          (unsigned long long)ada_skip.counters.samples,
+          (unsigned long long)uni_skip.counters.samples);
+    image_free(&ada_skip);
+    wcast_index_destroy(ix);
+
+    /* Level 2 only at voxels whose block and its 26 neighbours are empty
+     * (distance >= 2 in the uniform map): no occupied block reads them. */
+    for (i = 0; ru && i < vol->voxels; i++) {
+        size_t x = i % vol->dims[0], y = (i / vol->dims[0]) % vol->dims[1];
+        size_t z = i / ((size_t)vol->dims[0] * vol->dims[1]);
+        size_t bx = x / WCAST__BLOCK, by = y / WCAST__BLOCK, bz = z / WCAST__BLOCK;
+        if (bx >= ru->block_dims[0]) bx = ru->block_dims[0] - 1;
+        if (by >= ru->block_dims[1]) by = ru->block_dims[1] - 1;
+        if (bz >= ru->block_dims[2]) bz = ru->block_dims[2] - 1;
+        levels[i] = ru->block_empty[bx + ru->block_dims[0] * (by + (size_t)ru->block_dims[1] * bz)] >= 2 ? 2 : 0;
+    }
+    ix = make_index(vol, levels);
+    ro.max_level = WCAST_MAX_LEVEL;
+    CHECK(ix && ix->max_level == 2 &&
+              wcast_renderer_create(vol, ix, &ro, &r, NULL) == WCAST_OK && r->adaptive_loop == 0,
+          "an index stepping only through empty space still runs the adaptive loop");
+    wcast_renderer_destroy(r);
+    ada_skip = render(vol, ix, &ro, &cam, 64, 64);
+    CHECK(same_pixels(&ada_skip, &uni_skip) &&
+              memcmp(&ada_skip.counters, &uni_skip.counters, sizeof uni.counters) == 0,
+          "empty-space-only index + skipping differs from uniform + skipping");
+    image_free(&ada_skip);
+    wcast_index_destroy(ix);
+    wcast_renderer_destroy(ru);
+    image_free(&uni_skip);
+    image_free(&uni);
+    free(levels);
+}
+
 static void test_adaptive_hand_made(const wcast_volume *vol)
 {
     wcast_render_options ro;
@@ -1432,6 +1531,7 @@ int main(void)
     test_reference(vol, vol_f32, vol_i16, tf_f32, tf_i16);
     test_skipping(vol, vol_f32, vol_i16, tf_f32, tf_i16);
     test_adaptive_hand_made(vol);
+    test_adaptive_skip_loop(vol);
     test_opacity_units();
     test_step_convergence(vol);
     test_thin_plate();
