@@ -50,6 +50,7 @@ void wcast_analysis_destroy(wcast_analysis *analysis)
     alloc = analysis->alloc;
     for (j = 0; j < WCAST_LEVEL_COUNT; j++) {
         wcast__free(&alloc, analysis->cell_max[j]);
+        wcast__free(&alloc, analysis->row_max[j]);
         for (a = 0; a < 3; a++) {
             wcast__free(&alloc, analysis->cover_lo[j][a]);
             wcast__free(&alloc, analysis->cover_hi[j][a]);
@@ -139,10 +140,15 @@ static void collect_cell_max(wcast_analysis *an, uint32_t j, const float *data, 
                     best[x] = (v > best[x] || v != v) ? v : best[x]; /* a NaN sticks: rough */
                 }
             }
-            for (x = 0; x < h[0]; x++) {
-                double b = best[x];
-                dst[x] = (float)b;
-                level_max = (b > level_max || b != b) ? b : level_max;
+            {
+                float row_best = 0.0f;
+                for (x = 0; x < h[0]; x++) {
+                    double b = best[x];
+                    dst[x] = (float)b;
+                    row_best = (dst[x] > row_best || dst[x] != dst[x]) ? dst[x] : row_best;
+                    level_max = (b > level_max || b != b) ? b : level_max;
+                }
+                an->row_max[j][y + (size_t)h[1] * z] = row_best;
             }
         }
     an->max_detail[j] = level_max;
@@ -209,7 +215,9 @@ wcast_status wcast_analysis_create(const wcast_volume *volume, const wcast_analy
         if (!wcast__mul3_size(an->cell_dims[j][0], an->cell_dims[j][1], an->cell_dims[j][2], &cells))
             goto overflow;
         an->cell_max[j] = (float *)wcast__calloc(&alloc, cells, sizeof(float));
-        if (!an->cell_max[j]) goto no_memory;
+        an->row_max[j] = (float *)wcast__calloc(&alloc, (size_t)an->cell_dims[j][1] * an->cell_dims[j][2],
+                                                sizeof(float));
+        if (!an->cell_max[j] || !an->row_max[j]) goto no_memory;
         work_total += cells;
     }
     wcast__dwt3d_extents(an->dims, ext);

@@ -453,11 +453,15 @@ static int remove_rough(const wcast_analysis *an, uint32_t rule, uint32_t j, flo
     /* x: each rough cell ORs its interval into its row. The flags of a
      * row first (a loop that vectorises), then the rough ones by 8 at a
      * time, skipping smooth runs. */
-    memset(x_rows, 0, cell_rows * words * sizeof *x_rows);
     for (k1 = 0; k1 < cell_rows; k1++) {
         const float *row = cm + k1 * c[0];
         word_t *dst = x_rows + k1 * words;
         uint8_t any = 0;
+        if (an->row_max[j] && an->row_max[j][k1] <= threshold) { /* a smooth row */
+            x_any[k1] = 0;
+            continue;
+        }
+        for (k0 = 0; k0 < words; k0++) dst[k0] = 0; /* rows read only when x_any */
         for (k0 = 0; k0 + 8 <= c[0]; k0 += 8) { /* unrolled for the block vectoriser */
             size_t q;
             for (q = 0; q < 8; q++) flags[k0 + q] = (uint8_t)!(row[k0 + q] <= threshold); /* NaN: rough */
