@@ -351,6 +351,7 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
                                 levels, &alloc, &r->tf, err);
     if (st == WCAST_OK && r->skip_empty) st = build_blocks(r, err);
     r->adaptive_loop = r->mode == WCAST_MODE_ADAPTIVE;
+    r->isa = wcast__caster_best_isa();
     if (st == WCAST_OK && r->adaptive_loop && r->skip_empty) {
         /* Rays sample only in occupied blocks. If none of them may step (often
          * so at small E: the index then steps only through empty space), every
@@ -557,8 +558,8 @@ static inline shade_terms headlight(const ray_in *ray, float gx, float gy, float
  * (1 - f) (v[+1] - v[-1]) + f (v[+2] - v[0]) along the axis: no clamping,
  * a third of the arithmetic of six interpolations. Elsewhere the points
  * are clamped into the box and interpolated one by one. */
-#define DEFINE_SHADE(SUFFIX, TYPE)                                                         \
-    static shade_terms shade_clamped_##SUFFIX(const TYPE *v, const march_ctx *m,           \
+#define DEFINE_SHADE(ISA, ATTR, SUFFIX, TYPE)                                              \
+    ATTR static shade_terms shade_clamped_##ISA##_##SUFFIX(const TYPE *v, const march_ctx *m, \
                                               const ray_in *ray, float px, float py,       \
                                               float pz, float alpha)                       \
     {                                                                                      \
@@ -570,7 +571,8 @@ static inline shade_terms headlight(const ray_in *ray, float gx, float gy, float
                     value_at_##SUFFIX(v, m, px, py, pz - 1.0f)) * m->gradient_scale[2];    \
         return headlight(ray, gx, gy, gz, alpha);                                          \
     }                                                                                      \
-    static shade_terms shade_##SUFFIX(const TYPE *v, const march_ctx *m, const ray_in *ray, \
+    ATTR static shade_terms shade_##ISA##_##SUFFIX(const TYPE *v, const march_ctx *m,      \
+                                                   const ray_in *ray,                      \
                                       size_t cell, int32_t cx, int32_t cy, int32_t cz,     \
                                       float fx, float fy, float fz, const float k[8],      \
                                       float alpha)                                         \
@@ -616,7 +618,7 @@ static inline shade_terms headlight(const ray_in *ray, float gx, float gy, float
             return headlight(ray, gx * m->gradient_scale[0], gy * m->gradient_scale[1],    \
                              gz * m->gradient_scale[2], alpha);                            \
         }                                                                                  \
-        return shade_clamped_##SUFFIX(v, m, ray, (float)cx + fx, (float)cy + fy,           \
+        return shade_clamped_##ISA##_##SUFFIX(v, m, ray, (float)cx + fx, (float)cy + fy,   \
                                       (float)cz + fz, alpha);                              \
     }
 
@@ -655,7 +657,7 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
  * MARCH_LOOP(..., 0, ...) without for the rest, which then needs no
  * per-axis limits and reads the +1 neighbours at constant offsets (every
  * axis has >= 2 voxels there). Both compute identical values. */
-#define MARCH_LOOP(SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, CLAMP, LAST)              \
+#define MARCH_LOOP(ISA, SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, CLAMP, LAST)         \
     while (i <= (LAST)) {                                                                  \
         /* (px, py, pz) == grid_coord(i) exactly, inside the box. */                     \
         int32_t vx = (int32_t)(px >> FIXED_SHIFT), vy = (int32_t)(py >> FIXED_SHIFT);      \
@@ -765,7 +767,7 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
             k[5] = k5;                                                                     \
             k[6] = k6;                                                                     \
             k[7] = k7;                                                                     \
-            t = shade_##SUFFIX(vox, m, ray, cell, cx, cy, cz, fx, fy, fz, k, alpha);       \
+            t = shade_##ISA##_##SUFFIX(vox, m, ray, cell, cx, cy, cz, fx, fy, fz, k, alpha); \
             r = r * t.scale + t.add;                                                       \
             g = g * t.scale + t.add;                                                       \
             b = b * t.scale + t.add;                                                       \
@@ -793,8 +795,8 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         }                                                                                  \
     }
 
-#define DEFINE_MARCH(SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING)                \
-    static void march_##SUFFIX##_##VARIANT(const march_ctx *m, const ray_in *ray,          \
+#define DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING)     \
+    ATTR static void march_##ISA##_##SUFFIX##_##VARIANT(const march_ctx *m, const ray_in *ray, \
                                            ray_out *out, uint64_t *per_level)              \
     {                                                                                      \
         const TYPE *vox = (const TYPE *)m->voxels;                                         \
@@ -832,9 +834,9 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
             for (a = 0; a < 3; a++)                                                        \
                 inv_step[a] = ray->step[a] ? 1.0 / fabs((double)ray->step[a]) : 0.0;       \
         ray_fast_range(m, ray, &first_fast, &last_fast);                                   \
-        MARCH_LOOP(SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, 1, first_fast - 1)         \
-        MARCH_LOOP(SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, 0, last_fast)              \
-        MARCH_LOOP(SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, 1, n - 1)                  \
+        MARCH_LOOP(ISA, SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, 1, first_fast - 1)    \
+        MARCH_LOOP(ISA, SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, 0, last_fast)         \
+        MARCH_LOOP(ISA, SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, 1, n - 1)             \
     done:                                                                                  \
         /* Grid points consumed: through the terminating sample, or all n. Without */     \
         /* the index every consumed point was sampled or skipped as empty.         */     \
@@ -870,31 +872,66 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
 /* Per type, one loop per mode (adaptive, skip_empty, shading), so a loop
  * carries no mode tests, and the unshaded ones no function call (which
  * would force the loop's floats out of registers). */
+#define DEFINE_LOOPS(ISA, ATTR, SUFFIX, TYPE)                                              \
+    DEFINE_SHADE(ISA, ATTR, SUFFIX, TYPE)                                                  \
+    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 0, 0, 0, 0)                                      \
+    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 1, 0, 0, 1)                                      \
+    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 2, 0, 1, 0)                                      \
+    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 3, 0, 1, 1)                                      \
+    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 4, 1, 0, 0)                                      \
+    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 5, 1, 0, 1)                                      \
+    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 6, 1, 1, 0)                                      \
+    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 7, 1, 1, 1)
+
+/* On x86 with GCC or Clang the loops are compiled twice: for the baseline
+ * and for AVX2 (VEX encoding: three-operand forms, fewer register copies;
+ * about 14 % faster on the uniform loop), picked at run time. Neither uses
+ * FMA (ISO C mode does not contract), so both give the same bits. */
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__)) && !defined(WCAST_NO_AVX2)
+#define WCAST__AVX2 1
+#define WCAST__AVX2_ATTR __attribute__((target("avx2")))
+#else
+#define WCAST__AVX2 0
+#endif
+
 #define DEFINE_SAMPLE_TYPE(SUFFIX, TYPE)                                                   \
     DEFINE_TRILINEAR(SUFFIX, TYPE)                                                         \
-    DEFINE_SHADE(SUFFIX, TYPE)                                                             \
-    DEFINE_MARCH(SUFFIX, TYPE, 0, 0, 0, 0)                                                 \
-    DEFINE_MARCH(SUFFIX, TYPE, 1, 0, 0, 1)                                                 \
-    DEFINE_MARCH(SUFFIX, TYPE, 2, 0, 1, 0)                                                 \
-    DEFINE_MARCH(SUFFIX, TYPE, 3, 0, 1, 1)                                                 \
-    DEFINE_MARCH(SUFFIX, TYPE, 4, 1, 0, 0)                                                 \
-    DEFINE_MARCH(SUFFIX, TYPE, 5, 1, 0, 1)                                                 \
-    DEFINE_MARCH(SUFFIX, TYPE, 6, 1, 1, 0)                                                 \
-    DEFINE_MARCH(SUFFIX, TYPE, 7, 1, 1, 1)
+    DEFINE_LOOPS(base, , SUFFIX, TYPE)
 
 DEFINE_SAMPLE_TYPE(u8, uint8_t)
 DEFINE_SAMPLE_TYPE(i16, int16_t)
 DEFINE_SAMPLE_TYPE(u16, uint16_t)
 DEFINE_SAMPLE_TYPE(f32, float)
+#if WCAST__AVX2
+DEFINE_LOOPS(avx2, WCAST__AVX2_ATTR, u8, uint8_t)
+DEFINE_LOOPS(avx2, WCAST__AVX2_ATTR, i16, int16_t)
+DEFINE_LOOPS(avx2, WCAST__AVX2_ATTR, u16, uint16_t)
+DEFINE_LOOPS(avx2, WCAST__AVX2_ATTR, f32, float)
+#endif
 
 typedef void (*march_fn)(const march_ctx *, const ray_in *, ray_out *, uint64_t *);
 
-/* [sample type - 1][adaptive * 4 + skip_empty * 2 + shading] */
-#define MARCH_ROW(SUFFIX)                                                                  \
-    {march_##SUFFIX##_0, march_##SUFFIX##_1, march_##SUFFIX##_2, march_##SUFFIX##_3,       \
-     march_##SUFFIX##_4, march_##SUFFIX##_5, march_##SUFFIX##_6, march_##SUFFIX##_7}
-static const march_fn march_table[4][8] = {MARCH_ROW(u8), MARCH_ROW(i16), MARCH_ROW(u16),
-                                           MARCH_ROW(f32)};
+/* [isa][sample type - 1][adaptive * 4 + skip_empty * 2 + shading] */
+#define MARCH_ROW(ISA, SUFFIX)                                                             \
+    {march_##ISA##_##SUFFIX##_0, march_##ISA##_##SUFFIX##_1, march_##ISA##_##SUFFIX##_2,   \
+     march_##ISA##_##SUFFIX##_3, march_##ISA##_##SUFFIX##_4, march_##ISA##_##SUFFIX##_5,   \
+     march_##ISA##_##SUFFIX##_6, march_##ISA##_##SUFFIX##_7}
+#define MARCH_ISA(ISA) {MARCH_ROW(ISA, u8), MARCH_ROW(ISA, i16), MARCH_ROW(ISA, u16), MARCH_ROW(ISA, f32)}
+static const march_fn march_table[1 + WCAST__AVX2][4][8] = {
+    MARCH_ISA(base),
+#if WCAST__AVX2
+    MARCH_ISA(avx2),
+#endif
+};
+
+uint32_t wcast__caster_best_isa(void)
+{
+#if WCAST__AVX2
+    return __builtin_cpu_supports("avx2") ? 1u : 0u;
+#else
+    return 0u;
+#endif
+}
 
 /* ---- tiles ------------------------------------------------------------------ */
 
@@ -1102,7 +1139,8 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                            "tile %ux%u at (%u, %u) is empty or not inside the %ux%u frame",
                            (unsigned)tile_width, (unsigned)tile_height, (unsigned)tile_x,
                            (unsigned)tile_y, (unsigned)frame->width, (unsigned)frame->height);
-    march = march_table[renderer->volume->sample_type - 1]
+    march = march_table[renderer->isa <= (uint32_t)WCAST__AVX2 ? renderer->isa : 0]
+                       [renderer->volume->sample_type - 1]
                        [(renderer->adaptive_loop != 0) * 4 +
                         (renderer->skip_empty != 0) * 2 + (renderer->shading != 0)];
     wcast__view_setup(camera, renderer->volume, frame->width, frame->height, &view);

@@ -318,6 +318,8 @@ struct wcast_renderer {
     uint32_t mode, shading, skip_empty;
     uint32_t adaptive_loop;    /* 1: rays read the index; 0 for UNIFORM, and for ADAPTIVE with
                                   skipping when no occupied block can step (see caster.c) */
+    uint32_t isa;              /* ray loops: 0 baseline, 1 AVX2 (x86, when the CPU has it);
+                                  the same pixels either way (tests switch it) */
     uint32_t max_level;        /* largest step level a ray may use */
     float step_voxels;
     double base_step;          /* d in world units: step_voxels * min(spacing) */
@@ -338,6 +340,9 @@ struct wcast_renderer {
     uint32_t block_dims[3];
     uint8_t *block_empty;
 };
+
+/* The best ray-loop variant this CPU runs (renderer.isa): 0 or 1. */
+WCAST_HIDDEN uint32_t wcast__caster_best_isa(void);
 
 /* The checks wcast_render_tile makes of renderer, camera and frame (not the
  * tile rectangle), shared with wcast_render_image. */

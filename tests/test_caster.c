@@ -128,6 +128,9 @@ static void image_free(image *im)
 }
 
 /* Renders a whole w x h image on one thread; reports failures. */
+/* >= 0: render() runs the ray loops of this variant (renderer.isa). */
+static int force_isa = -1;
+
 static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_render_options *ro,
                     const wcast_camera *cam, uint32_t w, uint32_t h)
 {
@@ -145,6 +148,7 @@ static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_
     wcast_error_init(&err);
     im.status = wcast_renderer_create(vol, ix, ro, &r, &err);
     if (im.status == WCAST_OK) {
+        if (force_isa >= 0) r->isa = (uint32_t)force_isa;
         wcast_frame_init(&fr, w, h, im.rgba);
         fr.samples = im.samples;
         fr.mean_level = im.mean_level;
@@ -725,6 +729,55 @@ static void test_adaptive_skip_loop(const wcast_volume *vol)
     image_free(&uni_skip);
     image_free(&uni);
     free(levels);
+}
+
+/* The baseline and the AVX2 compilation of the ray loops (when this CPU
+ * has AVX2) give the same bits and counters, in every mode and type. */
+static void test_isa_variants(const wcast_volume *vol, const wcast_volume *vol_f32,
+                              const wcast_volume *vol_i16, const wcast_tf_point *tf_f32,
+                              const wcast_tf_point *tf_i16)
+{
+    wcast_camera cam = orbit(vol, 30.0f, 20.0f, 1.0f, 35.0f);
+    wcast_index *ix = make_constant_index(vol, 1);
+    const wcast_volume *vols[3];
+    const wcast_tf_point *tfs[3];
+    uint32_t mode, v, differ = 0, cases = 0;
+    vols[0] = vol;
+    vols[1] = vol_f32;
+    vols[2] = vol_i16;
+    tfs[0] = tf_protein;
+    tfs[1] = tf_f32;
+    tfs[2] = tf_i16;
+    if (wcast__caster_best_isa() == 0) {
+        printf("  (this CPU has no AVX2: only the baseline loops exist here)\n");
+        wcast_index_destroy(ix);
+        return;
+    }
+    for (v = 0; v < 3; v++)
+        for (mode = 0; mode < 8; mode++) {
+            wcast_render_options ro;
+            image a, b;
+            if ((mode & 4) && v > 0) continue; /* the index belongs to vol */
+            default_options(&ro);
+            ro.tf_points = tfs[v];
+            ro.mode = (mode & 4) ? WCAST_MODE_ADAPTIVE : WCAST_MODE_UNIFORM;
+            ro.skip_empty = (mode >> 1) & 1;
+            ro.shading = mode & 1;
+            force_isa = 0;
+            a = render(vols[v], (mode & 4) ? ix : NULL, &ro, &cam, 48, 40);
+            force_isa = 1;
+            b = render(vols[v], (mode & 4) ? ix : NULL, &ro, &cam, 48, 40);
+            force_isa = -1;
+            cases++;
+            if (a.status != WCAST_OK || !same_pixels(&a, &b) ||
+                memcmp(&a.counters, &b.counters, sizeof a.counters) != 0)
+                differ++;
+            image_free(&a);
+            image_free(&b);
+        }
+    CHECK(differ == 0, "AVX2 loops differ from the baseline in %u of %u cases", (unsigned)differ,
+          (unsigned)cases);
+    wcast_index_destroy(ix);
 }
 
 static void test_adaptive_hand_made(const wcast_volume *vol)
@@ -1532,6 +1585,7 @@ int main(void)
     test_skipping(vol, vol_f32, vol_i16, tf_f32, tf_i16);
     test_adaptive_hand_made(vol);
     test_adaptive_skip_loop(vol);
+    test_isa_variants(vol, vol_f32, vol_i16, tf_f32, tf_i16);
     test_opacity_units();
     test_step_convergence(vol);
     test_thin_plate();
