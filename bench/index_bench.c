@@ -284,6 +284,7 @@ typedef struct row {
     double heap_peak_mib;             /* largest library heap during a build */
     long rss_base_kib, rss_peak_kib;  /* fresh process; 0 if not measured */
     uint32_t levels;
+    uint64_t packed_bytes;            /* wcast_index_get_info of a built index */
 } row;
 
 static void measure_row(row *r, const uint8_t *bytes)
@@ -307,9 +308,13 @@ static void measure_row(row *r, const uint8_t *bytes)
         timing_add(&r->build, a, c);
         if (run == 0) {
             wcast_analysis_info ai;
+            wcast_index_info ii;
             wcast_analysis_info_init(&ai);
             wcast_analysis_get_info(an, &ai, NULL);
+            wcast_index_info_init(&ii);
+            wcast_index_get_info(ix, &ii, NULL);
             r->levels = ai.levels;
+            r->packed_bytes = ii.packed_bytes;
             r->heap_peak_mib = (double)t.peak / (1024.0 * 1024.0);
         }
         {
@@ -370,6 +375,46 @@ static void print_table(FILE *f, row *rows, int count)
                 build, re, r->kept_analysis, r->kept_index, r->kept_analysis + r->kept_index,
                 r->heap_peak_mib, rss);
     }
+}
+
+/* The issue's targets 3 and 4 against this run's medians (CPU time). */
+static void print_targets(FILE *f, row *rows, int count)
+{
+    int i;
+    fprintf(f, "Targets (issue 5), CPU-time medians of this run:\n\n");
+    for (i = 0; i < count; i++) {
+        row *r = &rows[i];
+        double voxels = (double)r->n * r->n * r->n;
+        double build = median(r->build.cpu, r->build.n), re = median(r->rethreshold.cpu, r->rethreshold.n);
+        double kept = r->kept_analysis + r->kept_index;
+        uint64_t half = (uint64_t)(((uint64_t)r->n * r->n * r->n + 1) / 2);
+        const char *w = wavelet_name(r->wavelet);
+        if (r->n == 64)
+            fprintf(f, "- %s 64^3 analysis + index (guard on) <= 20 ms: %.2f ms, %s\n", w, build,
+                    build <= 20.0 ? "met" : "MISSED");
+        if (r->n == 256 && r->wavelet != WCAST_WAVELET_HAAR) {
+            double limit = r->wavelet == WCAST_WAVELET_D4 ? 300.0 : 3000.0;
+            fprintf(f, "- %s 256^3 analysis + index (guard on), one core, <= %.0f ms: %.0f ms, %s\n", w,
+                    limit, build, build <= limit ? "met" : "MISSED");
+        }
+        if (r->n == 256)
+            fprintf(f, "- %s 256^3 re-threshold (full rule, guard on) <= 30 ms: %.1f ms, %s\n", w, re,
+                    re <= 30.0 ? "met" : "MISSED");
+        if (r->n == 256) {
+            fprintf(f, "- %s 256^3 index packed bytes = ceil(voxels / 2) = %llu: %llu, %s\n", w,
+                    (unsigned long long)half, (unsigned long long)r->packed_bytes,
+                    r->packed_bytes == half ? "met" : "MISSED");
+            fprintf(f, "- %s 256^3 kept (analysis + index) <= 1.5 B/voxel: %.3f, %s\n", w, kept,
+                    kept <= 1.5 ? "met" : "MISSED");
+            if (r->rss_peak_kib > 0) {
+                double above = (double)(r->rss_peak_kib - r->rss_base_kib) / 1024.0;
+                double limit = 3.0 * 4.0 * voxels / (1024.0 * 1024.0);
+                fprintf(f, "- %s 256^3 peak RSS above baseline <= 3x the volume as float (%.0f MiB): "
+                           "%.1f MiB, %s\n", w, limit, above, above <= limit ? "met" : "MISSED");
+            }
+        }
+    }
+    fprintf(f, "\n");
 }
 
 static void usage(FILE *f)
@@ -504,6 +549,7 @@ int main(int argc, char **argv)
                     (double)INDEX_E);
             print_table(f, rows, count);
             fprintf(f, "\n");
+            print_targets(f, rows, count);
         }
         if (outs[1]) fclose(outs[1]);
     }
