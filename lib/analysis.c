@@ -1,7 +1,8 @@
 /*
  * analysis.c -- the wavelet analysis: runs the symmetric 3D DWT once and
  * keeps, per level and coefficient cell, only the largest normalised detail
- * over the 7 orientations (what the index thresholds against E), plus the
+ * over the 7 orientations (what the index thresholds against E), the
+ * largest of each row of cells (so the index skips smooth rows), plus the
  * per-axis voxel intervals each cell depends on (for the full rule).
  *
  * Normalisation: a detail d of orientation o at level j changes voxels by

@@ -176,15 +176,20 @@ const uint8_t *wcast_index_packed(const wcast_index *index, uint64_t *bytes)
  *    rough cell ORs its x interval into the bit row of its (k1, k2); then
  *    rows are ORed over the cells whose y interval holds each voxel row,
  *    then over z. This is the definition itself (no assumption on the
- *    shape of the covers).
+ *    shape of the covers); voxel rows or slices selecting the same cells as
+ *    the previous one reuse its ORed rows, and cell rows whose largest
+ *    detail (analysis row_max) is smooth are not read.
  *  - erode: along z and y with word-wise running ANDs (van Herk / Gil-
  *    Werman: two passes per block of 2r+1 rows, whatever r); along x over
  *    the runs of ones of each row (a run [s, e] keeps [s+r, e-r], an end at
- *    the volume's face does not move).
- *  - the level of a voxel is kept in binary, four planes: G_l toggles bit b
- *    of the level at every l divisible by 2^b (the thermometer code's
- *    parity), and |G_l| by popcount gives the histogram.
- * Plane bits past dims[0] in a row's last word are always 0. */
+ *    the volume's face does not move), a row at a time straight into:
+ *  - the level of a voxel, kept in binary, up to four planes: G_l toggles
+ *    bit b of the level at every l divisible by 2^b (the thermometer code's
+ *    parity), and |G_l| by popcount gives the histogram; packing reads the
+ *    planes a word (64 voxels) at a time.
+ * Plane bits past dims[0] in a row's last word are always 0. Memory: the
+ * packed index, 2 + 4 planes (about 0.75 bytes per voxel when dims[0] is a
+ * multiple of 64) and cell-row buffers, all freed on return. */
 
 typedef uint64_t word_t;
 #define WORD_BITS 64u
