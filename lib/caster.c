@@ -626,21 +626,18 @@ static inline shade_terms headlight(const ray_in *ray, float gx, float gy, float
  * (see MARCH_LOOP); an empty range when the ray runs inside a top face. */
 static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first, int64_t *last)
 {
-    int a;
-    *first = 0;
-    *last = ray->count - 1;
+    int64_t n = ray->count, lo = 0, hi = n - 1;
+    int a, inside_face = m->next_x == 0 || m->next_y == 0 || m->next_z == 0;
+    /* Flags combined with & and |, not branches: they vary from ray to ray. */
     for (a = 0; a < 3; a++) {
         int64_t top = (int64_t)(m->cell_max[a] + 1) * FIXED_ONE, step = ray->step[a];
-        if (m->next_x == 0 || m->next_y == 0 || m->next_z == 0 || (step == 0 && ray->base[a] == top)) {
-            *first = ray->count;
-            *last = ray->count - 1;
-            return;
-        }
-        if (step < 0 && ray->base[a] == top && *first < 1) *first = 1;
-        if (step > 0 && grid_coord(ray->base[a], step, ray->count - 1) == top &&
-            *last > ray->count - 2)
-            *last = ray->count - 2;
+        int at_first = ray->base[a] == top, at_last = grid_coord(ray->base[a], step, n - 1) == top;
+        inside_face |= (step == 0) & at_first;
+        lo = ((step < 0) & at_first) ? 1 : lo;
+        hi = ((step > 0) & at_last) ? n - 2 : hi;
     }
+    *first = inside_face ? n : lo;
+    *last = inside_face ? n - 1 : hi;
 }
 
 /* The per-ray loop, one per sample type and mode. Per grid point: cell,
@@ -1060,14 +1057,11 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, uint32_t 
         o[a] = origin[a] / v->spacing[a];
         dv[a] = dir[a] / v->spacing[a];
         if (dv[a] != 0.0) {
+            /* Selects, not branches: which face is entered is data. */
             double t1 = (0.0 - o[a]) / dv[a], t2 = (top - o[a]) / dv[a];
-            if (t1 > t2) {
-                double t = t1;
-                t1 = t2;
-                t2 = t;
-            }
-            if (t1 > t_enter) t_enter = t1;
-            if (t2 < t_exit) t_exit = t2;
+            double lo = t1 < t2 ? t1 : t2, hi = t1 < t2 ? t2 : t1;
+            t_enter = lo > t_enter ? lo : t_enter;
+            t_exit = hi < t_exit ? hi : t_exit;
         } else if (o[a] < 0.0 || o[a] > top) {
             return 0;
         }
