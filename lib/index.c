@@ -31,8 +31,9 @@ void wcast_index_info_init(wcast_index_info *info)
     info->struct_size = (uint32_t)sizeof *info;
 }
 
-/* Allocates an index of the given dims with all levels 0. */
-static wcast_status index_alloc(const uint32_t dims[3], const wcast__alloc *alloc,
+/* Allocates an index of the given dims, with all levels 0 if `zeroed`
+ * (else the caller writes every packed byte). */
+static wcast_status index_alloc(const uint32_t dims[3], const wcast__alloc *alloc, int zeroed,
                                 wcast_index **out, wcast_error *err)
 {
     wcast_index *ix = NULL;
@@ -46,7 +47,8 @@ static wcast_status index_alloc(const uint32_t dims[3], const wcast__alloc *allo
     memcpy(ix->dims, dims, sizeof ix->dims);
     ix->voxels = voxels;
     ix->packed_bytes = voxels / 2 + (voxels & 1);
-    ix->packed = (uint8_t *)wcast__calloc(alloc, ix->packed_bytes, 1);
+    ix->packed = zeroed ? (uint8_t *)wcast__calloc(alloc, ix->packed_bytes, 1)
+                        : (uint8_t *)wcast__malloc(alloc, ix->packed_bytes);
     if (!ix->packed) {
         size_t bytes = ix->packed_bytes;
         wcast__free(alloc, ix);
@@ -86,7 +88,7 @@ wcast_status wcast__index_from_levels(const uint8_t *levels, const uint32_t dims
     if (!levels || !dims || !alloc || !out)
         return wcast__fail(err, WCAST_ERR_NULL, "wcast__index_from_levels: NULL argument");
     *out = NULL;
-    if ((st = index_alloc(dims, alloc, &ix, err)) != WCAST_OK) return st;
+    if ((st = index_alloc(dims, alloc, 1, &ix, err)) != WCAST_OK) return st;
     for (i = 0; i < ix->voxels; i++)
         if (levels[i] > WCAST_MAX_LEVEL) {
             wcast_index_destroy(ix);
@@ -607,7 +609,7 @@ static void pack_planes(wcast_index *ix, word_t *const bits[4], size_t digits, s
     const union { uint16_t u; uint8_t c[2]; } probe = {1};
     const int little_endian = probe.c[0] == 1; /* then v's bytes are in memory order */
     size_t r, x, b, t, q;
-    /* ix->packed starts zeroed (index_alloc) */
+    /* ix->packed starts zeroed when n0 % 16 != 0; else every byte is written */
     for (r = 0; r < rows; r++) {
         size_t base = r * n0;
         const word_t *row[4];
@@ -701,7 +703,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
                            !analysis ? "analysis" : !opts ? "opts" : "out");
     if ((st = check_index_options(opts, err)) != WCAST_OK) return st;
     if ((st = wcast__alloc_from(&alloc, opts->allocator, err)) != WCAST_OK) return st;
-    if ((st = index_alloc(an->dims, &alloc, &ix, err)) != WCAST_OK) return st;
+    if ((st = index_alloc(an->dims, &alloc, 0, &ix, err)) != WCAST_OK) return st; /* packing writes it */
     n0 = an->dims[0];
     n1 = an->dims[1];
     n2 = an->dims[2];
@@ -741,7 +743,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
         if (!smooth || !x_rows || !y_rows || !x_any || !y_any || !flags || !rep || !acc || !acc_any)
             goto no_memory;
         for (b = 0; b < digits; b++)
-            if (!(bits[b] = (word_t *)wcast__calloc(&alloc, plane_words, sizeof(word_t)))) goto no_memory;
+            if (!(bits[b] = (word_t *)wcast__malloc(&alloc, plane_words * sizeof(word_t)))) goto no_memory;
         if (opts->guard) {
             work_a = (word_t *)wcast__malloc(&alloc, plane_words * sizeof(word_t));
             row_buf = (word_t *)wcast__malloc(&alloc, words * sizeof(word_t));
@@ -772,7 +774,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
         if (!left) break; /* nobody passes levels 1..j: no higher level either */
         {
             size_t radius = (size_t)ceil(ldexp((double)opts->guard_step_voxels, (int)j)) + 1, z, w;
-            word_t *toggle[4];
+            word_t *toggle[4], *fresh = NULL;
             size_t toggles = 0, total = 0;
             if (opts->guard) { /* z into work_a, then y in place */
                 erode_phases(phase, n2, radius);
@@ -782,8 +784,11 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
                     erode_axis(work_a + z * n1 * words, work_a + z * n1 * words, n1, words, words,
                                radius, phase, g, h);
             }
-            for (b = 0; b < 4; b++)
-                if (bits[b] && j % (1u << b) == 0) toggle[toggles++] = bits[b];
+            for (b = 0; b < 4; b++) {
+                if (!bits[b] || j % (1u << b) != 0) continue;
+                if (j == 1u << b) fresh = bits[b]; /* digit b's first level: written, not toggled */
+                else toggle[toggles++] = bits[b];
+            }
             /* x last, a row at a time, straight into the level's binary
              * digits (G_j toggles digit b when 2^b divides j) */
             for (r = 0; r < rows; r++) {
@@ -792,6 +797,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
                     erode_row(work_a + r * words, row_buf, words, n0, radius);
                     kept = row_buf;
                 }
+                if (fresh) words_copy(fresh + r * words, kept, words);
                 for (w = 0; w < words; w++) {
                     word_t v = kept[w];
                     size_t t;
@@ -810,6 +816,9 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     ix->histogram[0] = ix->voxels - count[1];
     for (j = 1; j <= reached; j++) ix->histogram[j] = count[j] - count[j + 1];
     ix->max_level = reached;
+    /* digits whose first level was reached (the others are 0) */
+    for (digits = 0; digits < 4 && reached >= 1u << digits; digits++) continue;
+    if (reached == 0 || n0 % 16 != 0) memset(ix->packed, 0, ix->packed_bytes);
     if (reached > 0) pack_planes(ix, bits, digits, words);
     ix->wavelet = an->wavelet;
     ix->rule = opts->rule;
@@ -1081,7 +1090,7 @@ wcast_status wcast_index_load(const wcast_volume *volume, const char *path,
         goto fail;
     }
     /* The header is valid and belongs to this volume: now allocate. */
-    if ((st = index_alloc(dims, &alloc, &ix, err)) != WCAST_OK) goto fail;
+    if ((st = index_alloc(dims, &alloc, 0, &ix, err)) != WCAST_OK) goto fail; /* read whole below */
     got = fread(ix->packed, 1, ix->packed_bytes, f);
     if (got != ix->packed_bytes || fread(tail, 1, sizeof tail, f) != sizeof tail) {
         st = wcast__fail(err, WCAST_ERR_FORMAT, "%s: truncated (levels or checksum missing)", path);
