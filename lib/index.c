@@ -262,7 +262,7 @@ INDEX_INLINE void words_and(word_t *restrict d, const word_t *a, const word_t *b
 }
 
 /* Sets bits [a, b] (inclusive) of a row. */
-static void row_set_range(word_t *row, size_t a, size_t b)
+INDEX_INLINE void row_set_range(word_t *row, size_t a, size_t b)
 {
     size_t wa = a / WORD_BITS, wb = b / WORD_BITS, w;
     word_t first = ~(word_t)0 << (a % WORD_BITS);
@@ -277,7 +277,7 @@ static void row_set_range(word_t *row, size_t a, size_t b)
 }
 
 /* First position >= pos whose bit is `value` (0 or 1), or n if none. */
-static size_t row_find(const word_t *row, size_t words, size_t n, size_t pos, int value)
+INDEX_INLINE size_t row_find(const word_t *row, size_t words, size_t n, size_t pos, int value)
 {
     size_t w = pos / WORD_BITS;
     word_t flip = value ? 0 : ~(word_t)0, x;
