@@ -7,6 +7,7 @@
 #include "internal.h"
 
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -713,8 +714,12 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
         /* cells are floats: (double)c <= E + tolerance iff c <= the largest
          * float not above it */
         double bound = (double)opts->error_bound + an->zero_tolerance;
-        threshold = (float)bound;
-        if ((double)threshold > bound) threshold = nextafterf(threshold, -INFINITY);
+        if (bound >= (double)FLT_MAX) { /* every finite cell is below; inf and NaN are not */
+            threshold = FLT_MAX;
+        } else {
+            threshold = (float)bound;
+            if ((double)threshold > bound) threshold = nextafterf(threshold, -INFINITY);
+        }
     }
     steps = top + 1; /* levels, then packing */
     memset(count, 0, sizeof count);

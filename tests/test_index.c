@@ -12,7 +12,8 @@
  *  - levels never exceed what the dims (and options) allow;
  *  - re-thresholding one analysis equals a fresh analysis + index;
  *  - levels never grow as E decreases;
- *  - constant volumes are smooth at every level (E = 0) for all wavelets;
+ *  - constant volumes are smooth at every level (E = 0) for all wavelets,
+ *    and any volume at E = FLT_MAX;
  *  - cancellation through the progress callback leaks nothing;
  *  - bad options give the documented statuses;
  *  - on neghip (when present): prints the level histograms.
@@ -21,6 +22,7 @@
 #include "internal.h"
 #include "builtin.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -834,6 +836,29 @@ static void test_constant_volumes(void)
     }
 }
 
+/* The largest error bound: every finite detail is below it (the build
+ * compares with the largest float not above E + tolerance, which must not
+ * overflow), so every voxel gets the top level, guard or not. */
+static void test_largest_bound(const test_volume *t)
+{
+    wcast_volume *vol = make_volume(t->dims, t->values);
+    size_t n = (size_t)t->dims[0] * t->dims[1] * t->dims[2];
+    uint32_t w, guard;
+    for (w = WCAST_WAVELET_HAAR; w <= WCAST_WAVELET_BL33; w++) {
+        wcast_analysis *an = make_analysis(vol, w);
+        for (guard = 0; an && guard <= 1; guard++) {
+            wcast_index *ix = make_index(an, FLT_MAX, WCAST_RULE_FULL, guard);
+            CHECK(ix && ix->histogram[an->levels] == n && ix->max_level == an->levels,
+                  "w%u guard %u E = FLT_MAX: %llu of %zu voxels at level %u", (unsigned)w,
+                  (unsigned)guard, ix ? (unsigned long long)ix->histogram[an->levels] : 0ull, n,
+                  (unsigned)an->levels);
+            wcast_index_destroy(ix);
+        }
+        wcast_analysis_destroy(an);
+    }
+    wcast_volume_destroy(vol);
+}
+
 /* ---- cancel ------------------------------------------------------------- */
 
 typedef struct progress_log {
@@ -1073,6 +1098,7 @@ int main(void)
     test_constant_volumes();
     test_extreme_magnitudes();
     test_irregular_covers();
+    test_largest_bound(&vols[1]);
     test_cancel(&vols[5]);
     test_bad_options(&vols[1]);
     test_neghip();
