@@ -85,6 +85,17 @@ typedef struct mode_case {
 
 static const float error_bounds[2] = {0.0f, 10.0f};
 
+/* What the targets of issues 4 and 5 need, per volume (shading off/on). */
+typedef struct summary {
+    char name[64];
+    double ref_rate[2];        /* uniform, no skipping: M samples/s per core */
+    double e0_skip_ratio[2];   /* D4 E=0 + guard + skipping, time / reference */
+    double e10_skip_ratio[2];  /* D4 E=10 + guard + skipping, time / reference */
+    double speedup[2];         /* 2 threads over 1: reference, E=0 + skipping */
+} summary;
+static summary summaries[3];
+static int summary_count;
+
 static uint8_t *read_file(const char *path, size_t bytes)
 {
     FILE *f = fopen(path, "rb");
@@ -216,6 +227,7 @@ static void bench_volume(FILE *md, volume_case *vc, int reps, uint8_t *rgba)
     mode_case mc[2][MODES];
     size_t s, k;
     int rep;
+    summary *sm;
     volume_open(vc);
     fprintf(md, "\n## %s (%ux%ux%u), %ux%u, one thread\n\n", vc->name, (unsigned)vc->n[0],
             (unsigned)vc->n[1], (unsigned)vc->n[2], IMAGE, IMAGE);
@@ -232,8 +244,13 @@ static void bench_volume(FILE *md, volume_case *vc, int reps, uint8_t *rgba)
     for (rep = 0; rep < reps; rep++)
         for (s = 0; s < 2; s++)
             for (k = 0; k < MODES; k++) mc[s][k].cpu[rep] = render(vc, mc[s][k].r, 1, rgba, NULL, NULL);
+    sm = &summaries[summary_count++];
+    snprintf(sm->name, sizeof sm->name, "%s", vc->name);
     for (s = 0; s < 2; s++) {
         double ref_ms = median(mc[s][0].cpu, reps);
+        sm->ref_rate[s] = (double)mc[s][0].counters.samples / ref_ms * 1e-3;
+        sm->e0_skip_ratio[s] = median(mc[s][3].cpu, reps) / ref_ms;
+        sm->e10_skip_ratio[s] = median(mc[s][5].cpu, reps) / ref_ms;
         double ref_samples = (double)mc[s][0].counters.samples;
         for (k = 0; k < MODES; k++) {
             double ms = median(mc[s][k].cpu, reps);
@@ -260,6 +277,7 @@ static void bench_volume(FILE *md, volume_case *vc, int reps, uint8_t *rgba)
         m2 = median(w2, reps);
         fprintf(md, "| %s | %.1f | %.1f | %.2fx | %.1f |\n", mc[0][k].name, m1, m2, m1 / m2,
                 median(c2, reps));
+        sm->speedup[k / 3] = m1 / m2;
         printf("%s %s threads: 1: %.1f ms, 2: %.1f ms, %.2fx\n", vc->name, mc[0][k].name, m1, m2,
                m1 / m2);
     }
@@ -331,6 +349,30 @@ int main(int argc, char **argv)
         vc.n[0] = vc.n[1] = vc.n[2] = 256;
         vc.voxels = builtin(256, cache);
         bench_volume(md, &vc, reps > 3 ? 3 : reps, rgba);
+    }
+    {
+        int v;
+        fprintf(md, "\n## Against the targets (this run)\n\n"
+                    "Issue 5: uniform without skipping >= 120 M samples/s per core on 64^3, two"
+                    " threads >= 1.9x one at 512x512. Issue 4 (ratios to the uniform reference"
+                    " without skipping, same shading; the issue measures neghip): D4 E=0 + guard +"
+                    " skipping <= 0.45, D4 E=10 + skipping <= 0.30.\n\n"
+                    "| volume | shading | reference M samples/s | E=0+skip / ref | E=10+skip / ref |"
+                    " 2 threads (ref) | 2 threads (E=0+skip) |\n|---|---|---|---|---|---|---|\n");
+        for (v = 0; v < summary_count; v++) {
+            const summary *q = &summaries[v];
+            int sh;
+            for (sh = 0; sh < 2; sh++)
+                fprintf(md, "| %s | %s | %.1f %s | %.3f %s | %.3f %s | %.2fx %s | %.2fx %s |\n",
+                        q->name, sh ? "on" : "off", q->ref_rate[sh],
+                        sh ? "" : q->ref_rate[sh] >= 120.0 ? "met" : "**missed**",
+                        q->e0_skip_ratio[sh], q->e0_skip_ratio[sh] <= 0.45 ? "met" : "**missed**",
+                        q->e10_skip_ratio[sh], q->e10_skip_ratio[sh] <= 0.30 ? "met" : "**missed**",
+                        q->speedup[0], sh ? "" : q->speedup[0] >= 1.9 ? "met" : "**missed**",
+                        q->speedup[1], sh ? "" : q->speedup[1] >= 1.9 ? "met" : "**missed**");
+        }
+        fprintf(md, "\n(120 M/s and the thread scaling are targets for unshaded rendering only;"
+                    " the thread columns repeat the unshaded measurement.)\n");
     }
     free(rgba);
     if (md != stdout) fclose(md);
