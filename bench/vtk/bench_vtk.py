@@ -128,7 +128,10 @@ def compiler_description():
 def run_driver(driver, scene_path):
     """Runs wavecast_frames; returns (results, dumps, analysis_ms, version) or
     raises RuntimeError with its message."""
-    p = subprocess.run([driver, scene_path], capture_output=True, text=True)
+    try:
+        p = subprocess.run([driver, scene_path], capture_output=True, text=True)
+    except OSError as e:
+        raise RuntimeError("cannot run %s: %s" % (driver, e)) from e
     results, dumps, analysis_ms, version, failures = {}, {}, None, "?", {}
     for line in p.stdout.splitlines():
         w = line.split()
