@@ -10,8 +10,15 @@
  * a point has the same coordinates whether reached step by step, by a
  * 2^L step or by a jump over empty space. That is what makes empty-space
  * skipping provably lossless (a run of points is skipped only when all of
- * it lies in one empty block, computed exactly) and ADAPTIVE with level 0
- * everywhere bit-identical to UNIFORM.
+ * it lies in a box of empty blocks, computed exactly) and ADAPTIVE with
+ * level 0 everywhere bit-identical to UNIFORM.
+ *
+ * Empty space: blocks of 2^3 cells, each holding its chessboard distance
+ * to the nearest occupied block, so a ray jumps the whole empty box around
+ * it; next to occupied blocks it steps point by point (cheaper than the
+ * box's end). ADAPTIVE renderers also flag the occupied blocks whose
+ * points may read a level > 0: elsewhere the index is not read, and with
+ * no such block at all the uniform loop runs.
  */
 #include "internal.h"
 
