@@ -24,4 +24,4 @@ $(INDEX_BENCH_BIN): bench/index_bench.c include/wavecast.h demo/builtin.h $(BUIL
 bench-index: $(INDEX_BENCH_BIN)
 	$(Q)$(INDEX_BENCH_BIN) --cache $(B)/bench --md bench/index.md \
 	    --machine "$(strip $(INDEX_BENCH_MACHINE))" --revision "$(INDEX_BENCH_REVISION)" \
-	    --command "make bench-index $(strip $(INDEX_BENCH_ARGS))" $(INDEX_BENCH_ARGS)
+	    --command "$(strip make bench-index $(INDEX_BENCH_ARGS))" $(INDEX_BENCH_ARGS)
