@@ -27,4 +27,4 @@ $(CASTER_BENCH_BIN): bench/caster_bench.c include/wavecast.h demo/builtin.h $(BU
 bench-caster: $(CASTER_BENCH_BIN)
 	$(Q)$(CASTER_BENCH_BIN) --cache $(B)/bench --md $(CASTER_BENCH_MD) \
 	    --machine "$(strip $(CASTER_BENCH_MACHINE))" --revision "$(CASTER_BENCH_REVISION)" \
-	    --command "make bench-caster $(strip $(CASTER_BENCH_ARGS))" $(CASTER_BENCH_ARGS)
+	    --command "$(strip make bench-caster $(CASTER_BENCH_ARGS))" $(CASTER_BENCH_ARGS)

@@ -50,6 +50,19 @@ static double clock_ms(clockid_t id)
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
 }
 
+/* The 1-minute load average, or "?" (Linux /proc). */
+static const char *load_average(void)
+{
+    static char text[32];
+    FILE *f = fopen("/proc/loadavg", "r");
+    snprintf(text, sizeof text, "?");
+    if (f) {
+        if (fscanf(f, "%31s", text) != 1) snprintf(text, sizeof text, "?");
+        fclose(f);
+    }
+    return text;
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -372,7 +385,9 @@ int main(int argc, char **argv)
                         q->speedup[1], sh ? "" : q->speedup[1] >= 1.9 ? "met" : "**missed**");
         }
         fprintf(md, "\n(120 M/s and the thread scaling are targets for unshaded rendering only;"
-                    " the thread columns repeat the unshaded measurement.)\n");
+                    " the thread columns repeat the unshaded measurement. Thread scaling is wall"
+                    " time: it needs both cores free; 1-minute load average at the end: %s.)\n",
+                load_average());
     }
     free(rgba);
     if (md != stdout) fclose(md);
