@@ -330,40 +330,52 @@ static void erode_row(const word_t *in, word_t *out, size_t words, size_t n, siz
  * mod the block length (erode_phases; no division in the loops). Columns
  * go in strips of at most ERODE_STRIP words; g and h hold count *
  * ERODE_STRIP words. out may be in: out[i] is written after in[i] is read. */
+/* One strip of erode_axis: columns [c, c + cw). Inlined with cw a
+ * constant for the common widths, so its word loops unroll. */
+INDEX_INLINE void erode_strip(const word_t *in, word_t *out, size_t count, size_t stride, size_t c,
+                              size_t cw, size_t block, size_t r, const uint32_t *phase, word_t *g,
+                              word_t *h)
+{
+    size_t i;
+    for (i = 0; i < count; i++) {
+        const word_t *src = in + i * stride + c;
+        word_t *gi = g + i * cw;
+        if (phase[i] == 0) words_copy(gi, src, cw);
+        else words_and(gi, gi - cw, src, cw);
+    }
+    for (i = count; i-- > 0;) {
+        const word_t *src = in + i * stride + c;
+        word_t *hi = h + i * cw;
+        size_t at = i + r, top;
+        if (phase[i] == block - 1 || i == count - 1) words_copy(hi, src, cw);
+        else words_and(hi, hi + cw, src, cw);
+        if (at >= count) continue;
+        /* out[at]: window [i, top] */
+        top = at + r < count ? at + r : count - 1;
+        if (top - i >= block - phase[i]) /* two neighbouring blocks */
+            words_and(out + at * stride + c, hi, g + top * cw, cw);
+        else if (phase[i] == 0) /* from a block's start */
+            words_copy(out + at * stride + c, g + top * cw, cw);
+        else /* to a block's end or the line's: where h starts */
+            words_copy(out + at * stride + c, hi, cw);
+    }
+    /* windows clipped at 0: [0, top] lies in the first block */
+    for (i = 0; i < r && i < count; i++) {
+        size_t top = i + r < count ? i + r : count - 1;
+        words_copy(out + i * stride + c, g + top * cw, cw);
+    }
+}
+
 static void erode_axis(const word_t *in, word_t *out, size_t count, size_t stride, size_t width,
                        size_t r, const uint32_t *phase, word_t *g, word_t *h)
 {
-    size_t block = 2 * r + 1, c, i;
+    size_t block = 2 * r + 1, c;
     if (r >= count) block = count; /* every window is the whole line */
     for (c = 0; c < width; c += ERODE_STRIP) {
         const size_t cw = width - c < ERODE_STRIP ? width - c : ERODE_STRIP;
-        for (i = 0; i < count; i++) {
-            const word_t *src = in + i * stride + c;
-            word_t *gi = g + i * cw;
-            if (phase[i] == 0) words_copy(gi, src, cw);
-            else words_and(gi, gi - cw, src, cw);
-        }
-        for (i = count; i-- > 0;) {
-            const word_t *src = in + i * stride + c;
-            word_t *hi = h + i * cw;
-            size_t at = i + r, top;
-            if (phase[i] == block - 1 || i == count - 1) words_copy(hi, src, cw);
-            else words_and(hi, hi + cw, src, cw);
-            if (at >= count) continue;
-            /* out[at]: window [i, top] */
-            top = at + r < count ? at + r : count - 1;
-            if (top - i >= block - phase[i]) /* two neighbouring blocks */
-                words_and(out + at * stride + c, hi, g + top * cw, cw);
-            else if (phase[i] == 0) /* from a block's start */
-                words_copy(out + at * stride + c, g + top * cw, cw);
-            else /* to a block's end or the line's: where h starts */
-                words_copy(out + at * stride + c, hi, cw);
-        }
-        /* windows clipped at 0: [0, top] lies in the first block */
-        for (i = 0; i < r && i < count; i++) {
-            size_t top = i + r < count ? i + r : count - 1;
-            words_copy(out + i * stride + c, g + top * cw, cw);
-        }
+        if (cw == ERODE_STRIP) erode_strip(in, out, count, stride, c, ERODE_STRIP, block, r, phase, g, h);
+        else if (cw == 4) erode_strip(in, out, count, stride, c, 4, block, r, phase, g, h); /* 256 wide */
+        else erode_strip(in, out, count, stride, c, cw, block, r, phase, g, h);
     }
 }
 

@@ -836,6 +836,33 @@ static void test_constant_volumes(void)
     }
 }
 
+/* The guard's erosions run specialised for strips of 4 words (rows of
+ * 193..256 voxels) and of 64 words (64 words per slice): the guard
+ * property, checked voxel by voxel against the unguarded index, on volumes
+ * that take those paths. */
+static void test_guard_wide(void)
+{
+    static const uint32_t shapes[][3] = {{256, 8, 6}, {64, 64, 4}};
+    size_t s;
+    for (s = 0; s < 2; s++) {
+        test_volume t;
+        wcast_volume *vol;
+        wcast_analysis *an;
+        t.name = "wide";
+        memcpy(t.dims, shapes[s], sizeof t.dims);
+        fill_random(&t);
+        vol = make_volume(t.dims, t.values);
+        an = make_analysis(vol, WCAST_WAVELET_D4);
+        if (an) {
+            test_guard_property(an, 3.0f, 0.5f);
+            test_guard_property(an, 8.0f, 1.0f);
+        }
+        wcast_analysis_destroy(an);
+        wcast_volume_destroy(vol);
+        free(t.values);
+    }
+}
+
 /* The largest error bound: every finite detail is below it (the build
  * compares with the largest float not above E + tolerance, which must not
  * overflow), so every voxel gets the top level, guard or not. */
@@ -1099,6 +1126,7 @@ int main(void)
     test_extreme_magnitudes();
     test_irregular_covers();
     test_largest_bound(&vols[1]);
+    test_guard_wide();
     test_cancel(&vols[5]);
     test_bad_options(&vols[1]);
     test_neghip();
