@@ -1,7 +1,7 @@
 # Fuzz targets: each tests/fuzz/fuzz_NAME.c builds twice --
 #   $(B)/fuzz/replay_NAME   plain program replaying fixtures/fuzz/NAME/ (make check)
 #   $(B)/fuzz/libfuzzer_NAME  clang libFuzzer + ASan + UBSan binary (make fuzz)
-FUZZ_TARGETS := api index_load readers
+FUZZ_TARGETS := api index_load readers tf
 FUZZ_REPLAY  := $(patsubst %,$(B)/fuzz/replay_%,$(FUZZ_TARGETS))
 FUZZ_SECONDS ?= 60
 FUZZ_CC      ?= clang
@@ -10,6 +10,7 @@ FUZZ_FLAGS   := -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover
 # The readers live in demo/ and need zlib.
 FUZZ_EXTRA_readers := demo/volume_io.c
 FUZZ_LIBS_readers  := -lz
+FUZZ_EXTRA_tf := demo/tf_io.c
 
 $(B)/fuzz/replay_%: tests/fuzz/fuzz_%.c tests/fuzz/replay.c tests/fuzz/fuzz_common.c tests/fuzz/fuzz.h $(STATIC)
 	@mkdir -p $(@D)

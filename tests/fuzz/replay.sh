@@ -4,7 +4,7 @@
 set -u
 B=${B:-build}
 pass=0; fail=0
-for t in api index_load readers; do
+for t in api index_load readers tf; do
     if "$B/fuzz/replay_$t" "fixtures/fuzz/$t" > "$B/fuzz/replay_$t.log" 2>&1; then
         pass=$((pass + 1)); tail -n 1 "$B/fuzz/replay_$t.log"
     else
