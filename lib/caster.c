@@ -1114,6 +1114,77 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, uint32_t 
     return 1;
 }
 
+/* Orthographic rays of one image row share a direction and their origins
+ * are linear in the pixel's sx, so the box's slab test is linear in sx:
+ * the ray hits iff every axis' entry t is at most every other axis' exit
+ * t. Returns the pixel columns [*first, *last] outside which every ray of
+ * row y certainly misses (ray_setup would return 0): each bound is widened
+ * by far more than the rounding of the per-ray test (a 1e-9 relative
+ * margin) and by two pixels, and a bound whose slope is too flat for that
+ * is dropped. An empty range (first > last) means the whole row misses. */
+static void ortho_row_span(const wcast_renderer *r, const wcast__view *view, uint32_t y,
+                           int64_t *first, int64_t *last)
+{
+    const wcast_volume *v = r->volume;
+    double sy = (1.0 - 2.0 * ((double)y + 0.5) / view->height) * view->half_height;
+    double hw = view->half_width, lo_sx = -HUGE_VAL, hi_sx = HUGE_VAL, x_lo, x_hi;
+    /* Per axis: entry t = enter0 + slope sx, exit t = exit0 + slope sx. */
+    double enter0[3], exit0[3], slope[3];
+    int a, b, moving[3];
+    *first = 0;
+    *last = -1;
+    for (a = 0; a < 3; a++) {
+        double top = (double)(v->dims[a] - 1), s = v->spacing[a];
+        double o0 = (view->plane_centre[a] + sy * view->up[a]) / s, q = view->right[a] / s;
+        double dv = view->forward[a] / s;
+        moving[a] = dv != 0.0;
+        if (!moving[a]) {
+            /* Parallel to this axis' faces: 0 <= o0 + q sx <= top. */
+            double err = 1e-9 * (fabs(o0) + top + fabs(q) * hw) + 1e-300;
+            if (fabs(q) * hw <= err) {
+                if (o0 < -err || o0 > top + err) return;
+                continue;
+            }
+            if (q > 0.0) {
+                lo_sx = fmax(lo_sx, (-o0 - err) / q);
+                hi_sx = fmin(hi_sx, (top - o0 + err) / q);
+            } else {
+                lo_sx = fmax(lo_sx, (top - o0 + err) / q);
+                hi_sx = fmin(hi_sx, (-o0 - err) / q);
+            }
+            continue;
+        }
+        enter0[a] = ((dv > 0.0 ? 0.0 : top) - o0) / dv;
+        exit0[a] = ((dv > 0.0 ? top : 0.0) - o0) / dv;
+        slope[a] = -q / dv;
+    }
+    for (a = 0; a < 3; a++)
+        for (b = 0; b < 3; b++) {
+            /* enter_a(sx) <= exit_b(sx):  alpha + beta sx <= 0. */
+            double alpha, beta, err;
+            if (a == b || !moving[a] || !moving[b]) continue;
+            alpha = enter0[a] - exit0[b];
+            beta = slope[a] - slope[b];
+            err = 1e-9 * (fabs(enter0[a]) + fabs(exit0[b]) + (fabs(slope[a]) + fabs(slope[b])) * hw) +
+                  1e-300;
+            if (fabs(beta) * hw <= err) {
+                if (alpha > err) return;
+                continue;
+            }
+            if (beta > 0.0) hi_sx = fmin(hi_sx, (err - alpha) / beta);
+            else lo_sx = fmax(lo_sx, (err - alpha) / beta);
+        }
+    if (!(lo_sx <= hi_sx)) return;
+    /* Column of sx: sx = (2 (x + 0.5) / width - 1) hw. */
+    x_lo = lo_sx == -HUGE_VAL ? -1.0 : (lo_sx / hw + 1.0) * 0.5 * view->width - 0.5;
+    x_hi = hi_sx == HUGE_VAL ? (double)view->width : (hi_sx / hw + 1.0) * 0.5 * view->width - 0.5;
+    x_lo = fmax(x_lo, -4.0) - 2.0;
+    x_hi = fmin(x_hi, (double)view->width + 4.0) + 2.0;
+    if (x_hi < x_lo) return;
+    *first = floor_int(x_lo);
+    *last = ceil_int(x_hi);
+}
+
 static uint8_t to_byte(float x)
 {
     return (uint8_t)(clampf(x, 0.0f, 1.0f) * 255.0f + 0.5f);
@@ -1130,6 +1201,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     march_fn march;
     wcast_counters c;
     const float *bg;
+    uint8_t miss[4];
     uint32_t x, y;
 
     if ((st = wcast__render_check(renderer, camera, frame, err)) != WCAST_OK) return st;
@@ -1149,13 +1221,33 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     wcast_counters_init(&c);
     bg = renderer->background;
 
+    {
+        /* A missing ray's pixel: the background over nothing. */
+        float keep = bg[3];
+        miss[0] = to_byte(keep * bg[0]);
+        miss[1] = to_byte(keep * bg[1]);
+        miss[2] = to_byte(keep * bg[2]);
+        miss[3] = to_byte(0.0f + keep);
+    }
+
     for (y = tile_y; y < tile_y + tile_height; y++) {
         uint8_t *row = frame->rgba + frame->rgba_stride * y;
+        int64_t span_first = 0, span_last = (int64_t)frame->width;
+        if (view.projection == WCAST_PROJECTION_ORTHOGRAPHIC)
+            ortho_row_span(renderer, &view, y, &span_first, &span_last);
         for (x = tile_x; x < tile_x + tile_width; x++) {
             ray_in ray;
             ray_out res;
             size_t pixel = (size_t)y * frame->width + x;
             float keep;
+            if ((int64_t)x < span_first || (int64_t)x > span_last) {
+                /* Certain to miss: what ray_setup's miss would write. */
+                c.rays++;
+                memcpy(row + 4 * (size_t)x, miss, 4);
+                if (frame->samples) frame->samples[pixel] = 0;
+                if (frame->mean_level) frame->mean_level[pixel] = 0.0f;
+                continue;
+            }
             memset(&res, 0, sizeof res);
             res.transmittance = 1.0f;
             if (ray_setup(renderer, &view, x, y, &ray)) {

@@ -16,6 +16,8 @@
  *  - a 1-voxel-thin plate is visible; early termination saves samples
  *    and changes pixels by at most its bound; orthographic and perspective
  *    cameras hit a centred volume; row 0 is the top of the image;
+ *    orthographic rows clipped to the columns that can hit drop no hit
+ *    (rays_hit equals a brute-force slab count);
  *  - golden images of the built-in volume (fixtures/golden_*.ppm) still
  *    come out (WCAST_WRITE_GOLDEN=1 rewrites them, see
  *    fixtures/README-golden.md);
@@ -1392,6 +1394,92 @@ static void test_bad_tiles(const wcast_volume *vol)
 
 /* Cameras at the edge of float range render (mostly background) without
  * trouble: no overflow in the ray set-up (UBSan runs this too), no hang. */
+/* The brute-force slab test of pixel (x, y)'s ray against the box of voxel
+ * centres (the test's own, as in ref_pixel): 1 if it hits. */
+static int ref_ray_hits(const wcast_volume *v, const wcast__view *view, uint32_t x, uint32_t y)
+{
+    double origin[3], dir[3], t_enter = -HUGE_VAL, t_exit = HUGE_VAL;
+    int a;
+    wcast__view_ray(view, x, y, origin, dir);
+    for (a = 0; a < 3; a++) {
+        double top = (double)v->dims[a] - 1.0, o = origin[a] / v->spacing[a];
+        double dv = dir[a] / v->spacing[a];
+        if (dv != 0.0) {
+            double t1 = -o / dv, t2 = (top - o) / dv;
+            if (t1 > t2) {
+                double t = t1;
+                t1 = t2;
+                t2 = t;
+            }
+            if (t1 > t_enter) t_enter = t1;
+            if (t2 < t_exit) t_exit = t2;
+        } else if (o < 0.0 || o > top) {
+            return 0;
+        }
+    }
+    if (view->projection == WCAST_PROJECTION_PERSPECTIVE && t_enter < 0.0) t_enter = 0.0;
+    return t_enter <= t_exit;
+}
+
+/* Orthographic rows are clipped to the columns that can hit before any ray
+ * is set up: no ray that hits may be dropped. Views along the axes (rays
+ * parallel to faces), oblique ones, off-centre targets, a speck-sized
+ * volume, a 1-voxel axis, anisotropic spacing and non-square frames; the
+ * renderer's rays_hit must equal the brute-force count and every missed
+ * pixel must be the background. */
+static void test_ortho_row_spans(void)
+{
+    static const float views[][4] = {/* azimuth, elevation, zoom, ortho height scale */
+                                     {0, 0, 1, 1},     {90, 0, 1, 1},   {0, 90, 1, 1},
+                                     {45, 0, 1.3f, 1}, {30, 20, 1, 1},  {-60, -35, 2.5f, 1},
+                                     {123, 71, 0.7f, 1}, {10, 10, 1, 1e4f}, {180, -89, 4, 1}};
+    static const float aniso[3] = {1.0f, 0.5f, 2.25f};
+    static const uint32_t shapes[3][3] = {{12, 9, 7}, {1, 6, 5}, {8, 8, 1}};
+    uint8_t voxels[12 * 9 * 7];
+    wcast_render_options ro;
+    size_t i;
+    int s, k, sp;
+    for (i = 0; i < sizeof voxels; i++) voxels[i] = (uint8_t)(40 + (i * 37) % 200);
+    default_options(&ro);
+    ro.background[0] = 0.2f;
+    ro.background[3] = 1.0f;
+    for (s = 0; s < 3; s++)
+        for (sp = 0; sp < 2; sp++) {
+            wcast_volume *v = make_volume(WCAST_SAMPLE_UINT8, shapes[s][0], shapes[s][1],
+                                          shapes[s][2], voxels, sp ? aniso : NULL);
+            if (!v) continue;
+            for (k = 0; k < (int)(sizeof views / sizeof views[0]); k++) {
+                wcast_camera cam = orbit(v, views[k][0], views[k][1], views[k][2], 0.0f);
+                const uint32_t w = 37, h = 23;
+                wcast__view view;
+                uint64_t hits = 0;
+                size_t wrong_miss = 0;
+                uint32_t x, y;
+                image im;
+                cam.ortho_height *= views[k][3];
+                if (k == 5) cam.target[0] += 3.0f; /* off centre */
+                im = render(v, NULL, &ro, &cam, w, h);
+                wcast__view_setup(&cam, v, w, h, &view);
+                for (y = 0; y < h; y++)
+                    for (x = 0; x < w; x++) {
+                        const uint8_t *px = im.rgba + 4 * ((size_t)y * w + x);
+                        if (ref_ray_hits(v, &view, x, y)) hits++;
+                        else if (px[0] != 51 || px[1] != 0 || px[2] != 0 || px[3] != 255)
+                            wrong_miss++;
+                    }
+                CHECK(im.status == WCAST_OK && im.counters.rays_hit == hits && wrong_miss == 0 &&
+                          counters_add_up(&im.counters),
+                      "ortho spans %ux%ux%u spacing %d view %d: rays_hit %llu, brute force %llu,"
+                      " %zu missed pixels not background",
+                      (unsigned)shapes[s][0], (unsigned)shapes[s][1], (unsigned)shapes[s][2], sp, k,
+                      (unsigned long long)im.counters.rays_hit, (unsigned long long)hits,
+                      wrong_miss);
+                image_free(&im);
+            }
+            wcast_volume_destroy(v);
+        }
+}
+
 static void test_extreme_cameras(const wcast_volume *vol)
 {
     wcast_render_options ro;
@@ -1591,6 +1679,7 @@ int main(void)
     test_thin_plate();
     test_early_termination(vol);
     test_projections();
+    test_ortho_row_spans();
     golden(vol, "golden_ortho_64.ppm", 0, 0.0f, 0);
     golden(vol, "golden_persp_shaded_64.ppm", 1, 35.0f, 0);
     /* The goldens again with skipping: the same pixels. */
