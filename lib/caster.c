@@ -1050,19 +1050,51 @@ static void nudge_into_box(const wcast_volume *v, ray_in *ray)
 
 /* Clips the pixel's ray against the box of voxel centres and lays the
  * step-d grid on it. Returns 0 if the ray misses the box. */
-static int ray_setup(const wcast_renderer *r, const wcast__view *view, uint32_t x, uint32_t y,
-                     ray_in *ray)
+/* What the rays of a frame share. Orthographic rays have one direction:
+ * its voxel-space form, grid step and light are computed once, by the same
+ * operations as per ray, so the rays come out bit for bit the same. */
+typedef struct ray_frame {
+    int ortho;
+    double dv[3];               /* orthographic: direction / spacing */
+    int64_t step[3];            /* orthographic: the grid step in fixed point */
+    float light[3];             /* orthographic: -direction */
+} ray_frame;
+
+static void ray_frame_setup(const wcast_renderer *r, const wcast__view *view, ray_frame *rf)
+{
+    int a;
+    memset(rf, 0, sizeof *rf);
+    rf->ortho = view->projection == WCAST_PROJECTION_ORTHOGRAPHIC;
+    if (!rf->ortho) return;
+    for (a = 0; a < 3; a++) {
+        rf->dv[a] = view->forward[a] / r->volume->spacing[a];
+        rf->step[a] = round_int(r->base_step * rf->dv[a] * (double)FIXED_ONE);
+        rf->light[a] = (float)-view->forward[a];
+    }
+}
+
+static int ray_setup(const wcast_renderer *r, const wcast__view *view, const ray_frame *rf,
+                     double sy, uint32_t x, uint32_t y, ray_in *ray)
 {
     const wcast_volume *v = r->volume;
     double origin[3], dir[3], o[3], dv[3], t_enter = -HUGE_VAL, t_exit = HUGE_VAL;
     double d = r->base_step;
     int64_t k0, k1;
     int a, tries;
-    wcast__view_ray(view, x, y, origin, dir);
+    if (rf->ortho) {
+        /* wcast__view_ray's orthographic origin, with the row's sy. */
+        double sx = (2.0 * ((double)x + 0.5) / view->width - 1.0) * view->half_width;
+        for (a = 0; a < 3; a++) {
+            origin[a] = view->plane_centre[a] + sx * view->right[a] + sy * view->up[a];
+            dir[a] = view->forward[a];
+        }
+    } else {
+        wcast__view_ray(view, x, y, origin, dir);
+    }
     for (a = 0; a < 3; a++) {
         double top = (double)(v->dims[a] - 1);
         o[a] = origin[a] / v->spacing[a];
-        dv[a] = dir[a] / v->spacing[a];
+        dv[a] = rf->ortho ? rf->dv[a] : dir[a] / v->spacing[a];
         if (dv[a] != 0.0) {
             /* Selects, not branches: which face is entered is data. */
             double t1 = (0.0 - o[a]) / dv[a], t2 = (top - o[a]) / dv[a];
@@ -1072,7 +1104,7 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, uint32_t 
         } else if (o[a] < 0.0 || o[a] > top) {
             return 0;
         }
-        ray->light[a] = (float)-dir[a];
+        ray->light[a] = rf->ortho ? rf->light[a] : (float)-dir[a];
     }
     /* Nothing behind the eye. */
     if (view->projection == WCAST_PROJECTION_PERSPECTIVE && t_enter < 0.0) t_enter = 0.0;
@@ -1088,7 +1120,7 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, uint32_t 
         double base = (o[a] + (double)k0 * d * dv[a]) * (double)FIXED_ONE;
         /* Likewise a base nowhere near the box (|coordinate| <= 2^15 voxels). */
         if (!(fabs(base) < 0x1p50)) return 0;
-        ray->step[a] = round_int(d * dv[a] * (double)FIXED_ONE);
+        ray->step[a] = rf->ortho ? rf->step[a] : round_int(d * dv[a] * (double)FIXED_ONE);
         ray->base[a] = round_int(base);
     }
     /* The loop reads voxels without clamping: every grid point must lie in
@@ -1202,6 +1234,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     wcast_counters c;
     const float *bg;
     uint8_t miss[4];
+    ray_frame rays;
     uint32_t x, y;
 
     if ((st = wcast__render_check(renderer, camera, frame, err)) != WCAST_OK) return st;
@@ -1218,6 +1251,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                         (renderer->skip_empty != 0) * 2 + (renderer->shading != 0)];
     wcast__view_setup(camera, renderer->volume, frame->width, frame->height, &view);
     march_setup(renderer, &m);
+    ray_frame_setup(renderer, &view, &rays);
     wcast_counters_init(&c);
     bg = renderer->background;
 
@@ -1233,6 +1267,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     for (y = tile_y; y < tile_y + tile_height; y++) {
         uint8_t *row = frame->rgba + frame->rgba_stride * y;
         int64_t span_first = 0, span_last = (int64_t)frame->width;
+        double row_sy = (1.0 - 2.0 * ((double)y + 0.5) / view.height) * view.half_height;
         if (view.projection == WCAST_PROJECTION_ORTHOGRAPHIC)
             ortho_row_span(renderer, &view, y, &span_first, &span_last);
         for (x = tile_x; x < tile_x + tile_width; x++) {
@@ -1250,7 +1285,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
             }
             memset(&res, 0, sizeof res);
             res.transmittance = 1.0f;
-            if (ray_setup(renderer, &view, x, y, &ray)) {
+            if (ray_setup(renderer, &view, &rays, row_sy, x, y, &ray)) {
                 c.rays_hit++;
                 march(&m, &ray, &res, c.samples_per_level);
             }
