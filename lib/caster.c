@@ -418,6 +418,7 @@ typedef struct march_ctx {
 typedef struct ray_in {
     int64_t base[3], step[3];
     int64_t count;
+    int64_t last[3];            /* grid point count - 1 (ray_fast_range) */
     float light[3];             /* world direction towards the eye */
 } ray_in;
 
@@ -638,7 +639,7 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
     /* Flags combined with & and |, not branches: they vary from ray to ray. */
     for (a = 0; a < 3; a++) {
         int64_t top = (int64_t)(m->cell_max[a] + 1) * FIXED_ONE, step = ray->step[a];
-        int at_first = ray->base[a] == top, at_last = grid_coord(ray->base[a], step, n - 1) == top;
+        int at_first = ray->base[a] == top, at_last = ray->last[a] == top;
         inside_face |= (step == 0) & at_first;
         lo = ((step < 0) & at_first) ? 1 : lo;
         hi = ((step > 0) & at_last) ? n - 2 : hi;
@@ -1034,18 +1035,23 @@ static int point_in_box(const wcast_volume *v, const ray_in *ray, int64_t i)
 
 /* Rounding the clipped ray to fixed point can leave an end point a few
  * units outside a face it lies on; nudge the axis back by that much (at
- * most 2^-16 voxel). */
-static void nudge_into_box(const wcast_volume *v, ray_in *ray)
+ * most 2^-16 voxel). Sets ray->last; returns 1 if both ends (so every
+ * point) then lie in the box, as point_in_box would say of each. */
+static int nudge_into_box(const wcast_volume *v, ray_in *ray)
 {
     const int64_t tolerance = (int64_t)1 << 16;
-    int a;
+    int a, inside = 1;
     for (a = 0; a < 3; a++) {
         int64_t first = ray->base[a], last = grid_coord(ray->base[a], ray->step[a], ray->count - 1);
         int64_t lo = first < last ? first : last, hi = first < last ? last : first;
-        int64_t top = (int64_t)(v->dims[a] - 1) * FIXED_ONE;
-        if (lo < 0 && hi <= top && -lo <= tolerance) ray->base[a] -= lo;
-        else if (hi > top && lo >= 0 && hi - top <= tolerance) ray->base[a] -= hi - top;
+        int64_t top = (int64_t)(v->dims[a] - 1) * FIXED_ONE, shift = 0;
+        if (lo < 0 && hi <= top && -lo <= tolerance) shift = lo;
+        else if (hi > top && lo >= 0 && hi - top <= tolerance) shift = hi - top;
+        ray->base[a] -= shift;
+        ray->last[a] = last - shift;
+        inside &= lo - shift >= 0 && hi - shift <= top;
     }
+    return inside;
 }
 
 /* Clips the pixel's ray against the box of voxel centres and lays the
@@ -1126,7 +1132,7 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, const ray
     /* The loop reads voxels without clamping: every grid point must lie in
      * the box. Positions are exact and monotonic in i, so the two ends
      * decide; after the nudge an end still outside (never seen) is dropped. */
-    if (ray->count > 0) nudge_into_box(v, ray);
+    if (ray->count > 0 && nudge_into_box(v, ray)) return 1;
     for (tries = 0; ray->count > 0 && !point_in_box(v, ray, 0); tries++) {
         int b;
         if (tries == 3) {
@@ -1143,6 +1149,7 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, const ray
         }
         ray->count--;
     }
+    for (a = 0; a < 3; a++) ray->last[a] = grid_coord(ray->base[a], ray->step[a], ray->count - 1);
     return 1;
 }
 
