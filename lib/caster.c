@@ -419,6 +419,7 @@ typedef struct ray_in {
     int64_t base[3], step[3];
     int64_t count;
     int64_t last[3];            /* grid point count - 1 (ray_fast_range) */
+    double inv_step[3];         /* 1 / |step| (0 for step 0): empty-run ends */
     float light[3];             /* world direction towards the eye */
 } ray_in;
 
@@ -704,7 +705,7 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
                 cells[0] = cx;                                                             \
                 cells[1] = cy;                                                             \
                 cells[2] = cz;                                                             \
-                end = empty_run_end(m, ray, inv_step, i, p, cells, dist);                  \
+                end = empty_run_end(m, ray, ray->inv_step, i, p, cells, dist);             \
                 skip_e += end - i + 1;                                                     \
                 i = end + 1;                                                               \
                 px = (uint64_t)grid_coord(bx, (int64_t)dx, i);                             \
@@ -826,8 +827,7 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         int64_t i = 0, n = ray->count, samples = 0, skip_e = 0, first_fast, last_fast;     \
         uint64_t level_sum = 0;                                                            \
         uint32_t ray_levels[WCAST_LEVEL_COUNT];                                            \
-        double inv_step[3];                                                                \
-        int terminated = 0, a;                                                             \
+        int terminated = 0;                                                                \
         (void)packed;                                                                      \
         (void)byte_value;                                                                  \
         (void)level_max;                                                                   \
@@ -835,9 +835,6 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         (void)block_dx;                                                                    \
         (void)block_dy;                                                                    \
         if (ADAPTIVE) memset(ray_levels, 0, sizeof ray_levels);                            \
-        if (SKIP_EMPTY)                                                                    \
-            for (a = 0; a < 3; a++)                                                        \
-                inv_step[a] = ray->step[a] ? 1.0 / fabs((double)ray->step[a]) : 0.0;       \
         ray_fast_range(m, ray, &first_fast, &last_fast);                                   \
         MARCH_LOOP(ISA, SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, 1, first_fast - 1)    \
         MARCH_LOOP(ISA, SUFFIX, TYPE, ADAPTIVE, SKIP_EMPTY, SHADING, 0, last_fast)         \
@@ -1061,21 +1058,40 @@ static int nudge_into_box(const wcast_volume *v, ray_in *ray)
  * operations as per ray, so the rays come out bit for bit the same. */
 typedef struct ray_frame {
     int ortho;
+    /* x / s == x * (1 / s) exactly when s is a power of two (both round the
+     * same real): then the per-ray divisions by it become products. */
+    int spacing_pow2[3], step_pow2;
+    double inv_spacing[3], inv_d;
+    double inv_step[3];         /* orthographic: as ray_in.inv_step */
     double dv[3];               /* orthographic: direction / spacing */
     int64_t step[3];            /* orthographic: the grid step in fixed point */
     float light[3];             /* orthographic: -direction */
 } ray_frame;
+
+/* Whether x is a power of two whose reciprocal is a normal double. */
+static int is_pow2(double x)
+{
+    int e;
+    return x > 0.0 && frexp(x, &e) == 0.5 && e > -1020 && e < 1020;
+}
 
 static void ray_frame_setup(const wcast_renderer *r, const wcast__view *view, ray_frame *rf)
 {
     int a;
     memset(rf, 0, sizeof *rf);
     rf->ortho = view->projection == WCAST_PROJECTION_ORTHOGRAPHIC;
+    for (a = 0; a < 3; a++) {
+        rf->spacing_pow2[a] = is_pow2(r->volume->spacing[a]);
+        rf->inv_spacing[a] = 1.0 / r->volume->spacing[a];
+    }
+    rf->step_pow2 = is_pow2(r->base_step);
+    rf->inv_d = 1.0 / r->base_step;
     if (!rf->ortho) return;
     for (a = 0; a < 3; a++) {
         rf->dv[a] = view->forward[a] / r->volume->spacing[a];
         rf->step[a] = round_int(r->base_step * rf->dv[a] * (double)FIXED_ONE);
         rf->light[a] = (float)-view->forward[a];
+        rf->inv_step[a] = rf->step[a] ? 1.0 / fabs((double)rf->step[a]) : 0.0;
     }
 }
 
@@ -1099,7 +1115,7 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, const ray
     }
     for (a = 0; a < 3; a++) {
         double top = (double)(v->dims[a] - 1);
-        o[a] = origin[a] / v->spacing[a];
+        o[a] = rf->spacing_pow2[a] ? origin[a] * rf->inv_spacing[a] : origin[a] / v->spacing[a];
         dv[a] = rf->ortho ? rf->dv[a] : dir[a] / v->spacing[a];
         if (dv[a] != 0.0) {
             /* Selects, not branches: which face is entered is data. */
@@ -1118,15 +1134,21 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, const ray
     /* An eye absurdly far away (beyond 2^52 steps) loses all precision in
      * what follows: such a ray misses, which also keeps the integer
      * arithmetic below in range. */
-    if (!(fabs(t_enter / d) < 0x1p52 && fabs(t_exit / d) < 0x1p52)) return 0;
-    k0 = ceil_int(t_enter / d);
-    k1 = floor_int(t_exit / d);
+    {
+        double enter_steps = rf->step_pow2 ? t_enter * rf->inv_d : t_enter / d;
+        double exit_steps = rf->step_pow2 ? t_exit * rf->inv_d : t_exit / d;
+        if (!(fabs(enter_steps) < 0x1p52 && fabs(exit_steps) < 0x1p52)) return 0;
+        k0 = ceil_int(enter_steps);
+        k1 = floor_int(exit_steps);
+    }
     ray->count = k1 >= k0 ? k1 - k0 + 1 : 0;
     for (a = 0; a < 3; a++) {
         double base = (o[a] + (double)k0 * d * dv[a]) * (double)FIXED_ONE;
         /* Likewise a base nowhere near the box (|coordinate| <= 2^15 voxels). */
         if (!(fabs(base) < 0x1p50)) return 0;
         ray->step[a] = rf->ortho ? rf->step[a] : round_int(d * dv[a] * (double)FIXED_ONE);
+        ray->inv_step[a] = rf->ortho ? rf->inv_step[a]
+                           : ray->step[a] ? 1.0 / fabs((double)ray->step[a]) : 0.0;
         ray->base[a] = round_int(base);
     }
     /* The loop reads voxels without clamping: every grid point must lie in
