@@ -1063,6 +1063,10 @@ typedef struct ray_frame {
     int spacing_pow2[3], step_pow2;
     double inv_spacing[3], inv_d;
     double inv_step[3];         /* orthographic: as ray_in.inv_step */
+    /* Perspective, the box wholly in front of the eye: its corners on the
+     * image plane (tangents sx, sy as in wcast__view_ray). */
+    int corners_ok;
+    double corner[8][2];
     double dv[3];               /* orthographic: direction / spacing */
     int64_t step[3];            /* orthographic: the grid step in fixed point */
     float light[3];             /* orthographic: -direction */
@@ -1086,7 +1090,29 @@ static void ray_frame_setup(const wcast_renderer *r, const wcast__view *view, ra
     }
     rf->step_pow2 = is_pow2(r->base_step);
     rf->inv_d = 1.0 / r->base_step;
-    if (!rf->ortho) return;
+    if (!rf->ortho) {
+        int k;
+        rf->corners_ok = 1;
+        for (k = 0; k < 8; k++) {
+            double rel[3], along = 0.0, across = 0.0, above = 0.0, length = 0.0;
+            for (a = 0; a < 3; a++) {
+                double c = (k >> a & 1) ? (double)(r->volume->dims[a] - 1) * r->volume->spacing[a]
+                                        : 0.0;
+                rel[a] = c - view->eye[a];
+                along += rel[a] * view->forward[a];
+                across += rel[a] * view->right[a];
+                above += rel[a] * view->up[a];
+                length += fabs(rel[a]);
+            }
+            /* Well in front (so is the whole box, and the eye is outside it). */
+            if (!(along > 1e-3 * length)) rf->corners_ok = 0;
+            else {
+                rf->corner[k][0] = across / along;
+                rf->corner[k][1] = above / along;
+            }
+        }
+        return;
+    }
     for (a = 0; a < 3; a++) {
         rf->dv[a] = view->forward[a] / r->volume->spacing[a];
         rf->step[a] = round_int(r->base_step * rf->dv[a] * (double)FIXED_ONE);
@@ -1246,6 +1272,58 @@ static void ortho_row_span(const wcast_renderer *r, const wcast__view *view, uin
     *last = ceil_int(x_hi);
 }
 
+/* Perspective: the rays that hit pass through the box's outline on the
+ * image plane, the convex hull of its projected corners, whose extent
+ * along a band of rows is reached on the band's edges or at corners inside
+ * it; the hull's edges are among the 28 corner-to-corner segments, all
+ * inside the hull, so the extremes over all of them are exact. The band is
+ * row y +- 2 rows; the columns are widened by a 1e-9 relative margin and
+ * two pixels, far more than the rounding of the per-ray test. Same
+ * contract as ortho_row_span. */
+static void persp_row_span(const ray_frame *rf, const wcast__view *view, double sy,
+                           int64_t *first, int64_t *last)
+{
+    double row = 2.0 * view->half_height / view->height, band[2], lo = HUGE_VAL, hi = -HUGE_VAL;
+    double scale = 1.0, x_lo, x_hi;
+    int j, k, e;
+    *first = 0;
+    *last = (int64_t)view->width;
+    if (!rf->corners_ok) return;
+    band[0] = sy - 2.0 * row;
+    band[1] = sy + 2.0 * row;
+    for (j = 0; j < 8; j++) {
+        double cy = rf->corner[j][1];
+        scale = fmax(scale, fabs(rf->corner[j][0]) + fabs(cy));
+        if (cy >= band[0] && cy <= band[1]) {
+            lo = fmin(lo, rf->corner[j][0]);
+            hi = fmax(hi, rf->corner[j][0]);
+        }
+        for (k = j + 1; k < 8; k++) {
+            double ay = cy, by = rf->corner[k][1];
+            for (e = 0; e < 2; e++) {
+                double f, x;
+                if (!((ay - band[e]) * (by - band[e]) <= 0.0) || ay == by) continue;
+                f = (band[e] - ay) / (by - ay);
+                x = rf->corner[j][0] + f * (rf->corner[k][0] - rf->corner[j][0]);
+                lo = fmin(lo, x);
+                hi = fmax(hi, x);
+            }
+        }
+    }
+    *last = -1;
+    if (!(lo <= hi)) return;
+    lo -= 1e-9 * scale;
+    hi += 1e-9 * scale;
+    /* Column of sx: sx = (2 (x + 0.5) / width - 1) half_width. */
+    x_lo = (lo / view->half_width + 1.0) * 0.5 * view->width - 0.5;
+    x_hi = (hi / view->half_width + 1.0) * 0.5 * view->width - 0.5;
+    x_lo = fmax(x_lo, -4.0) - 2.0;
+    x_hi = fmin(x_hi, (double)view->width + 4.0) + 2.0;
+    if (!(x_lo <= x_hi)) return;
+    *first = floor_int(x_lo);
+    *last = ceil_int(x_hi);
+}
+
 static uint8_t to_byte(float x)
 {
     return (uint8_t)(clampf(x, 0.0f, 1.0f) * 255.0f + 0.5f);
@@ -1299,6 +1377,8 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
         double row_sy = (1.0 - 2.0 * ((double)y + 0.5) / view.height) * view.half_height;
         if (view.projection == WCAST_PROJECTION_ORTHOGRAPHIC)
             ortho_row_span(renderer, &view, y, &span_first, &span_last);
+        else
+            persp_row_span(&rays, &view, row_sy, &span_first, &span_last);
         for (x = tile_x; x < tile_x + tile_width; x++) {
             ray_in ray;
             ray_out res;

@@ -16,7 +16,8 @@
  *  - a 1-voxel-thin plate is visible; early termination saves samples
  *    and changes pixels by at most its bound; orthographic and perspective
  *    cameras hit a centred volume; row 0 is the top of the image;
- *    orthographic rows clipped to the columns that can hit drop no hit
+ *    rows clipped to the columns that can hit drop no hit (orthographic
+ *    and perspective)
  *    (rays_hit equals a brute-force slab count);
  *  - golden images of the built-in volume (fixtures/golden_*.ppm) still
  *    come out (WCAST_WRITE_GOLDEN=1 rewrites them, see
@@ -1421,13 +1422,14 @@ static int ref_ray_hits(const wcast_volume *v, const wcast__view *view, uint32_t
     return t_enter <= t_exit;
 }
 
-/* Orthographic rows are clipped to the columns that can hit before any ray
- * is set up: no ray that hits may be dropped. Views along the axes (rays
- * parallel to faces), oblique ones, off-centre targets, a speck-sized
- * volume, a 1-voxel axis, anisotropic spacing and non-square frames; the
- * renderer's rays_hit must equal the brute-force count and every missed
- * pixel must be the background. */
-static void test_ortho_row_spans(void)
+/* Rows are clipped to the columns that can hit before any ray is set up
+ * (orthographic: a slab test linear in the pixel; perspective: the box's
+ * projected outline): no ray that hits may be dropped. Views along the axes
+ * (rays parallel to faces), oblique ones, off-centre targets, a speck-sized
+ * volume, an eye inside the box, a 1-voxel axis, anisotropic spacing and
+ * non-square frames; the renderer's rays_hit must equal the brute-force
+ * count and every missed pixel must be the background. */
+static void test_row_spans(void)
 {
     static const float views[][4] = {/* azimuth, elevation, zoom, ortho height scale */
                                      {0, 0, 1, 1},     {90, 0, 1, 1},   {0, 90, 1, 1},
@@ -1438,7 +1440,7 @@ static void test_ortho_row_spans(void)
     uint8_t voxels[12 * 9 * 7];
     wcast_render_options ro;
     size_t i;
-    int s, k, sp;
+    int s, k, sp, fov;
     for (i = 0; i < sizeof voxels; i++) voxels[i] = (uint8_t)(40 + (i * 37) % 200);
     default_options(&ro);
     ro.background[0] = 0.2f;
@@ -1448,16 +1450,20 @@ static void test_ortho_row_spans(void)
             wcast_volume *v = make_volume(WCAST_SAMPLE_UINT8, shapes[s][0], shapes[s][1],
                                           shapes[s][2], voxels, sp ? aniso : NULL);
             if (!v) continue;
-            for (k = 0; k < (int)(sizeof views / sizeof views[0]); k++) {
-                wcast_camera cam = orbit(v, views[k][0], views[k][1], views[k][2], 0.0f);
+            for (k = 0; k < 2 * (int)(sizeof views / sizeof views[0]); k++) {
+                const int view_k = k / 2;
+                wcast_camera cam;
+                fov = k % 2 ? 40 : 0;
+                cam = orbit(v, views[view_k][0], views[view_k][1], views[view_k][2], (float)fov);
                 const uint32_t w = 37, h = 23;
                 wcast__view view;
                 uint64_t hits = 0;
                 size_t wrong_miss = 0;
                 uint32_t x, y;
                 image im;
-                cam.ortho_height *= views[k][3];
-                if (k == 5) cam.target[0] += 3.0f; /* off centre */
+                if (!fov) cam.ortho_height *= views[view_k][3];
+                else if (views[view_k][3] > 1.0f) cam.fov_y_degrees = 0.01f; /* a speck */
+                if (view_k == 5) cam.target[0] += 3.0f; /* off centre */
                 im = render(v, NULL, &ro, &cam, w, h);
                 wcast__view_setup(&cam, v, w, h, &view);
                 for (y = 0; y < h; y++)
@@ -1469,9 +1475,10 @@ static void test_ortho_row_spans(void)
                     }
                 CHECK(im.status == WCAST_OK && im.counters.rays_hit == hits && wrong_miss == 0 &&
                           counters_add_up(&im.counters),
-                      "ortho spans %ux%ux%u spacing %d view %d: rays_hit %llu, brute force %llu,"
+                      "row spans %ux%ux%u spacing %d view %d fov %d: rays_hit %llu, brute force %llu,"
                       " %zu missed pixels not background",
-                      (unsigned)shapes[s][0], (unsigned)shapes[s][1], (unsigned)shapes[s][2], sp, k,
+                      (unsigned)shapes[s][0], (unsigned)shapes[s][1], (unsigned)shapes[s][2], sp,
+                      view_k, fov,
                       (unsigned long long)im.counters.rays_hit, (unsigned long long)hits,
                       wrong_miss);
                 image_free(&im);
@@ -1679,7 +1686,7 @@ int main(void)
     test_thin_plate();
     test_early_termination(vol);
     test_projections();
-    test_ortho_row_spans();
+    test_row_spans();
     golden(vol, "golden_ortho_64.ppm", 0, 0.0f, 0);
     golden(vol, "golden_persp_shaded_64.ppm", 1, 35.0f, 0);
     /* The goldens again with skipping: the same pixels. */
