@@ -19,6 +19,13 @@
  * box's end). ADAPTIVE renderers also flag the occupied blocks whose
  * points may read a level > 0: elsewhere the index is not read, and with
  * no such block at all the uniform loop runs.
+ *
+ * Per-ray fixed cost: each tile row is first clipped to the columns whose
+ * rays can reach the box (ortho_row_span, persp_row_span, conservative by
+ * wide margins); the other pixels get the background without a ray. What
+ * a frame's rays share (orthographic direction, step, divisions by powers
+ * of two as products) is computed once per tile, by the same operations,
+ * so every ray keeps its bits.
  */
 #include "internal.h"
 
