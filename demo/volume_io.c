@@ -367,6 +367,28 @@ done:
     return rc;
 }
 
+/* The data of a header format (NRRD, MetaImage): `bytes` bytes starting
+ * `skip` bytes after data_offset, or, when skip is -1, the last `bytes`
+ * bytes of the file (raw data only: `no_tail_msg` says so otherwise); zlib
+ * or gzip compressed when `compressed`. `where` names the data in messages. */
+static int read_payload(FILE *f, const char *path, const char *where, uint64_t data_size,
+                        uint64_t data_offset, int64_t skip, int compressed,
+                        const char *no_tail_msg, size_t bytes, void **out, char *msg,
+                        size_t msg_size)
+{
+    if (skip == -1) {
+        if (compressed) return fail(msg, msg_size, "%s: %s", path, no_tail_msg);
+        if (data_size < bytes)
+            return fail(msg, msg_size, "%s: truncated: %llu bytes, the header needs %zu", where,
+                        (unsigned long long)data_size, bytes);
+        data_offset = data_size - bytes;
+    } else {
+        data_offset += (uint64_t)skip;
+    }
+    if (compressed) return read_inflate(f, where, data_offset, bytes, out, msg, msg_size);
+    return read_raw_exact(f, where, data_size, data_offset, bytes, out, msg, msg_size);
+}
+
 static int host_is_little(void)
 {
     const uint16_t one = 1;
@@ -776,28 +798,10 @@ static int read_nrrd(const char *path, vio_volume *out, char *msg, size_t msg_si
              where, (unsigned long long)line_skip);
         goto done;
     }
-    if (byte_skip == -1) {
-        if (gzip) {
-            fail(msg, msg_size, "%s: byte skip -1 is only allowed with raw encoding", path);
-            goto done;
-        }
-        if (data_size < bytes) {
-            fail(msg, msg_size, "%s: truncated: %llu bytes, the header needs %zu",
-                 where, (unsigned long long)data_size, bytes);
-            goto done;
-        }
-        data_offset = data_size - bytes;
-    } else {
-        data_offset += (uint64_t)byte_skip;
-    }
-    if (gzip) {
-        if (read_inflate(f, where, data_offset, bytes, &out->data, msg,
-                         msg_size))
-            goto done;
-    } else if (read_raw_exact(f, where, data_size, data_offset, bytes,
-                              &out->data, msg, msg_size)) {
+    if (read_payload(f, path, where, data_size, data_offset, byte_skip, gzip,
+                     "byte skip -1 is only allowed with raw encoding", bytes, &out->data, msg,
+                     msg_size))
         goto done;
-    }
     to_host_order(out->data, bytes, vio_type_size(type), endian);
     memcpy(out->dims, dims, sizeof dims);
     memcpy(out->spacing, spacing, sizeof spacing);
@@ -966,28 +970,10 @@ static int read_meta(const char *path, vio_volume *out, char *msg, size_t msg_si
         if (data_path) fail(msg, msg_size, "%s: cannot open: %s", where, strerror(errno));
         goto done;
     }
-    if (header_size == -1) {
-        if (compressed) {
-            fail(msg, msg_size, "%s: HeaderSize -1 cannot be used with compressed data", path);
-            goto done;
-        }
-        if (data_size < bytes) {
-            fail(msg, msg_size, "%s: truncated: %llu bytes, the header needs %zu",
-                 where, (unsigned long long)data_size, bytes);
-            goto done;
-        }
-        data_offset = data_size - bytes;
-    } else {
-        data_offset += (uint64_t)header_size;
-    }
-    if (compressed) {
-        if (read_inflate(f, where, data_offset, bytes, &out->data, msg,
-                         msg_size))
-            goto done;
-    } else if (read_raw_exact(f, where, data_size, data_offset, bytes,
-                              &out->data, msg, msg_size)) {
+    if (read_payload(f, path, where, data_size, data_offset, header_size, compressed,
+                     "HeaderSize -1 cannot be used with compressed data", bytes, &out->data,
+                     msg, msg_size))
         goto done;
-    }
     to_host_order(out->data, bytes, vio_type_size(type),
                   msb ? VIO_ENDIAN_BIG : VIO_ENDIAN_LITTLE);
     memcpy(out->dims, dims, sizeof dims);
