@@ -45,7 +45,7 @@ TEST_BIN := $(patsubst tests/%.c,$(B)/tests/%,$(TEST_SRC))
 # Programs and tests may use the built-in demo volume.
 BUILTIN_OBJ := $(B)/demo/builtin.o
 
-.PHONY: all lib demo check check-quick tests install uninstall clean bench
+.PHONY: all lib demo deps check check-run check-quick tests install uninstall clean bench
 all: lib
 lib: $(STATIC) $(SHARED) $(B)/wavecast.pc
 
@@ -118,7 +118,15 @@ demo: $(B)/wavecast-demo
 # Unit tests, then the ABI, the demo programs' scripts, and the same tests
 # under ASan+UBSan, valgrind and (threads) TSan.
 CHECK_SCRIPTS := tests/abi.sh tests/install.sh tests/ffi.sh tests/fuzz/replay.sh $(DEMO_CHECK_SCRIPTS) tests/sanitize.sh tests/valgrind.sh tests/tsan.sh
-check: lib tests $(DEMO_CHECK_DEPS)
+# Installs missing Debian packages when root (tests/deps.sh), so make check
+# works on a fresh machine with nothing done before it.
+deps:
+	$(Q)sh tests/deps.sh
+
+check: deps
+	$(Q)$(MAKE) --no-print-directory check-run
+
+check-run: lib tests $(DEMO_CHECK_DEPS)
 	$(Q)B=$(B) sh tests/run.sh $(TEST_BIN) $(CHECK_SCRIPTS)
 
 # The unit tests alone (fast).
