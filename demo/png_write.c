@@ -28,21 +28,31 @@ static char *temp_name(const char *path)
     return tmp;
 }
 
-int demo_png_probe(const char *path, char *msg, size_t msg_size)
+/* Creates a temporary file beside `path`; returns its descriptor and sets
+ * *tmp (malloc'ed name), or -1 with a message. */
+static int create_temp_beside(const char *path, char **tmp, char *msg, size_t msg_size)
 {
-    char *tmp = temp_name(path);
     int fd;
-    if (!tmp) {
+    *tmp = temp_name(path);
+    if (!*tmp) {
         snprintf(msg, msg_size, "%s: out of memory", path);
         return -1;
     }
-    fd = mkstemp(tmp);
+    fd = mkstemp(*tmp);
     if (fd < 0) {
         snprintf(msg, msg_size, "%s: cannot create a temporary file beside it: %s", path,
                  strerror(errno));
-        free(tmp);
-        return -1;
+        free(*tmp);
+        *tmp = NULL;
     }
+    return fd;
+}
+
+int demo_png_probe(const char *path, char *msg, size_t msg_size)
+{
+    char *tmp;
+    int fd = create_temp_beside(path, &tmp, msg, msg_size);
+    if (fd < 0) return -1;
     close(fd);
     unlink(tmp);
     free(tmp);
@@ -62,18 +72,8 @@ int demo_png_write(const char *path, const uint8_t *pixels, uint32_t w, uint32_t
         snprintf(msg, msg_size, "%s: invalid image for PNG writing", path ? path : "(null)");
         return -1;
     }
-    tmp = temp_name(path);
-    if (!tmp) {
-        snprintf(msg, msg_size, "%s: out of memory", path);
-        return -1;
-    }
-    fd = mkstemp(tmp);
-    if (fd < 0) {
-        snprintf(msg, msg_size, "%s: cannot create a temporary file beside it: %s", path,
-                 strerror(errno));
-        free(tmp);
-        return -1;
-    }
+    fd = create_temp_beside(path, &tmp, msg, msg_size);
+    if (fd < 0) return -1;
     (void)fchmod(fd, 0644); /* mkstemp makes it 0600; a picture is for everyone */
     f = fdopen(fd, "wb");
     if (!f) {
