@@ -260,6 +260,33 @@ static double ref_value(const wcast_volume *v, const double p[3])
     return s;
 }
 
+/* The reference's ray/box clipping in voxel units: o and dv get the ray's
+ * origin and direction in voxels, [*t_enter, *t_exit] is narrowed to the box
+ * of voxel centres; returns 0 if the ray runs parallel to and outside a face. */
+static int ref_clip(const wcast_volume *v, const double origin[3], const double dir[3],
+                    double o[3], double dv[3], double *t_enter, double *t_exit)
+{
+    int a, hit = 1;
+    for (a = 0; a < 3; a++) {
+        double top = (double)v->dims[a] - 1.0;
+        o[a] = origin[a] / v->spacing[a];
+        dv[a] = dir[a] / v->spacing[a];
+        if (dv[a] != 0.0) {
+            double t1 = -o[a] / dv[a], t2 = (top - o[a]) / dv[a];
+            if (t1 > t2) {
+                double t = t1;
+                t1 = t2;
+                t2 = t;
+            }
+            if (t1 > *t_enter) *t_enter = t1;
+            if (t2 < *t_exit) *t_exit = t2;
+        } else if (o[a] < 0.0 || o[a] > top) {
+            hit = 0;
+        }
+    }
+    return hit;
+}
+
 /* One pixel, from the documented model: grid t_i = t0 + i*d, nearest of
  * WCAST__TF_ENTRIES entries over [min, max], alpha = 1 - (1 - a)^(2^L d /
  * unit) by pow(), headlight shading, front-to-back, over the background.
@@ -286,23 +313,7 @@ static uint64_t ref_pixel(const wcast_volume *v, const wcast_index *ix,
 
     wcast__view_setup(cam, v, w, h, &view);
     wcast__view_ray(&view, x, y, origin, dir);
-    for (a = 0; a < 3; a++) {
-        double top = (double)v->dims[a] - 1.0;
-        o[a] = origin[a] / v->spacing[a];
-        dv[a] = dir[a] / v->spacing[a];
-        if (dv[a] != 0.0) {
-            double t1 = -o[a] / dv[a], t2 = (top - o[a]) / dv[a];
-            if (t1 > t2) {
-                double t = t1;
-                t1 = t2;
-                t2 = t;
-            }
-            if (t1 > t_enter) t_enter = t1;
-            if (t2 < t_exit) t_exit = t2;
-        } else if (o[a] < 0.0 || o[a] > top) {
-            hit = 0;
-        }
-    }
+    hit = ref_clip(v, origin, dir, o, dv, &t_enter, &t_exit);
     if (cam->projection == WCAST_PROJECTION_PERSPECTIVE && t_enter < 0.0) t_enter = 0.0;
     k0 = (int64_t)ceil(t_enter / d);
     k1 = (int64_t)floor(t_exit / d);
@@ -1399,25 +1410,9 @@ static void test_bad_tiles(const wcast_volume *vol)
  * centres (the test's own, as in ref_pixel): 1 if it hits. */
 static int ref_ray_hits(const wcast_volume *v, const wcast__view *view, uint32_t x, uint32_t y)
 {
-    double origin[3], dir[3], t_enter = -HUGE_VAL, t_exit = HUGE_VAL;
-    int a;
+    double origin[3], dir[3], o[3], dv[3], t_enter = -HUGE_VAL, t_exit = HUGE_VAL;
     wcast__view_ray(view, x, y, origin, dir);
-    for (a = 0; a < 3; a++) {
-        double top = (double)v->dims[a] - 1.0, o = origin[a] / v->spacing[a];
-        double dv = dir[a] / v->spacing[a];
-        if (dv != 0.0) {
-            double t1 = -o / dv, t2 = (top - o) / dv;
-            if (t1 > t2) {
-                double t = t1;
-                t1 = t2;
-                t2 = t;
-            }
-            if (t1 > t_enter) t_enter = t1;
-            if (t2 < t_exit) t_exit = t2;
-        } else if (o < 0.0 || o > top) {
-            return 0;
-        }
-    }
+    if (!ref_clip(v, origin, dir, o, dv, &t_enter, &t_exit)) return 0;
     if (view->projection == WCAST_PROJECTION_PERSPECTIVE && t_enter < 0.0) t_enter = 0.0;
     return t_enter <= t_exit;
 }
