@@ -108,6 +108,7 @@ $(B)/tests/ffi_reference: tests/ffi_reference.c tests/ffi_scene.h $(STATIC)
 -include bench/vtk/vtk.mk
 -include bench/perf.mk
 -include bench/caster.mk
+-include bench/view.mk
 include tests/fuzz/fuzz.mk
 
 tests: $(TEST_BIN) $(B)/tests/ffi_reference $(FUZZ_REPLAY)
