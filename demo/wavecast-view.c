@@ -31,7 +31,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: wavecast-view [volume and rendering options of wavecast-render]\n"
             "                     [--headless egl|osmesa -o OUT.png] [--frames N -o OUT.png]\n"
-            "                     [--keys KEYS]\n\n"
+            "                     [--keys KEYS] [--orbit-bench SECONDS]\n\n"
             "Renders on the CPU and shows the image as a GL texture on a full-screen quad.\n\n"
             "%s"
             "Presenting:\n"
@@ -42,6 +42,10 @@ static void usage(FILE *f)
             "                       to -o and exit (for scripts and CI under xvfb-run)\n"
             "  --keys KEYS          act as if these keys were typed before the first frame\n"
             "                       (e.g. --keys u++d; also headless), for scripted tests\n"
+            "  --orbit-bench S      measure: drag-orbit for S seconds through the mouse's code\n"
+            "                       path (1/4 resolution frames, each presented), release,\n"
+            "                       refine; prints fps while moving, the refine time and the\n"
+            "                       settings as one JSON line (window, or with --headless)\n"
             "  -o OUT.png           where the read-back image goes (headless, --frames);\n"
             "                       in the window, 'p' saves there (default wavecast-view.png)\n"
             "  -h, --help           this text\n\n"
@@ -50,8 +54,10 @@ static void usage(FILE *f)
             "  + / -   raise/lower E  u  uniform reference   d  difference to the reference\n"
             "  l  levels image        s  samples image       g  shading\n"
             "  p  save PNG            q / Esc  quit\n"
-            "The title shows ms per frame, samples as %% of the uniform grid points, and E.\n"
-            "While dragging, frames render at 1/4 resolution; they refine when still.\n",
+            "The title says what the viewer does (moving: 1/4 res, refining, still: full res),\n"
+            "ms per frame (and fps while moving), samples as %% of the uniform grid points, E.\n"
+            "While dragging, frames render at 1/4 resolution; they refine 0.15 s after the\n"
+            "last move.\n",
             scene_options_help);
 }
 
