@@ -75,7 +75,8 @@ ncpu=$(grep -c '^processor' /proc/cpuinfo 2>/dev/null)
     echo "|---|---|---|---|---|---|---|---|"
     cat "$T/rows"
     echo
-    echo "The machine is shared; figures move by 10-20 % between runs. Raw lines:"
+    echo "The machine is shared (see the load average: another session was using the other core);"
+    echo "on it, runs of the same row differed by up to 1.6x. Raw lines:"
     echo
     echo '```'
     cat "$T/json"
