@@ -249,7 +249,8 @@ static wcast_status build_blocks(wcast_renderer *r, wcast_error *err)
     }
     if (!wcast__mul3_size(r->block_dims[0], r->block_dims[1], r->block_dims[2], &blocks))
         return wcast__fail(err, WCAST_ERR_OVERFLOW, "empty-block map size overflows");
-    r->block_empty = (uint8_t *)wcast__calloc(&r->alloc, blocks, 1);
+    /* + 3: ray packets read a block's code as a 32-bit word. */
+    r->block_empty = (uint8_t *)wcast__calloc(&r->alloc, blocks + 3, 1);
     if (!r->block_empty)
         return wcast__fail(err, WCAST_ERR_NO_MEMORY,
                            "out of memory for %zu empty-space blocks", blocks);
@@ -918,6 +919,481 @@ DEFINE_LOOPS(avx2, WCAST__AVX2_ATTR, u16, uint16_t)
 DEFINE_LOOPS(avx2, WCAST__AVX2_ATTR, f32, float)
 #endif
 
+#if WCAST__AVX2
+#include <immintrin.h>
+
+/* ---- packets of eight rays (AVX2) ----------------------------------------- */
+
+/* On volumes that pass packet_ok, AVX2 renderers march eight rays of a row
+ * at once, one ray per lane: each lane keeps its own grid point i, so it
+ * takes exactly its ray's samples, steps and empty-space skips, with the
+ * scalar loop's operations lane by lane (no FMA, exact conversions): the
+ * same bits and counters as the scalar loops (test_isa_variants). The
+ * compositing chains of eight rays then overlap, and one instruction does
+ * eight interpolations. Differences from the scalar loop, none visible in
+ * the result: a lane in an empty block jumps by a cheaper (shorter) bound
+ * of its empty box, and lanes without work are masked. */
+#define WCAST__LANES 8
+
+typedef struct ray_packet {
+    const ray_in *ray[WCAST__LANES];
+    ray_out *out[WCAST__LANES];
+    int lanes;                  /* rays in use: 1..8 */
+} ray_packet;
+
+/* The 8 high (or low) 32-bit halves of the 64-bit lanes of a (rays 0..3)
+ * and b (rays 4..7), in ray order. */
+#define PACKET_HALVES(a, b, IMM)                                                           \
+    _mm256_permute4x64_epi64(_mm256_castps_si256(_mm256_shuffle_ps(                        \
+                                 _mm256_castsi256_ps(a), _mm256_castsi256_ps(b), (IMM))),  \
+                             0xd8)
+#define PACKET_HIGH(a, b) PACKET_HALVES(a, b, 0xdd)
+#define PACKET_LOW(a, b) PACKET_HALVES(a, b, 0x88)
+
+/* (float)u of unsigned 32-bit lanes, rounded like the scalar conversion:
+ * both halves convert exactly and their sum rounds once. */
+WCAST__AVX2_ATTR static inline __m256 packet_u32_to_float(__m256i u)
+{
+    __m256 hi = _mm256_cvtepi32_ps(_mm256_srli_epi32(u, 16));
+    __m256 lo = _mm256_cvtepi32_ps(_mm256_and_si256(u, _mm256_set1_epi32(0xffff)));
+    return _mm256_add_ps(_mm256_mul_ps(hi, _mm256_set1_ps(65536.0f)), lo);
+}
+
+/* base + i * step for 64-bit lanes (i: the low 32 bits of each lane, >= 0),
+ * exact modulo 2^64 like grid_coord. */
+WCAST__AVX2_ATTR static inline __m256i packet_coord(__m256i base, __m256i step, __m256i i)
+{
+    __m256i low = _mm256_mul_epu32(i, step);
+    __m256i high = _mm256_mul_epu32(i, _mm256_srli_epi64(step, 32));
+    return _mm256_add_epi64(base, _mm256_add_epi64(low, _mm256_slli_epi64(high, 32)));
+}
+
+/* The corners of the lanes' cells (x + 2y + 4z) as floats. Rows (y, z) =
+ * 00, 10, 01, 11 start at c, c + sy, c + sz, c + sy + sz, and x, x + 1 sit
+ * side by side: one 32-bit gather per row fetches both. */
+WCAST__AVX2_ATTR static inline void packet_corners_u8(const uint8_t *v, __m256i c, __m256i sy,
+                                                       __m256i sz, __m256 k[8])
+{
+    /* The word at c - 2 ends with bytes c, c + 1, so it never reads past the
+     * last voxel; the caller sees that c >= 2. */
+    const int *base = (const int *)(const void *)v;
+    const __m256i low = _mm256_set1_epi32(0xff);
+    __m256i row[4];
+    int q;
+    row[0] = _mm256_sub_epi32(c, _mm256_set1_epi32(2));
+    row[1] = _mm256_add_epi32(row[0], sy);
+    row[2] = _mm256_add_epi32(row[0], sz);
+    row[3] = _mm256_add_epi32(row[1], sz);
+    for (q = 0; q < 4; q++) {
+        __m256i w = _mm256_i32gather_epi32(base, row[q], 1);
+        k[2 * q] = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(w, 16), low));
+        k[2 * q + 1] = _mm256_cvtepi32_ps(_mm256_srli_epi32(w, 24));
+    }
+}
+
+#define DEFINE_PACKET_CORNERS16(SUFFIX, TYPE, LOW, HIGH)                                   \
+    WCAST__AVX2_ATTR static inline void packet_corners_##SUFFIX(                           \
+        const TYPE *v, __m256i c, __m256i sy, __m256i sz, __m256 k[8])                     \
+    {                                                                                      \
+        /* 16-bit samples: the word at sample c holds c (low half) and c + 1. */          \
+        const int *base = (const int *)(const void *)v;                                    \
+        __m256i row[4];                                                                    \
+        int q;                                                                             \
+        row[0] = c;                                                                        \
+        row[1] = _mm256_add_epi32(c, sy);                                                  \
+        row[2] = _mm256_add_epi32(c, sz);                                                  \
+        row[3] = _mm256_add_epi32(row[1], sz);                                             \
+        for (q = 0; q < 4; q++) {                                                          \
+            __m256i w = _mm256_i32gather_epi32(base, row[q], 2);                           \
+            k[2 * q] = _mm256_cvtepi32_ps(LOW(w));                                         \
+            k[2 * q + 1] = _mm256_cvtepi32_ps(HIGH(w));                                    \
+        }                                                                                  \
+    }
+#define PACKET_LOW_I16(w) _mm256_srai_epi32(_mm256_slli_epi32((w), 16), 16)
+#define PACKET_HIGH_I16(w) _mm256_srai_epi32((w), 16)
+#define PACKET_LOW_U16(w) _mm256_and_si256((w), _mm256_set1_epi32(0xffff))
+#define PACKET_HIGH_U16(w) _mm256_srli_epi32((w), 16)
+DEFINE_PACKET_CORNERS16(i16, int16_t, PACKET_LOW_I16, PACKET_HIGH_I16)
+DEFINE_PACKET_CORNERS16(u16, uint16_t, PACKET_LOW_U16, PACKET_HIGH_U16)
+
+WCAST__AVX2_ATTR static inline void packet_corners_f32(const float *v, __m256i c, __m256i sy,
+                                                        __m256i sz, __m256 k[8])
+{
+    const __m256i one = _mm256_set1_epi32(1);
+    __m256i row[4];
+    int q;
+    row[0] = c;
+    row[1] = _mm256_add_epi32(c, sy);
+    row[2] = _mm256_add_epi32(c, sz);
+    row[3] = _mm256_add_epi32(row[1], sz);
+    for (q = 0; q < 4; q++) {
+        k[2 * q] = _mm256_i32gather_ps(v, row[q], 4);
+        k[2 * q + 1] = _mm256_i32gather_ps(v, _mm256_add_epi32(row[q], one), 4);
+    }
+}
+
+/* Bytes read the word at c - 2: a cell below 2 (the first two cells of the
+ * volume) sends the packet's corners through scalar reads. */
+#define PACKET_GATHER_OK_u8(c)                                                             \
+    (_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32(2), (c)))) == 0)
+#define PACKET_GATHER_OK_i16(c) 1
+#define PACKET_GATHER_OK_u16(c) 1
+#define PACKET_GATHER_OK_f32(c) 1
+
+/* The scalar trilinear formula, operation for operation. */
+WCAST__AVX2_ATTR static inline __m256 packet_trilinear(const __m256 k[8], __m256 fx, __m256 fy,
+                                                        __m256 fz)
+{
+    const __m256 one = _mm256_set1_ps(1.0f);
+    __m256 gx = _mm256_sub_ps(one, fx), gy = _mm256_sub_ps(one, fy), gz = _mm256_sub_ps(one, fz);
+    __m256 x00 = _mm256_add_ps(_mm256_mul_ps(k[0], gx), _mm256_mul_ps(k[1], fx));
+    __m256 x10 = _mm256_add_ps(_mm256_mul_ps(k[2], gx), _mm256_mul_ps(k[3], fx));
+    __m256 x01 = _mm256_add_ps(_mm256_mul_ps(k[4], gx), _mm256_mul_ps(k[5], fx));
+    __m256 x11 = _mm256_add_ps(_mm256_mul_ps(k[6], gx), _mm256_mul_ps(k[7], fx));
+    __m256 y0 = _mm256_add_ps(_mm256_mul_ps(x00, gy), _mm256_mul_ps(x10, fy));
+    __m256 y1 = _mm256_add_ps(_mm256_mul_ps(x01, gy), _mm256_mul_ps(x11, fy));
+    return _mm256_add_ps(_mm256_mul_ps(y0, gz), _mm256_mul_ps(y1, fz));
+}
+
+/* Splits 8 int64 values into the two 4-lane halves. */
+#define PACKET_LOAD64(dst_lo, dst_hi, EXPR)                                                \
+    do {                                                                                   \
+        int64_t tmp_[WCAST__LANES];                                                        \
+        int l_;                                                                            \
+        for (l_ = 0; l_ < WCAST__LANES; l_++) {                                            \
+            const ray_in *ray_ = pk->ray[l_ < pk->lanes ? l_ : 0];                         \
+            tmp_[l_] = (EXPR);                                                             \
+        }                                                                                  \
+        (dst_lo) = _mm256_loadu_si256((const __m256i *)(const void *)tmp_);                \
+        (dst_hi) = _mm256_loadu_si256((const __m256i *)(const void *)(tmp_ + 4));         \
+    } while (0)
+
+/* One packet: every lane marches its ray (counters and colour in its
+ * ray_out, samples per level added to per_level). */
+#define DEFINE_PACKET_MARCH(SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING)          \
+    WCAST__AVX2_ATTR static void packet_##SUFFIX##_##VARIANT(const march_ctx *m,           \
+                                                            const ray_packet *pk,          \
+                                                            uint64_t *per_level)           \
+    {                                                                                      \
+        const TYPE *vox = (const TYPE *)m->voxels;                                         \
+        const float *byte_value = m->byte_value;                                           \
+        const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1);           \
+        const __m256i vsy = _mm256_set1_epi32((int32_t)m->stride_y);                       \
+        const __m256i vsz = _mm256_set1_epi32((int32_t)m->stride_z);                       \
+        const __m256i cell_max_x = _mm256_set1_epi32(m->cell_max[0]);                      \
+        const __m256i cell_max_y = _mm256_set1_epi32(m->cell_max[1]);                      \
+        const __m256i cell_max_z = _mm256_set1_epi32(m->cell_max[2]);                      \
+        /* Where lanes without work read: the last cell (valid, >= 2 by packet_ok). */    \
+        const __m256i safe_cell = _mm256_set1_epi32(                                       \
+            m->cell_max[0] + (int32_t)m->stride_y * m->cell_max[1] +                       \
+            (int32_t)m->stride_z * m->cell_max[2]);                                        \
+        const __m256 fraction_scale = _mm256_set1_ps(1.0f / (float)FIXED_ONE);             \
+        const __m256 value_scale = _mm256_set1_ps(m->value_scale);                         \
+        const __m256 value_offset = _mm256_set1_ps(m->value_offset);                       \
+        const __m256i entry_last = _mm256_set1_epi32((int32_t)m->entry_top);               \
+        const __m256i entry_stride = _mm256_set1_epi32(ADAPTIVE ? (int32_t)m->entry_stride : 4); \
+        const __m256i level_max = _mm256_set1_epi32((int32_t)m->level_max);                \
+        const __m256 stop = _mm256_set1_ps(m->stop_transmittance);                         \
+        const __m256i block_dx = _mm256_set1_epi32((int32_t)m->block_dx);                  \
+        const __m256i block_dy = _mm256_set1_epi32((int32_t)m->block_dy);                  \
+        const float *tables = m->tables;                                                   \
+        __m256i base_lo[3], base_hi[3], step_lo[3], step_hi[3];                            \
+        __m256i i, count, samples = zero, skipped = zero, level_sum = zero, done_at = zero; \
+        __m256 cr = _mm256_setzero_ps(), cg = _mm256_setzero_ps(), cb = _mm256_setzero_ps(); \
+        __m256 tr = _mm256_set1_ps(1.0f);                                                  \
+        __m256 jump_scale = _mm256_setzero_ps();                                           \
+        __m256i alive, stopped_any = zero;                                                 \
+        unsigned terminated;                                                               \
+        int a, l;                                                                          \
+        (void)byte_value;                                                                  \
+        (void)jump_scale;                                                                  \
+        (void)level_max;                                                                   \
+        (void)block_dx;                                                                    \
+        (void)block_dy;                                                                    \
+        for (a = 0; a < 3; a++) {                                                          \
+            PACKET_LOAD64(base_lo[a], base_hi[a], ray_->base[a]);                          \
+            PACKET_LOAD64(step_lo[a], step_hi[a], ray_->step[a]);                          \
+        }                                                                                  \
+        {                                                                                  \
+            int32_t n[WCAST__LANES];                                                       \
+            float js[WCAST__LANES];                                                        \
+            for (l = 0; l < WCAST__LANES; l++) {                                           \
+                const ray_in *r_ = pk->ray[l < pk->lanes ? l : 0];                         \
+                int64_t longest = 0;                                                       \
+                for (a = 0; a < 3; a++) {                                                  \
+                    int64_t s_ = r_->step[a] < 0 ? -r_->step[a] : r_->step[a];             \
+                    longest = s_ > longest ? s_ : longest;                                 \
+                }                                                                          \
+                n[l] = l < pk->lanes ? (int32_t)r_->count : 0;                             \
+                /* Empty box of distance d: at least (d - 1) blocks to its edge on      */ \
+                /* every axis, so points i .. i + k stay in it while k * longest step    */ \
+                /* < (d - 1) * BLOCK voxels; the scale is shrunk by far more than the    */ \
+                /* float rounding of the bound, and then 1 is taken off.                 */ \
+                js[l] = longest > 0 ? (float)((double)WCAST__BLOCK * (double)FIXED_ONE /   \
+                                              (double)longest * (1.0 - 1.0 / 65536.0))     \
+                                    : 0.0f;                                                \
+            }                                                                              \
+            count = _mm256_loadu_si256((const __m256i *)(const void *)n);                  \
+            jump_scale = _mm256_loadu_ps(js);                                              \
+        }                                                                                  \
+        i = zero;                                                                          \
+        alive = _mm256_cmpgt_epi32(count, zero);                                           \
+        while (!_mm256_testz_si256(alive, alive)) {                                        \
+            const __m256i act = alive;                                                     \
+            __m256i vx, vy, vz, cx, cy, cz, cell, advance, work;                           \
+            __m256i lo_x, lo_y, lo_z;                                                      \
+            unsigned todo;                                                                 \
+            {                                                                              \
+                /* Positions of the lanes' current points. */                              \
+                __m256i i_lo = _mm256_cvtepu32_epi64(_mm256_castsi256_si128(i));           \
+                __m256i i_hi = _mm256_cvtepu32_epi64(_mm256_extracti128_si256(i, 1));      \
+                __m256i p_lo, p_hi;                                                        \
+                p_lo = packet_coord(base_lo[0], step_lo[0], i_lo);                         \
+                p_hi = packet_coord(base_hi[0], step_hi[0], i_hi);                         \
+                vx = PACKET_HIGH(p_lo, p_hi);                                              \
+                lo_x = PACKET_LOW(p_lo, p_hi);                                             \
+                p_lo = packet_coord(base_lo[1], step_lo[1], i_lo);                         \
+                p_hi = packet_coord(base_hi[1], step_hi[1], i_hi);                         \
+                vy = PACKET_HIGH(p_lo, p_hi);                                              \
+                lo_y = PACKET_LOW(p_lo, p_hi);                                             \
+                p_lo = packet_coord(base_lo[2], step_lo[2], i_lo);                         \
+                p_hi = packet_coord(base_hi[2], step_hi[2], i_hi);                         \
+                vz = PACKET_HIGH(p_lo, p_hi);                                              \
+                lo_z = PACKET_LOW(p_lo, p_hi);                                             \
+            }                                                                              \
+            /* Cells: clamped to the last one on the top faces (fraction 1). */           \
+            cx = _mm256_min_epi32(vx, cell_max_x);                                         \
+            cy = _mm256_min_epi32(vy, cell_max_y);                                         \
+            cz = _mm256_min_epi32(vz, cell_max_z);                                         \
+            cell = _mm256_add_epi32(cx, _mm256_add_epi32(_mm256_mullo_epi32(cy, vsy),      \
+                                                         _mm256_mullo_epi32(cz, vsz)));    \
+            cell = _mm256_blendv_epi8(safe_cell, cell, act);                               \
+            work = act;                                                                    \
+            advance = one;                                                                 \
+            if (SKIP_EMPTY) {                                                              \
+                __m256i bidx = _mm256_add_epi32(                                           \
+                    _mm256_srli_epi32(cx, WCAST__BLOCK_SHIFT),                             \
+                    _mm256_mullo_epi32(block_dx, _mm256_add_epi32(                         \
+                                                     _mm256_srli_epi32(cy, WCAST__BLOCK_SHIFT), \
+                                                     _mm256_mullo_epi32(block_dy,          \
+                                                         _mm256_srli_epi32(cz, WCAST__BLOCK_SHIFT))))); \
+                __m256i code, dist, empty, jump;                                           \
+                bidx = _mm256_and_si256(bidx, act); /* idle lanes read block 0 */          \
+                code = _mm256_i32gather_epi32((const int *)(const void *)m->block_empty, bidx, 1); \
+                dist = _mm256_and_si256(code, _mm256_set1_epi32((int32_t)WCAST__BLOCK_DIST_MASK)); \
+                empty = _mm256_and_si256(_mm256_cmpgt_epi32(dist, zero), act);             \
+                work = _mm256_andnot_si256(empty, act);                                    \
+                /* k = trunc((d - 1) * scale) - 1 >= 0 more points, all empty. */         \
+                jump = _mm256_sub_epi32(                                                   \
+                    _mm256_cvttps_epi32(_mm256_mul_ps(                                     \
+                        _mm256_cvtepi32_ps(_mm256_sub_epi32(dist, one)), jump_scale)),     \
+                    one);                                                                  \
+                jump = _mm256_max_epi32(jump, zero);                                       \
+                jump = _mm256_min_epi32(_mm256_add_epi32(jump, one), _mm256_sub_epi32(count, i)); \
+                advance = _mm256_blendv_epi8(one, jump, empty);                            \
+                skipped = _mm256_add_epi32(skipped, _mm256_and_si256(advance, empty));     \
+            }                                                                              \
+            todo = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(work));                \
+            if (todo) {                                                                    \
+                __m256 fx, fy, fz, k[8], value, r, g, b, alpha;                            \
+                __m256i e, level = zero;                                                   \
+                /* Fractions; on a top face the clamped cell adds exactly 1. */           \
+                fx = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_x), fraction_scale), \
+                                   _mm256_cvtepi32_ps(_mm256_sub_epi32(vx, cx)));          \
+                fy = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_y), fraction_scale), \
+                                   _mm256_cvtepi32_ps(_mm256_sub_epi32(vy, cy)));          \
+                fz = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_z), fraction_scale), \
+                                   _mm256_cvtepi32_ps(_mm256_sub_epi32(vz, cz)));          \
+                if (PACKET_GATHER_OK_##SUFFIX(cell)) {                                     \
+                    packet_corners_##SUFFIX(vox, cell, vsy, vsz, k);                       \
+                } else {                                                                   \
+                    float corner[8][WCAST__LANES];                                         \
+                    int32_t cells[WCAST__LANES];                                           \
+                    const size_t sy = m->stride_y, sz = m->stride_z;                       \
+                    int q;                                                                 \
+                    _mm256_storeu_si256((__m256i *)(void *)cells, cell);                   \
+                    for (l = 0; l < WCAST__LANES; l++) {                                   \
+                        const TYPE *c = vox + cells[l];                                    \
+                        corner[0][l] = TO_FLOAT_##SUFFIX(c[0]);                            \
+                        corner[1][l] = TO_FLOAT_##SUFFIX(c[1]);                            \
+                        corner[2][l] = TO_FLOAT_##SUFFIX(c[sy]);                           \
+                        corner[3][l] = TO_FLOAT_##SUFFIX(c[sy + 1]);                       \
+                        corner[4][l] = TO_FLOAT_##SUFFIX(c[sz]);                           \
+                        corner[5][l] = TO_FLOAT_##SUFFIX(c[sz + 1]);                       \
+                        corner[6][l] = TO_FLOAT_##SUFFIX(c[sz + sy]);                      \
+                        corner[7][l] = TO_FLOAT_##SUFFIX(c[sz + sy + 1]);                  \
+                    }                                                                      \
+                    for (q = 0; q < 8; q++) k[q] = _mm256_loadu_ps(corner[q]);             \
+                }                                                                          \
+                value = packet_trilinear(k, fx, fy, fz);                                   \
+                /* The scalar entry: truncate, then clamp as integers. */                  \
+                e = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(value, value_scale), value_offset)); \
+                e = _mm256_min_epi32(_mm256_max_epi32(e, zero), entry_last);               \
+                e = _mm256_mullo_epi32(e, entry_stride);                                   \
+                if (ADAPTIVE) {                                                            \
+                    /* The level of voxel (vx, vy, vz): its nibble, read as the top   */  \
+                    /* byte of the word 3 bytes before it (never past the index's end). */ \
+                    __m256i voxel = _mm256_add_epi32(                                      \
+                        vx, _mm256_add_epi32(_mm256_mullo_epi32(vy, vsy), _mm256_mullo_epi32(vz, vsz))); \
+                    __m256i at, w;                                                         \
+                    voxel = _mm256_blendv_epi8(safe_cell, voxel, work);                    \
+                    at = _mm256_sub_epi32(_mm256_srli_epi32(voxel, 1), _mm256_set1_epi32(3)); \
+                    if (_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(zero, at)))) { \
+                        int32_t vs[WCAST__LANES], lv[WCAST__LANES];                        \
+                        _mm256_storeu_si256((__m256i *)(void *)vs, voxel);                 \
+                        for (l = 0; l < WCAST__LANES; l++)                                 \
+                            lv[l] = (m->index->packed[(uint32_t)vs[l] >> 1] >>             \
+                                     (((uint32_t)vs[l] & 1u) << 2)) & 15;                  \
+                        level = _mm256_loadu_si256((const __m256i *)(const void *)lv);     \
+                    } else {                                                               \
+                        w = _mm256_i32gather_epi32(                                        \
+                            (const int *)(const void *)m->index->packed, at, 1);           \
+                        level = _mm256_srlv_epi32(                                         \
+                            _mm256_srli_epi32(w, 24),                                      \
+                            _mm256_slli_epi32(_mm256_and_si256(voxel, one), 2));           \
+                        level = _mm256_and_si256(level, _mm256_set1_epi32(15));            \
+                    }                                                                      \
+                    level = _mm256_min_epi32(level, level_max);                            \
+                    e = _mm256_add_epi32(e, _mm256_slli_epi32(level, 2));                  \
+                }                                                                          \
+                r = _mm256_i32gather_ps(tables, e, 4);                                     \
+                g = _mm256_i32gather_ps(tables + 1, e, 4);                                 \
+                b = _mm256_i32gather_ps(tables + 2, e, 4);                                 \
+                alpha = _mm256_i32gather_ps(tables + 3, e, 4);                             \
+                if (SHADING) {                                                             \
+                    /* Lanes with a visible sample shade by the scalar function. */       \
+                    unsigned lit = todo & (unsigned)_mm256_movemask_ps(                    \
+                                              _mm256_cmp_ps(alpha, _mm256_setzero_ps(), _CMP_GT_OQ)); \
+                    if (lit) {                                                             \
+                        float corner[8][WCAST__LANES], fxs[WCAST__LANES], fys[WCAST__LANES]; \
+                        float fzs[WCAST__LANES], al[WCAST__LANES];                         \
+                        float rs[WCAST__LANES], gs[WCAST__LANES], bs[WCAST__LANES];        \
+                        int32_t cells[WCAST__LANES], lx[WCAST__LANES], ly[WCAST__LANES];   \
+                        int32_t lz[WCAST__LANES];                                          \
+                        int q;                                                             \
+                        for (q = 0; q < 8; q++) _mm256_storeu_ps(corner[q], k[q]);         \
+                        _mm256_storeu_ps(fxs, fx);                                         \
+                        _mm256_storeu_ps(fys, fy);                                         \
+                        _mm256_storeu_ps(fzs, fz);                                         \
+                        _mm256_storeu_ps(al, alpha);                                       \
+                        _mm256_storeu_ps(rs, r);                                           \
+                        _mm256_storeu_ps(gs, g);                                           \
+                        _mm256_storeu_ps(bs, b);                                           \
+                        _mm256_storeu_si256((__m256i *)(void *)cells, cell);               \
+                        _mm256_storeu_si256((__m256i *)(void *)lx, cx);                    \
+                        _mm256_storeu_si256((__m256i *)(void *)ly, cy);                    \
+                        _mm256_storeu_si256((__m256i *)(void *)lz, cz);                    \
+                        while (lit) {                                                      \
+                            float kc[8];                                                   \
+                            shade_terms t;                                                 \
+                            l = __builtin_ctz(lit);                                        \
+                            lit &= lit - 1u;                                               \
+                            for (q = 0; q < 8; q++) kc[q] = corner[q][l];                  \
+                            t = shade_avx2_##SUFFIX(vox, m, pk->ray[l], (size_t)cells[l],  \
+                                                    lx[l], ly[l], lz[l], fxs[l], fys[l],   \
+                                                    fzs[l], kc, al[l]);                    \
+                            rs[l] = rs[l] * t.scale + t.add;                               \
+                            gs[l] = gs[l] * t.scale + t.add;                               \
+                            bs[l] = bs[l] * t.scale + t.add;                               \
+                        }                                                                  \
+                        r = _mm256_loadu_ps(rs);                                           \
+                        g = _mm256_loadu_ps(gs);                                           \
+                        b = _mm256_loadu_ps(bs);                                           \
+                    }                                                                      \
+                }                                                                          \
+                /* Lanes without a sample composite zeros: no change, bit for bit. */    \
+                {                                                                          \
+                    __m256 mask = _mm256_castsi256_ps(work);                               \
+                    r = _mm256_and_ps(r, mask);                                            \
+                    g = _mm256_and_ps(g, mask);                                            \
+                    b = _mm256_and_ps(b, mask);                                            \
+                    alpha = _mm256_and_ps(alpha, mask);                                    \
+                }                                                                          \
+                cr = _mm256_add_ps(cr, _mm256_mul_ps(tr, r));                              \
+                cg = _mm256_add_ps(cg, _mm256_mul_ps(tr, g));                              \
+                cb = _mm256_add_ps(cb, _mm256_mul_ps(tr, b));                              \
+                tr = _mm256_sub_ps(tr, _mm256_mul_ps(tr, alpha));                          \
+                samples = _mm256_sub_epi32(samples, work);                                 \
+                if (ADAPTIVE) {                                                            \
+                    int32_t lv[WCAST__LANES];                                              \
+                    unsigned sampled = todo;                                               \
+                    level = _mm256_and_si256(level, work);                                 \
+                    level_sum = _mm256_add_epi32(level_sum, level);                        \
+                    _mm256_storeu_si256((__m256i *)(void *)lv, level);                     \
+                    while (sampled) {                                                      \
+                        l = __builtin_ctz(sampled);                                        \
+                        sampled &= sampled - 1u;                                           \
+                        per_level[lv[l]]++;                                                \
+                    }                                                                      \
+                    advance = _mm256_blendv_epi8(advance, _mm256_sllv_epi32(one, level), work); \
+                }                                                                          \
+                {                                                                          \
+                    /* Early termination, lane by lane: the lane ends at this point. */   \
+                    __m256i stopped = _mm256_and_si256(                                    \
+                        _mm256_castps_si256(_mm256_cmp_ps(tr, stop, _CMP_LE_OQ)), work);   \
+                    if (!_mm256_testz_si256(stopped, stopped)) {                           \
+                        done_at = _mm256_blendv_epi8(done_at, _mm256_add_epi32(i, one), stopped); \
+                        stopped_any = _mm256_or_si256(stopped_any, stopped);               \
+                        alive = _mm256_andnot_si256(stopped, alive);                       \
+                    }                                                                      \
+                }                                                                          \
+            }                                                                              \
+            i = _mm256_add_epi32(i, _mm256_and_si256(advance, alive));                     \
+            alive = _mm256_and_si256(alive, _mm256_cmpgt_epi32(count, i));                 \
+        }                                                                                  \
+        terminated = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(stopped_any));       \
+        {                                                                                  \
+            float rs[WCAST__LANES], gs[WCAST__LANES], bs[WCAST__LANES], ts[WCAST__LANES];  \
+            int32_t ns[WCAST__LANES], ss[WCAST__LANES], ks[WCAST__LANES], ls[WCAST__LANES]; \
+            int32_t ds[WCAST__LANES];                                                      \
+            _mm256_storeu_ps(rs, cr);                                                      \
+            _mm256_storeu_ps(gs, cg);                                                      \
+            _mm256_storeu_ps(bs, cb);                                                      \
+            _mm256_storeu_ps(ts, tr);                                                      \
+            _mm256_storeu_si256((__m256i *)(void *)ns, count);                             \
+            _mm256_storeu_si256((__m256i *)(void *)ss, samples);                           \
+            _mm256_storeu_si256((__m256i *)(void *)ks, skipped);                           \
+            _mm256_storeu_si256((__m256i *)(void *)ls, level_sum);                         \
+            _mm256_storeu_si256((__m256i *)(void *)ds, done_at);                           \
+            for (l = 0; l < pk->lanes; l++) {                                              \
+                ray_out *o = pk->out[l];                                                   \
+                int64_t consumed = (terminated >> l & 1u) ? ds[l] : ns[l];                 \
+                o->rgb[0] = rs[l];                                                         \
+                o->rgb[1] = gs[l];                                                         \
+                o->rgb[2] = bs[l];                                                         \
+                o->transmittance = ts[l];                                                  \
+                o->samples = ss[l];                                                        \
+                o->skipped_empty = ks[l];                                                  \
+                o->skipped_adaptive = consumed - ss[l] - ks[l];                            \
+                o->level_sum = (uint64_t)(uint32_t)ls[l];                                  \
+                o->terminated = (int)(terminated >> l & 1u);                               \
+                if (!ADAPTIVE) per_level[0] += (uint64_t)ss[l];                            \
+            }                                                                              \
+        }                                                                                  \
+    }
+
+#define DEFINE_PACKET_LOOPS(SUFFIX, TYPE)                                                  \
+    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 0, 0, 0, 0)                                          \
+    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 1, 0, 0, 1)                                          \
+    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 2, 0, 1, 0)                                          \
+    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 3, 0, 1, 1)                                          \
+    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 4, 1, 0, 0)                                          \
+    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 5, 1, 0, 1)                                          \
+    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 6, 1, 1, 0)                                          \
+    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 7, 1, 1, 1)
+DEFINE_PACKET_LOOPS(u8, uint8_t)
+DEFINE_PACKET_LOOPS(i16, int16_t)
+DEFINE_PACKET_LOOPS(u16, uint16_t)
+DEFINE_PACKET_LOOPS(f32, float)
+
+typedef void (*packet_fn)(const march_ctx *, const ray_packet *, uint64_t *);
+#define PACKET_ROW(SUFFIX)                                                                 \
+    {packet_##SUFFIX##_0, packet_##SUFFIX##_1, packet_##SUFFIX##_2, packet_##SUFFIX##_3,   \
+     packet_##SUFFIX##_4, packet_##SUFFIX##_5, packet_##SUFFIX##_6, packet_##SUFFIX##_7}
+static const packet_fn packet_table[4][8] = {PACKET_ROW(u8), PACKET_ROW(i16), PACKET_ROW(u16),
+                                             PACKET_ROW(f32)};
+#endif
+
 typedef void (*march_fn)(const march_ctx *, const ray_in *, ray_out *, uint64_t *);
 
 /* [isa][sample type - 1][adaptive * 4 + skip_empty * 2 + shading] */
@@ -1336,6 +1812,76 @@ static uint8_t to_byte(float x)
     return (uint8_t)(clampf(x, 0.0f, 1.0f) * 255.0f + 0.5f);
 }
 
+/* Ray packets gather with 32-bit offsets from the volume's start and read
+ * x and x + 1 of a cell together: every axis needs two voxels, all offsets
+ * must fit in int32, and the last cell (where idle lanes read) must be at
+ * least 2 (packet_corners_u8). */
+static int packet_ok(const wcast_renderer *r)
+{
+    const wcast_volume *v = r->volume;
+    size_t voxels = (size_t)v->dims[0] * v->dims[1] * v->dims[2];
+    return WCAST__AVX2 && r->isa == 1 && v->dims[0] >= 2 && v->dims[1] >= 2 && v->dims[2] >= 2 &&
+           voxels <= (size_t)INT32_MAX - 16 && voxels >= 16;
+}
+
+/* A ray's pixel (over the background) and its counters. */
+static void finish_ray(const wcast_frame *frame, uint32_t x, uint32_t y, const float bg[4],
+                       const ray_out *res, wcast_counters *c)
+{
+    uint8_t *row = frame->rgba + frame->rgba_stride * y;
+    size_t pixel = (size_t)y * frame->width + x;
+    /* Over the background: rgb = C + (1 - A) bg.rgb bg.a, alpha = A + (1 - A) bg.a,
+     * with 1 - A the transmittance. */
+    float keep = res->transmittance * bg[3];
+    c->rays++;
+    c->rays_terminated += (uint64_t)res->terminated;
+    c->samples += (uint64_t)res->samples;
+    c->skipped_empty += (uint64_t)res->skipped_empty;
+    c->skipped_adaptive += (uint64_t)res->skipped_adaptive;
+    c->grid_points += (uint64_t)(res->samples + res->skipped_empty + res->skipped_adaptive);
+    row[4 * (size_t)x + 0] = to_byte(res->rgb[0] + keep * bg[0]);
+    row[4 * (size_t)x + 1] = to_byte(res->rgb[1] + keep * bg[1]);
+    row[4 * (size_t)x + 2] = to_byte(res->rgb[2] + keep * bg[2]);
+    row[4 * (size_t)x + 3] = to_byte((1.0f - res->transmittance) + keep);
+    if (frame->samples)
+        frame->samples[pixel] =
+            res->samples > (int64_t)UINT32_MAX ? UINT32_MAX : (uint32_t)res->samples;
+    if (frame->mean_level)
+        frame->mean_level[pixel] =
+            res->samples ? (float)((double)res->level_sum / (double)res->samples) : 0.0f;
+}
+
+#if WCAST__AVX2
+#define WCAST__PACKET WCAST__LANES
+#else
+#define WCAST__PACKET 1
+#endif
+
+/* Marches n queued rays (n >= 1) as one packet. */
+static void run_packet(const wcast_renderer *r, const march_ctx *m, const ray_in *rays_in,
+                       ray_out *rays_out, int n, uint64_t *per_level)
+{
+#if WCAST__AVX2
+    ray_packet pk;
+    int l;
+    for (l = 0; l < n; l++) {
+        pk.ray[l] = &rays_in[l];
+        pk.out[l] = &rays_out[l];
+    }
+    pk.lanes = n;
+    packet_table[r->volume->sample_type - 1][(r->adaptive_loop != 0) * 4 +
+                                             (r->skip_empty != 0) * 2 + (r->shading != 0)](
+        m, &pk, per_level);
+#else
+    (void)r;
+    (void)m;
+    (void)rays_in;
+    (void)rays_out;
+    (void)n;
+    (void)per_level;
+#endif
+}
+
 wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camera *camera,
                                const wcast_frame *frame, uint32_t tile_x, uint32_t tile_y,
                                uint32_t tile_width, uint32_t tile_height,
@@ -1350,6 +1896,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     uint8_t miss[4];
     ray_frame rays;
     uint32_t x, y;
+    int k, packets;
 
     if ((st = wcast__render_check(renderer, camera, frame, err)) != WCAST_OK) return st;
     if (tile_width == 0 || tile_height == 0 || tile_x >= frame->width ||
@@ -1368,6 +1915,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     ray_frame_setup(renderer, &view, &rays);
     wcast_counters_init(&c);
     bg = renderer->background;
+    packets = packet_ok(renderer);
 
     {
         /* A missing ray's pixel: the background over nothing. */
@@ -1382,49 +1930,48 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
         uint8_t *row = frame->rgba + frame->rgba_stride * y;
         int64_t span_first = 0, span_last = (int64_t)frame->width;
         double row_sy = (1.0 - 2.0 * ((double)y + 0.5) / view.height) * view.half_height;
+        /* Rays that hit wait in a packet of up to WCAST__PACKET (AVX2: 8). */
+        ray_in rays_in[WCAST__PACKET];
+        ray_out rays_out[WCAST__PACKET];
+        uint32_t rays_x[WCAST__PACKET];
+        int queued = 0;
         if (view.projection == WCAST_PROJECTION_ORTHOGRAPHIC)
             ortho_row_span(renderer, &view, y, &span_first, &span_last);
         else
             persp_row_span(&rays, &view, row_sy, &span_first, &span_last);
         for (x = tile_x; x < tile_x + tile_width; x++) {
-            ray_in ray;
             ray_out res;
-            size_t pixel = (size_t)y * frame->width + x;
-            float keep;
+            memset(&res, 0, sizeof res);
+            res.transmittance = 1.0f;
             if ((int64_t)x < span_first || (int64_t)x > span_last) {
                 /* Certain to miss: what ray_setup's miss would write. */
+                size_t pixel = (size_t)y * frame->width + x;
                 c.rays++;
                 memcpy(row + 4 * (size_t)x, miss, 4);
                 if (frame->samples) frame->samples[pixel] = 0;
                 if (frame->mean_level) frame->mean_level[pixel] = 0.0f;
                 continue;
             }
-            memset(&res, 0, sizeof res);
-            res.transmittance = 1.0f;
-            if (ray_setup(renderer, &view, &rays, row_sy, x, y, &ray)) {
-                c.rays_hit++;
-                march(&m, &ray, &res, c.samples_per_level);
+            if (!ray_setup(renderer, &view, &rays, row_sy, x, y, &rays_in[queued])) {
+                finish_ray(frame, x, y, bg, &res, &c);
+                continue;
             }
-            c.rays++;
-            c.rays_terminated += (uint64_t)res.terminated;
-            c.samples += (uint64_t)res.samples;
-            c.skipped_empty += (uint64_t)res.skipped_empty;
-            c.skipped_adaptive += (uint64_t)res.skipped_adaptive;
-            c.grid_points +=
-                (uint64_t)(res.samples + res.skipped_empty + res.skipped_adaptive);
-            /* Over the background: rgb = C + (1 - A) bg.rgb bg.a, alpha = A + (1 - A) bg.a,
-             * with 1 - A the transmittance. */
-            keep = res.transmittance * bg[3];
-            row[4 * x + 0] = to_byte(res.rgb[0] + keep * bg[0]);
-            row[4 * x + 1] = to_byte(res.rgb[1] + keep * bg[1]);
-            row[4 * x + 2] = to_byte(res.rgb[2] + keep * bg[2]);
-            row[4 * x + 3] = to_byte((1.0f - res.transmittance) + keep);
-            if (frame->samples)
-                frame->samples[pixel] =
-                    res.samples > (int64_t)UINT32_MAX ? UINT32_MAX : (uint32_t)res.samples;
-            if (frame->mean_level)
-                frame->mean_level[pixel] =
-                    res.samples ? (float)((double)res.level_sum / (double)res.samples) : 0.0f;
+            c.rays_hit++;
+            if (!packets) {
+                march(&m, &rays_in[0], &res, c.samples_per_level);
+                finish_ray(frame, x, y, bg, &res, &c);
+                continue;
+            }
+            rays_x[queued++] = x;
+            if (queued == WCAST__PACKET || x + 1 == tile_x + tile_width) {
+                run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
+                for (k = 0; k < queued; k++) finish_ray(frame, rays_x[k], y, bg, &rays_out[k], &c);
+                queued = 0;
+            }
+        }
+        if (queued) {
+            run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
+            for (k = 0; k < queued; k++) finish_ray(frame, rays_x[k], y, bg, &rays_out[k], &c);
         }
     }
     if (counters) *counters = c;
