@@ -1095,46 +1095,47 @@ WCAST__AVX2_ATTR static inline __m256 packet_trilinear(const __m256 k[8], __m256
         const __m256i level_max = _mm256_set1_epi32((int32_t)m->level_max);                \
         const __m256 stop = _mm256_set1_ps(m->stop_transmittance);                         \
         const __m256i block_dx = _mm256_set1_epi32((int32_t)m->block_dx);                  \
-        const __m256i block_dy = _mm256_set1_epi32((int32_t)m->block_dy);                  \
+        const __m256i block_dxy = _mm256_set1_epi32((int32_t)(m->block_dx * m->block_dy));  \
         const float *tables = m->tables;                                                   \
         __m256i base_lo[3], base_hi[3], step_lo[3], step_hi[3];                            \
         __m256i i, count, samples = zero, skipped = zero, level_sum = zero, done_at = zero; \
         __m256 cr = _mm256_setzero_ps(), cg = _mm256_setzero_ps(), cb = _mm256_setzero_ps(); \
         __m256 tr = _mm256_set1_ps(1.0f);                                                  \
-        __m256 jump_scale = _mm256_setzero_ps();                                           \
+        __m256 inv_step[3];                                                                \
+        __m256i step_down[3];                                                              \
         __m256i alive, stopped_any = zero;                                                 \
         unsigned terminated;                                                               \
         int a, l;                                                                          \
         (void)byte_value;                                                                  \
-        (void)jump_scale;                                                                  \
+        (void)inv_step;                                                                    \
+        (void)step_down;                                                                   \
         (void)level_max;                                                                   \
         (void)block_dx;                                                                    \
-        (void)block_dy;                                                                    \
+        (void)block_dxy;                                                                   \
         for (a = 0; a < 3; a++) {                                                          \
             PACKET_LOAD64(base_lo[a], base_hi[a], ray_->base[a]);                          \
             PACKET_LOAD64(step_lo[a], step_hi[a], ray_->step[a]);                          \
         }                                                                                  \
         {                                                                                  \
-            int32_t n[WCAST__LANES];                                                       \
-            float js[WCAST__LANES];                                                        \
+            int32_t n[WCAST__LANES], down[3][WCAST__LANES];                                \
+            float inv[3][WCAST__LANES];                                                    \
             for (l = 0; l < WCAST__LANES; l++) {                                           \
                 const ray_in *r_ = pk->ray[l < pk->lanes ? l : 0];                         \
-                int64_t longest = 0;                                                       \
-                for (a = 0; a < 3; a++) {                                                  \
-                    int64_t s_ = r_->step[a] < 0 ? -r_->step[a] : r_->step[a];             \
-                    longest = s_ > longest ? s_ : longest;                                 \
-                }                                                                          \
                 n[l] = l < pk->lanes ? (int32_t)r_->count : 0;                             \
-                /* Empty box of distance d: at least (d - 1) blocks to its edge on      */ \
-                /* every axis, so points i .. i + k stay in it while k * longest step    */ \
-                /* < (d - 1) * BLOCK voxels; the scale is shrunk by far more than the    */ \
-                /* float rounding of the bound, and then 1 is taken off.                 */ \
-                js[l] = longest > 0 ? (float)((double)WCAST__BLOCK * (double)FIXED_ONE /   \
-                                              (double)longest * (1.0 - 1.0 / 65536.0))     \
-                                    : 0.0f;                                                \
+                for (a = 0; a < 3; a++) {                                                  \
+                    /* Points per voxel along the axis, shrunk by far more than the   */  \
+                    /* float rounding of the jump below; a still axis never limits.   */  \
+                    int64_t s_ = r_->step[a] < 0 ? -r_->step[a] : r_->step[a];             \
+                    inv[a][l] = s_ ? (float)((double)FIXED_ONE / (double)s_ * (1.0 - 0x1p-20)) \
+                                   : 0x1p30f;                                              \
+                    down[a][l] = r_->step[a] < 0 ? -1 : 0;                                 \
+                }                                                                          \
             }                                                                              \
             count = _mm256_loadu_si256((const __m256i *)(const void *)n);                  \
-            jump_scale = _mm256_loadu_ps(js);                                              \
+            for (a = 0; a < 3; a++) {                                                      \
+                inv_step[a] = _mm256_loadu_ps(inv[a]);                                     \
+                step_down[a] = _mm256_loadu_si256((const __m256i *)(const void *)down[a]); \
+            }                                                                              \
         }                                                                                  \
         i = zero;                                                                          \
         alive = _mm256_cmpgt_epi32(count, zero);                                           \
@@ -1142,6 +1143,7 @@ WCAST__AVX2_ATTR static inline __m256 packet_trilinear(const __m256 k[8], __m256
             const __m256i act = alive;                                                     \
             __m256i vx, vy, vz, cx, cy, cz, cell, advance, work;                           \
             __m256i lo_x, lo_y, lo_z;                                                      \
+            __m256 fx, fy, fz;                                                             \
             unsigned todo;                                                                 \
             {                                                                              \
                 /* Positions of the lanes' current points. */                              \
@@ -1168,42 +1170,63 @@ WCAST__AVX2_ATTR static inline __m256 packet_trilinear(const __m256 k[8], __m256
             cell = _mm256_add_epi32(cx, _mm256_add_epi32(_mm256_mullo_epi32(cy, vsy),      \
                                                          _mm256_mullo_epi32(cz, vsz)));    \
             cell = _mm256_blendv_epi8(safe_cell, cell, act);                               \
+            /* Fractions; on a top face the clamped cell adds exactly 1. */               \
+            fx = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_x), fraction_scale),   \
+                               _mm256_cvtepi32_ps(_mm256_sub_epi32(vx, cx)));              \
+            fy = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_y), fraction_scale),   \
+                               _mm256_cvtepi32_ps(_mm256_sub_epi32(vy, cy)));              \
+            fz = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_z), fraction_scale),   \
+                               _mm256_cvtepi32_ps(_mm256_sub_epi32(vz, cz)));              \
             work = act;                                                                    \
             advance = one;                                                                 \
             if (SKIP_EMPTY) {                                                              \
+                /* Two independent products: the next point waits on this read. */        \
                 __m256i bidx = _mm256_add_epi32(                                           \
-                    _mm256_srli_epi32(cx, WCAST__BLOCK_SHIFT),                             \
-                    _mm256_mullo_epi32(block_dx, _mm256_add_epi32(                         \
-                                                     _mm256_srli_epi32(cy, WCAST__BLOCK_SHIFT), \
-                                                     _mm256_mullo_epi32(block_dy,          \
-                                                         _mm256_srli_epi32(cz, WCAST__BLOCK_SHIFT))))); \
+                    _mm256_add_epi32(_mm256_srli_epi32(cx, WCAST__BLOCK_SHIFT),            \
+                                     _mm256_mullo_epi32(block_dx, _mm256_srli_epi32(cy, WCAST__BLOCK_SHIFT))), \
+                    _mm256_mullo_epi32(block_dxy, _mm256_srli_epi32(cz, WCAST__BLOCK_SHIFT))); \
                 __m256i code, dist, empty, jump;                                           \
                 bidx = _mm256_and_si256(bidx, act); /* idle lanes read block 0 */          \
                 code = _mm256_i32gather_epi32((const int *)(const void *)m->block_empty, bidx, 1); \
                 dist = _mm256_and_si256(code, _mm256_set1_epi32((int32_t)WCAST__BLOCK_DIST_MASK)); \
                 empty = _mm256_and_si256(_mm256_cmpgt_epi32(dist, zero), act);             \
                 work = _mm256_andnot_si256(empty, act);                                    \
-                /* k = trunc((d - 1) * scale) - 1 >= 0 more points, all empty. */         \
-                jump = _mm256_sub_epi32(                                                   \
-                    _mm256_cvttps_epi32(_mm256_mul_ps(                                     \
-                        _mm256_cvtepi32_ps(_mm256_sub_epi32(dist, one)), jump_scale)),     \
-                    one);                                                                  \
-                jump = _mm256_max_epi32(jump, zero);                                       \
-                jump = _mm256_min_epi32(_mm256_add_epi32(jump, one), _mm256_sub_epi32(count, i)); \
-                advance = _mm256_blendv_epi8(one, jump, empty);                            \
-                skipped = _mm256_add_epi32(skipped, _mm256_and_si256(advance, empty));     \
+                /* A predicted branch: inside occupied space the next point then   */     \
+                /* need not wait for the jumps of lanes that have none.            */     \
+                if (!_mm256_testz_si256(empty, empty)) {                                   \
+                    /* The empty box of chessboard distance d spans blocks b - d + 1 ..  */ \
+                    /* b + d - 1 per axis. Points i + j stay in it while j * |step| <    */ \
+                    /* the room r to its face ahead; r less a margin above its float     */ \
+                    /* error (2^-20 voxel), times the shrunk 1 / |step|, truncated, is a */ \
+                    /* j that does: skip points i .. i + j (the scalar loop's exact end  */ \
+                    /* can only be as far or farther, and the points are all empty).     */ \
+                    const __m256i d2 = _mm256_slli_epi32(dist, WCAST__BLOCK_SHIFT);        \
+                    const __m256 margin = _mm256_set1_ps(0x1p-20f);                        \
+                    const __m256i cc[3] = {cx, cy, cz};                                    \
+                    const __m256 ff[3] = {fx, fy, fz};                                     \
+                    __m256 most = _mm256_cvtepi32_ps(_mm256_sub_epi32(count, i));          \
+                    for (a = 0; a < 3; a++) {                                              \
+                        /* block start (cells) of the lane's block */                        \
+                        __m256i start = _mm256_slli_epi32(_mm256_srli_epi32(cc[a], WCAST__BLOCK_SHIFT), \
+                                                          WCAST__BLOCK_SHIFT);             \
+                        __m256i top = _mm256_add_epi32(start, d2);                         \
+                        __m256i bottom = _mm256_sub_epi32(                                 \
+                            _mm256_add_epi32(start, _mm256_set1_epi32((int32_t)WCAST__BLOCK)), d2); \
+                        __m256 up = _mm256_sub_ps(_mm256_cvtepi32_ps(_mm256_sub_epi32(top, cc[a])), ff[a]); \
+                        __m256 dn = _mm256_add_ps(_mm256_cvtepi32_ps(_mm256_sub_epi32(cc[a], bottom)), ff[a]); \
+                        __m256 room = _mm256_blendv_ps(up, dn, _mm256_castsi256_ps(step_down[a])); \
+                        most = _mm256_min_ps(most, _mm256_mul_ps(_mm256_sub_ps(room, margin), inv_step[a])); \
+                    }                                                                      \
+                    jump = _mm256_add_epi32(_mm256_max_epi32(_mm256_cvttps_epi32(most), zero), one); \
+                    jump = _mm256_min_epi32(jump, _mm256_sub_epi32(count, i));             \
+                    advance = _mm256_blendv_epi8(one, jump, empty);                        \
+                    skipped = _mm256_add_epi32(skipped, _mm256_and_si256(advance, empty)); \
+                }                                                                          \
             }                                                                              \
             todo = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(work));                \
             if (todo) {                                                                    \
-                __m256 fx, fy, fz, k[8], value, r, g, b, alpha;                            \
+                __m256 k[8], value, r, g, b, alpha;                                        \
                 __m256i e, level = zero;                                                   \
-                /* Fractions; on a top face the clamped cell adds exactly 1. */           \
-                fx = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_x), fraction_scale), \
-                                   _mm256_cvtepi32_ps(_mm256_sub_epi32(vx, cx)));          \
-                fy = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_y), fraction_scale), \
-                                   _mm256_cvtepi32_ps(_mm256_sub_epi32(vy, cy)));          \
-                fz = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_z), fraction_scale), \
-                                   _mm256_cvtepi32_ps(_mm256_sub_epi32(vz, cz)));          \
                 if (PACKET_GATHER_OK_##SUFFIX(cell)) {                                     \
                     packet_corners_##SUFFIX(vox, cell, vsy, vsz, k);                       \
                 } else {                                                                   \
