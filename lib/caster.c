@@ -1055,6 +1055,133 @@ WCAST__AVX2_ATTR static inline __m256 packet_trilinear(const __m256 k[8], __m256
     return _mm256_add_ps(_mm256_mul_ps(y0, gz), _mm256_mul_ps(y1, fz));
 }
 
+/* Headlight shading of eight byte samples at once: the scalar shade_* and
+ * headlight, operation for operation, for the lit lanes whose cell has a
+ * voxel of neighbours on every side (returned as a lane mask; the others go
+ * through the scalar function). Masked gathers read only those lanes' words:
+ * along x the word at row - 1 holds (c - 1, c, c + 1, c + 2); along y and z
+ * the word at the -1 neighbour starts with its pair, the one ending 2 before
+ * the +2 neighbour ends with its pair, so no word reaches outside the volume. */
+WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
+    const uint8_t *v, const march_ctx *m, const __m256 light[3], __m256i cell, __m256i cx,
+    __m256i cy, __m256i cz, __m256 fx, __m256 fy, __m256 fz, const __m256 k[8], __m256 alpha,
+    __m256i lit, __m256 *scale, __m256 *add)
+{
+    const int *base = (const int *)(const void *)v;
+    const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1);
+    const __m256i low = _mm256_set1_epi32(0xff);
+    const __m256i sy = _mm256_set1_epi32((int32_t)m->stride_y);
+    const __m256i sz = _mm256_set1_epi32((int32_t)m->stride_z);
+    const __m256 fone = _mm256_set1_ps(1.0f);
+    __m256i inner = lit, w;
+    __m256 ux, uy, uz, d0, d1, d2, d3, gx, gy, gz, g2, dot, diffuse, specular, lit_g;
+    __m256 a0, a1, b0, b1;
+    int q;
+    inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cx, zero));
+    inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(_mm256_set1_epi32((int32_t)m->inner_cells[0]),
+                                                       _mm256_sub_epi32(cx, one)));
+    inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cy, zero));
+    inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(_mm256_set1_epi32((int32_t)m->inner_cells[1]),
+                                                       _mm256_sub_epi32(cy, one)));
+    inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cz, zero));
+    inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(_mm256_set1_epi32((int32_t)m->inner_cells[2]),
+                                                       _mm256_sub_epi32(cz, one)));
+    if (_mm256_testz_si256(inner, inner)) return 0u;
+#define GATHER_AT(OFFSET) _mm256_mask_i32gather_epi32(zero, base, _mm256_add_epi32(cell, (OFFSET)), inner, 1)
+#define BYTE0(x) _mm256_cvtepi32_ps(_mm256_and_si256((x), low))
+#define BYTE1(x) _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32((x), 8), low))
+#define BYTE2(x) _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32((x), 16), low))
+#define BYTE3(x) _mm256_cvtepi32_ps(_mm256_srli_epi32((x), 24))
+#define LERP_DIFF(U, F, KNEAR, MINUS, PLUS, KFAR)                                           \
+    _mm256_add_ps(_mm256_mul_ps((U), _mm256_sub_ps((KNEAR), (MINUS))),                       \
+                  _mm256_mul_ps((F), _mm256_sub_ps((PLUS), (KFAR))))
+    ux = _mm256_sub_ps(fone, fx);
+    uy = _mm256_sub_ps(fone, fy);
+    uz = _mm256_sub_ps(fone, fz);
+    /* along x at the corners (y, z) = 00, 10, 01, 11 */
+    {
+        __m256 dx[4];
+        const __m256i rows[4] = {zero, sy, sz, _mm256_add_epi32(sy, sz)};
+        for (q = 0; q < 4; q++) {
+            w = GATHER_AT(_mm256_sub_epi32(rows[q], one));
+            dx[q] = LERP_DIFF(ux, fx, k[2 * q + 1], BYTE0(w), BYTE3(w), k[2 * q]);
+        }
+        gx = _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(dx[0], uy), _mm256_mul_ps(dx[1], fy)), uz),
+                           _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(dx[2], uy), _mm256_mul_ps(dx[3], fy)), fz));
+    }
+    /* along y at the corners (x, z) = 00, 10, 01, 11 */
+    w = GATHER_AT(_mm256_sub_epi32(zero, sy));
+    a0 = BYTE0(w);
+    a1 = BYTE1(w);
+    w = GATHER_AT(_mm256_sub_epi32(_mm256_add_epi32(sy, sy), _mm256_set1_epi32(2)));
+    b0 = BYTE2(w);
+    b1 = BYTE3(w);
+    d0 = LERP_DIFF(uy, fy, k[2], a0, b0, k[0]);
+    d1 = LERP_DIFF(uy, fy, k[3], a1, b1, k[1]);
+    w = GATHER_AT(_mm256_sub_epi32(sz, sy));
+    a0 = BYTE0(w);
+    a1 = BYTE1(w);
+    w = GATHER_AT(_mm256_sub_epi32(_mm256_add_epi32(sz, _mm256_add_epi32(sy, sy)), _mm256_set1_epi32(2)));
+    b0 = BYTE2(w);
+    b1 = BYTE3(w);
+    d2 = LERP_DIFF(uy, fy, k[6], a0, b0, k[4]);
+    d3 = LERP_DIFF(uy, fy, k[7], a1, b1, k[5]);
+    gy = _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d0, ux), _mm256_mul_ps(d1, fx)), uz),
+                       _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d2, ux), _mm256_mul_ps(d3, fx)), fz));
+    /* along z at the corners (x, y) = 00, 10, 01, 11 */
+    w = GATHER_AT(_mm256_sub_epi32(zero, sz));
+    a0 = BYTE0(w);
+    a1 = BYTE1(w);
+    w = GATHER_AT(_mm256_sub_epi32(_mm256_add_epi32(sz, sz), _mm256_set1_epi32(2)));
+    b0 = BYTE2(w);
+    b1 = BYTE3(w);
+    d0 = LERP_DIFF(uz, fz, k[4], a0, b0, k[0]);
+    d1 = LERP_DIFF(uz, fz, k[5], a1, b1, k[1]);
+    w = GATHER_AT(_mm256_sub_epi32(sy, sz));
+    a0 = BYTE0(w);
+    a1 = BYTE1(w);
+    w = GATHER_AT(_mm256_sub_epi32(_mm256_add_epi32(sy, _mm256_add_epi32(sz, sz)), _mm256_set1_epi32(2)));
+    b0 = BYTE2(w);
+    b1 = BYTE3(w);
+    d2 = LERP_DIFF(uz, fz, k[6], a0, b0, k[2]);
+    d3 = LERP_DIFF(uz, fz, k[7], a1, b1, k[3]);
+    gz = _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d0, ux), _mm256_mul_ps(d1, fx)), uy),
+                       _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d2, ux), _mm256_mul_ps(d3, fx)), fy));
+#undef GATHER_AT
+#undef BYTE0
+#undef BYTE1
+#undef BYTE2
+#undef BYTE3
+#undef LERP_DIFF
+    /* headlight() */
+    gx = _mm256_mul_ps(gx, _mm256_set1_ps(m->gradient_scale[0]));
+    gy = _mm256_mul_ps(gy, _mm256_set1_ps(m->gradient_scale[1]));
+    gz = _mm256_mul_ps(gz, _mm256_set1_ps(m->gradient_scale[2]));
+    g2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(gx, gx), _mm256_mul_ps(gy, gy)), _mm256_mul_ps(gz, gz));
+    lit_g = _mm256_cmp_ps(g2, _mm256_setzero_ps(), _CMP_GT_OQ);
+    dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(gx, light[0]), _mm256_mul_ps(gy, light[1])),
+                        _mm256_mul_ps(gz, light[2]));
+    diffuse = _mm256_div_ps(dot, _mm256_sqrt_ps(g2));
+    diffuse = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), diffuse);
+    /* clampf: NaN becomes 0, as max/min give their second operand then */
+    diffuse = _mm256_min_ps(_mm256_max_ps(diffuse, _mm256_setzero_ps()), fone);
+    specular = diffuse;
+    for (q = 0; q < SPECULAR_SQUARINGS; q++) specular = _mm256_mul_ps(specular, specular);
+    diffuse = _mm256_blendv_ps(fone, diffuse, lit_g);
+    specular = _mm256_blendv_ps(_mm256_setzero_ps(), specular, lit_g);
+    *scale = _mm256_add_ps(_mm256_set1_ps(SHADE_AMBIENT), _mm256_mul_ps(_mm256_set1_ps(SHADE_DIFFUSE), diffuse));
+    *add = _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(SHADE_SPECULAR), specular), alpha);
+    return (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(inner));
+}
+
+/* Other sample types shade lane by lane. */
+#define PACKET_SHADE_u8 packet_shade_u8
+#define PACKET_SHADE_OTHER(v, m, light, cell, cx, cy, cz, fx, fy, fz, k, alpha, lit, scale, add) \
+    ((void)(v), (void)(scale), (void)(add), 0u)
+#define PACKET_SHADE_i16 PACKET_SHADE_OTHER
+#define PACKET_SHADE_u16 PACKET_SHADE_OTHER
+#define PACKET_SHADE_f32 PACKET_SHADE_OTHER
+
 /* Splits 8 int64 values into the two 4-lane halves. */
 #define PACKET_LOAD64(dst_lo, dst_hi, EXPR)                                                \
     do {                                                                                   \
@@ -1101,13 +1228,14 @@ WCAST__AVX2_ATTR static inline __m256 packet_trilinear(const __m256 k[8], __m256
         __m256i i, count, samples = zero, skipped = zero, level_sum = zero, done_at = zero; \
         __m256 cr = _mm256_setzero_ps(), cg = _mm256_setzero_ps(), cb = _mm256_setzero_ps(); \
         __m256 tr = _mm256_set1_ps(1.0f);                                                  \
-        __m256 inv_step[3];                                                                \
+        __m256 inv_step[3], light[3];                                                      \
         __m256i step_down[3];                                                              \
         __m256i alive, stopped_any = zero;                                                 \
         unsigned terminated;                                                               \
         int a, l;                                                                          \
         (void)byte_value;                                                                  \
         (void)inv_step;                                                                    \
+        (void)light;                                                                       \
         (void)step_down;                                                                   \
         (void)level_max;                                                                   \
         (void)block_dx;                                                                    \
@@ -1133,6 +1261,9 @@ WCAST__AVX2_ATTR static inline __m256 packet_trilinear(const __m256 k[8], __m256
             }                                                                              \
             count = _mm256_loadu_si256((const __m256i *)(const void *)n);                  \
             for (a = 0; a < 3; a++) {                                                      \
+                float li[WCAST__LANES];                                                    \
+                for (l = 0; l < WCAST__LANES; l++) li[l] = pk->ray[l < pk->lanes ? l : 0]->light[a]; \
+                light[a] = _mm256_loadu_ps(li);                                            \
                 inv_step[a] = _mm256_loadu_ps(inv[a]);                                     \
                 step_down[a] = _mm256_loadu_si256((const __m256i *)(const void *)down[a]); \
             }                                                                              \
@@ -1284,9 +1415,27 @@ WCAST__AVX2_ATTR static inline __m256 packet_trilinear(const __m256 k[8], __m256
                 b = _mm256_i32gather_ps(tables + 2, e, 4);                                 \
                 alpha = _mm256_i32gather_ps(tables + 3, e, 4);                             \
                 if (SHADING) {                                                             \
-                    /* Lanes with a visible sample shade by the scalar function. */       \
-                    unsigned lit = todo & (unsigned)_mm256_movemask_ps(                    \
-                                              _mm256_cmp_ps(alpha, _mm256_setzero_ps(), _CMP_GT_OQ)); \
+                    /* Visible samples: eight at a time where the cell is inner (bytes), */ \
+                    /* the other lanes by the scalar function.                          */ \
+                    __m256i lit_v = _mm256_and_si256(                                      \
+                        _mm256_castps_si256(_mm256_cmp_ps(alpha, _mm256_setzero_ps(), _CMP_GT_OQ)), work); \
+                    unsigned lit = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(lit_v)); \
+                    if (lit) {                                                             \
+                        __m256 sh_scale, sh_add;                                           \
+                        unsigned done_lanes = PACKET_SHADE_##SUFFIX(                       \
+                            vox, m, light, cell, cx, cy, cz, fx, fy, fz, k, alpha, lit_v,  \
+                            &sh_scale, &sh_add);                                           \
+                        if (done_lanes) {                                                  \
+                            int32_t bits_[WCAST__LANES];                                   \
+                            __m256 sel;                                                    \
+                            for (l = 0; l < WCAST__LANES; l++) bits_[l] = (done_lanes >> l & 1u) ? -1 : 0; \
+                            sel = _mm256_castsi256_ps(_mm256_loadu_si256((const __m256i *)(const void *)bits_)); \
+                            r = _mm256_blendv_ps(r, _mm256_add_ps(_mm256_mul_ps(r, sh_scale), sh_add), sel); \
+                            g = _mm256_blendv_ps(g, _mm256_add_ps(_mm256_mul_ps(g, sh_scale), sh_add), sel); \
+                            b = _mm256_blendv_ps(b, _mm256_add_ps(_mm256_mul_ps(b, sh_scale), sh_add), sel); \
+                            lit &= ~done_lanes;                                            \
+                        }                                                                  \
+                    }                                                                      \
                     if (lit) {                                                             \
                         float corner[8][WCAST__LANES], fxs[WCAST__LANES], fys[WCAST__LANES]; \
                         float fzs[WCAST__LANES], al[WCAST__LANES];                         \

@@ -745,17 +745,63 @@ static void test_adaptive_skip_loop(const wcast_volume *vol)
     free(levels);
 }
 
-/* The baseline and the AVX2 compilation of the ray loops (when this CPU
- * has AVX2) give the same bits and counters, in every mode and type. */
+/* Renders the same frame with the baseline loops and with the AVX2 ones
+ * (eight-ray packets where the volume allows): 1 if the pixels, samples
+ * and mean levels per pixel and the counters are all the same. */
+static int isa_same(const wcast_volume *vol, const wcast_index *ix, const wcast_render_options *ro,
+                    const wcast_camera *cam, uint32_t w, uint32_t h)
+{
+    image a, b;
+    int same;
+    force_isa = 0;
+    a = render(vol, ix, ro, cam, w, h);
+    force_isa = 1;
+    b = render(vol, ix, ro, cam, w, h);
+    force_isa = -1;
+    same = a.status == WCAST_OK && b.status == WCAST_OK && same_pixels(&a, &b) &&
+           memcmp(&a.counters, &b.counters, sizeof a.counters) == 0 &&
+           memcmp(a.samples, b.samples, sizeof *a.samples * w * h) == 0 &&
+           memcmp(a.mean_level, b.mean_level, sizeof *a.mean_level * w * h) == 0;
+    image_free(&a);
+    image_free(&b);
+    return same;
+}
+
+/* Levels 0..3 in patches, so packet lanes step by different 2^L. */
+static wcast_index *make_patchy_index(const wcast_volume *vol)
+{
+    uint8_t *levels = (uint8_t *)malloc(vol->voxels);
+    wcast_index *ix;
+    size_t i;
+    for (i = 0; i < vol->voxels; i++) {
+        size_t x = i % vol->dims[0], y = i / vol->dims[0] % vol->dims[1];
+        size_t z = i / ((size_t)vol->dims[0] * vol->dims[1]);
+        levels[i] = (uint8_t)((x / 5 + 2 * (y / 7) + 3 * (z / 3)) % 4);
+    }
+    ix = make_index(vol, levels);
+    free(levels);
+    return ix;
+}
+
+/* The baseline loops are the reference for the AVX2 ones (when this CPU
+ * has AVX2): the same bits and counters in every mode (uniform/adaptive x
+ * skipping x shading) and sample type, for orthographic and perspective
+ * views, views along the axes (rays in faces), rows that fill packets only
+ * partly (odd widths), lanes that terminate early or step by different
+ * levels, and small or flat volumes (two voxels on an axis, or too few for
+ * packets). */
 static void test_isa_variants(const wcast_volume *vol, const wcast_volume *vol_f32,
                               const wcast_volume *vol_i16, const wcast_tf_point *tf_f32,
                               const wcast_tf_point *tf_i16)
 {
-    wcast_camera cam = orbit(vol, 30.0f, 20.0f, 1.0f, 35.0f);
-    wcast_index *ix = make_constant_index(vol, 1);
+    static const float views[][4] = {/* azimuth, elevation, zoom, fov */
+                                     {30, 20, 1, 0},   {0, 0, 1, 0},    {90, 0, 1.3f, 0},
+                                     {0, 90, 1, 0},    {-60, -35, 2.5f, 0}, {30, 20, 1, 35},
+                                     {123, 71, 3, 60}, {45, 45, 0.7f, 20}};
+    wcast_index *ix = make_constant_index(vol, 1), *patchy = make_patchy_index(vol);
     const wcast_volume *vols[3];
     const wcast_tf_point *tfs[3];
-    uint32_t mode, v, differ = 0, cases = 0;
+    uint32_t mode, v, k, differ = 0, cases = 0;
     vols[0] = vol;
     vols[1] = vol_f32;
     vols[2] = vol_i16;
@@ -765,33 +811,67 @@ static void test_isa_variants(const wcast_volume *vol, const wcast_volume *vol_f
     if (wcast__caster_best_isa() == 0) {
         printf("  (this CPU has no AVX2: only the baseline loops exist here)\n");
         wcast_index_destroy(ix);
+        wcast_index_destroy(patchy);
         return;
     }
     for (v = 0; v < 3; v++)
-        for (mode = 0; mode < 8; mode++) {
-            wcast_render_options ro;
-            image a, b;
-            if ((mode & 4) && v > 0) continue; /* the index belongs to vol */
-            default_options(&ro);
-            ro.tf_points = tfs[v];
-            ro.mode = (mode & 4) ? WCAST_MODE_ADAPTIVE : WCAST_MODE_UNIFORM;
-            ro.skip_empty = (mode >> 1) & 1;
-            ro.shading = mode & 1;
-            force_isa = 0;
-            a = render(vols[v], (mode & 4) ? ix : NULL, &ro, &cam, 48, 40);
-            force_isa = 1;
-            b = render(vols[v], (mode & 4) ? ix : NULL, &ro, &cam, 48, 40);
-            force_isa = -1;
-            cases++;
-            if (a.status != WCAST_OK || !same_pixels(&a, &b) ||
-                memcmp(&a.counters, &b.counters, sizeof a.counters) != 0)
-                differ++;
-            image_free(&a);
-            image_free(&b);
-        }
+        for (mode = 0; mode < 8; mode++)
+            for (k = 0; k < (quick ? 2u : sizeof views / sizeof views[0]); k++) {
+                wcast_render_options ro;
+                wcast_camera cam = orbit(vols[v], views[k][0], views[k][1], views[k][2], views[k][3]);
+                if ((mode & 4) && v > 0) continue; /* the indexes belong to vol */
+                default_options(&ro);
+                ro.tf_points = tfs[v];
+                ro.mode = (mode & 4) ? WCAST_MODE_ADAPTIVE : WCAST_MODE_UNIFORM;
+                ro.skip_empty = (mode >> 1) & 1;
+                ro.shading = mode & 1;
+                /* every other case terminates rays early */
+                if (k & 1) ro.early_termination = 0.6f;
+                cases++;
+                if (!isa_same(vols[v], (mode & 4) ? ((k & 2) ? patchy : ix) : NULL, &ro, &cam,
+                              k & 1 ? 53 : 48, 40))
+                    differ++;
+            }
     CHECK(differ == 0, "AVX2 loops differ from the baseline in %u of %u cases", (unsigned)differ,
           (unsigned)cases);
     wcast_index_destroy(ix);
+    wcast_index_destroy(patchy);
+    {
+        /* Small and flat volumes: 2 voxels on an axis, odd sizes, and one too
+         * small for packets (the AVX2 scalar loops then). */
+        static const uint32_t shapes[][3] = {{5, 2, 7}, {2, 9, 4}, {13, 11, 3}, {2, 2, 3}, {3, 3, 2}};
+        uint8_t voxels[13 * 11 * 7];
+        size_t i;
+        uint32_t s;
+        for (i = 0; i < sizeof voxels; i++) voxels[i] = (uint8_t)(i * 53 % 251);
+        differ = cases = 0;
+        for (s = 0; s < sizeof shapes / sizeof shapes[0]; s++) {
+            wcast_volume *small = make_volume(WCAST_SAMPLE_UINT8, shapes[s][0], shapes[s][1],
+                                              shapes[s][2], voxels, NULL);
+            wcast_index *six = small ? make_patchy_index(small) : NULL;
+            CHECK(small && six, "small volume %u", (unsigned)s);
+            if (!small || !six) {
+                wcast_volume_destroy(small);
+                wcast_index_destroy(six);
+                continue;
+            }
+            for (mode = 0; mode < 8; mode++)
+                for (k = 0; k < sizeof views / sizeof views[0]; k++) {
+                    wcast_render_options ro;
+                    wcast_camera cam = orbit(small, views[k][0], views[k][1], views[k][2], views[k][3]);
+                    default_options(&ro);
+                    ro.mode = (mode & 4) ? WCAST_MODE_ADAPTIVE : WCAST_MODE_UNIFORM;
+                    ro.skip_empty = (mode >> 1) & 1;
+                    ro.shading = mode & 1;
+                    cases++;
+                    if (!isa_same(small, (mode & 4) ? six : NULL, &ro, &cam, 21, 17)) differ++;
+                }
+            wcast_index_destroy(six);
+            wcast_volume_destroy(small);
+        }
+        CHECK(differ == 0, "small volumes: AVX2 loops differ from the baseline in %u of %u cases",
+              (unsigned)differ, (unsigned)cases);
+    }
 }
 
 static void test_adaptive_hand_made(const wcast_volume *vol)
