@@ -1230,11 +1230,15 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
         __m256 tr = _mm256_set1_ps(1.0f);                                                  \
         __m256 inv_step[3], light[3];                                                      \
         __m256i step_down[3];                                                              \
-        __m256i alive, stopped_any = zero;                                                 \
+        __m256i alive, stopped_any = zero, level0 = zero, steps = zero;                    \
+        uint32_t lane_levels[WCAST_LEVEL_COUNT][WCAST__LANES];                             \
         unsigned terminated;                                                               \
         int a, l;                                                                          \
         (void)byte_value;                                                                  \
         (void)inv_step;                                                                    \
+        (void)steps;                                                                       \
+        (void)level0;                                                                      \
+        if (ADAPTIVE) memset(lane_levels, 0, sizeof lane_levels);                          \
         (void)light;                                                                       \
         (void)step_down;                                                                   \
         (void)level_max;                                                                   \
@@ -1321,6 +1325,7 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
                 code = _mm256_i32gather_epi32((const int *)(const void *)m->block_empty, bidx, 1); \
                 dist = _mm256_and_si256(code, _mm256_set1_epi32((int32_t)WCAST__BLOCK_DIST_MASK)); \
                 empty = _mm256_and_si256(_mm256_cmpgt_epi32(dist, zero), act);             \
+                steps = _mm256_and_si256(code, _mm256_set1_epi32((int32_t)WCAST__BLOCK_STEPS)); \
                 work = _mm256_andnot_si256(empty, act);                                    \
                 /* A predicted branch: inside occupied space the next point then   */     \
                 /* need not wait for the jumps of lanes that have none.            */     \
@@ -1384,7 +1389,8 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
                 e = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(value, value_scale), value_offset)); \
                 e = _mm256_min_epi32(_mm256_max_epi32(e, zero), entry_last);               \
                 e = _mm256_mullo_epi32(e, entry_stride);                                   \
-                if (ADAPTIVE) {                                                            \
+                if (ADAPTIVE && (!SKIP_EMPTY || !_mm256_testz_si256(steps, work))) {       \
+                    /* (With skipping, only blocks flagged as stepping have levels > 0.) */ \
                     /* The level of voxel (vx, vy, vz): its nibble, read as the top   */  \
                     /* byte of the word 3 bytes before it (never past the index's end). */ \
                     __m256i voxel = _mm256_add_epi32(                                      \
@@ -1487,17 +1493,23 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
                 tr = _mm256_sub_ps(tr, _mm256_mul_ps(tr, alpha));                          \
                 samples = _mm256_sub_epi32(samples, work);                                 \
                 if (ADAPTIVE) {                                                            \
-                    int32_t lv[WCAST__LANES];                                              \
-                    unsigned sampled = todo;                                               \
                     level = _mm256_and_si256(level, work);                                 \
-                    level_sum = _mm256_add_epi32(level_sum, level);                        \
-                    _mm256_storeu_si256((__m256i *)(void *)lv, level);                     \
-                    while (sampled) {                                                      \
-                        l = __builtin_ctz(sampled);                                        \
-                        sampled &= sampled - 1u;                                           \
-                        per_level[lv[l]]++;                                                \
+                    if (_mm256_testz_si256(level, level)) {                                \
+                        /* All at level 0 (a predicted branch: no wait on the index). */   \
+                        level0 = _mm256_sub_epi32(level0, work);                           \
+                    } else {                                                               \
+                        int32_t lv[WCAST__LANES];                                          \
+                        unsigned sampled = todo;                                           \
+                        level_sum = _mm256_add_epi32(level_sum, level);                    \
+                        _mm256_storeu_si256((__m256i *)(void *)lv, level);                 \
+                        /* per lane, so the increments do not wait on each other */        \
+                        while (sampled) {                                                  \
+                            l = __builtin_ctz(sampled);                                    \
+                            sampled &= sampled - 1u;                                       \
+                            lane_levels[lv[l]][l]++;                                       \
+                        }                                                                  \
+                        advance = _mm256_blendv_epi8(advance, _mm256_sllv_epi32(one, level), work); \
                     }                                                                      \
-                    advance = _mm256_blendv_epi8(advance, _mm256_sllv_epi32(one, level), work); \
                 }                                                                          \
                 {                                                                          \
                     /* Early termination, lane by lane: the lane ends at this point. */   \
@@ -1514,6 +1526,15 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
             alive = _mm256_and_si256(alive, _mm256_cmpgt_epi32(count, i));                 \
         }                                                                                  \
         terminated = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(stopped_any));       \
+        if (ADAPTIVE) {                                                                    \
+            int32_t z_[WCAST__LANES];                                                      \
+            uint32_t lv_;                                                                  \
+            _mm256_storeu_si256((__m256i *)(void *)z_, level0);                            \
+            for (l = 0; l < WCAST__LANES; l++) {                                           \
+                per_level[0] += (uint64_t)(uint32_t)z_[l];                                 \
+                for (lv_ = 0; lv_ < WCAST_LEVEL_COUNT; lv_++) per_level[lv_] += lane_levels[lv_][l]; \
+            }                                                                              \
+        }                                                                                  \
         {                                                                                  \
             float rs[WCAST__LANES], gs[WCAST__LANES], bs[WCAST__LANES], ts[WCAST__LANES];  \
             int32_t ns[WCAST__LANES], ss[WCAST__LANES], ks[WCAST__LANES], ls[WCAST__LANES]; \

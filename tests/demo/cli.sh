@@ -148,12 +148,13 @@ else
 fi
 
 # --- progress bar: on a terminal for long work, never into a pipe or file
-run "long render, stderr not a terminal" --size 2048x1024 --threads 1
+run "long render, stderr not a terminal" --size 2048x1024 --step 0.0625 --shading --threads 1
 if grep -q "render *\[" "$T/err"; then bad "progress bar drawn into a file"; else ok; fi
 if command -v script >/dev/null 2>&1; then
-    # script(1) gives the command a pseudo-terminal; the render takes ~1 s, the
-    # bar appears after 0.3 s
-    script -qec "$R --size 2048x1024 --threads 1 -o $T/out.png" /dev/null >"$T/tty" 2>&1
+    # script(1) gives the command a pseudo-terminal; the bar appears after
+    # 0.3 s, and this render (1/16-voxel steps, shaded) takes ~3 s on the
+    # 2-core VM, so the test does not depend on the caster's speed
+    script -qec "$R --size 2048x1024 --step 0.0625 --shading --threads 1 -o $T/out.png" /dev/null >"$T/tty" 2>&1
     if tr '\r' '\n' <"$T/tty" | grep -q "render *\[#*\] 100%"; then ok; else bad "no progress bar on a terminal: $(head -c 200 "$T/tty")"; fi
 else
     echo "SKIP: script(1) missing, progress bar on a terminal not tested"
