@@ -1797,6 +1797,8 @@ static void ray_frame_setup(const wcast_renderer *r, const wcast__view *view, ra
     }
 }
 
+static int ray_fit_box(const wcast_volume *v, ray_in *ray);
+
 static int ray_setup(const wcast_renderer *r, const wcast__view *view, const ray_frame *rf,
                      double sy, uint32_t x, uint32_t y, ray_in *ray)
 {
@@ -1804,7 +1806,7 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, const ray
     double origin[3], dir[3], o[3], dv[3], t_enter = -HUGE_VAL, t_exit = HUGE_VAL;
     double d = r->base_step;
     int64_t k0, k1;
-    int a, tries;
+    int a;
     if (rf->ortho) {
         /* wcast__view_ray's orthographic origin, with the row's sy. */
         double sx = (2.0 * ((double)x + 0.5) / view->width - 1.0) * view->half_width;
@@ -1853,9 +1855,16 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, const ray
                            : ray->step[a] ? 1.0 / fabs((double)ray->step[a]) : 0.0;
         ray->base[a] = round_int(base);
     }
-    /* The loop reads voxels without clamping: every grid point must lie in
-     * the box. Positions are exact and monotonic in i, so the two ends
-     * decide; after the nudge an end still outside (never seen) is dropped. */
+    return ray_fit_box(v, ray);
+}
+
+/* The end of ray_setup, once count, base and step are set: the loop reads
+ * voxels without clamping, so every grid point must lie in the box.
+ * Positions are exact and monotonic in i, so the two ends decide; after
+ * the nudge an end still outside (never seen) is dropped. Returns 1. */
+static int ray_fit_box(const wcast_volume *v, ray_in *ray)
+{
+    int a, tries;
     if (ray->count > 0 && nudge_into_box(v, ray)) return 1;
     for (tries = 0; ray->count > 0 && !point_in_box(v, ray, 0); tries++) {
         int b;
@@ -1876,6 +1885,122 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, const ray
     for (a = 0; a < 3; a++) ray->last[a] = grid_coord(ray->base[a], ray->step[a], ray->count - 1);
     return 1;
 }
+
+#if WCAST__AVX2
+/* Integer-valued doubles below 2^51 in magnitude to int64, exactly. */
+WCAST__AVX2_ATTR static inline __m256i setup_to_int64(__m256d x)
+{
+    const __m256d magic = _mm256_set1_pd(0x1.8p52);
+    return _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(x, magic)),
+                            _mm256_castpd_si256(magic));
+}
+
+/* ray_setup for the orthographic rays of pixels x0 .. x0 + 3 of a row, four
+ * at a time: the same operations in the same order (IEEE division, select
+ * for select), so the same rays bit for bit. hit[j] as ray_setup's result;
+ * a lane whose numbers leave the exact range of the conversions is set up
+ * by ray_setup itself. */
+WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wcast__view *view,
+                                              const ray_frame *rf, double sy, uint32_t x0,
+                                              uint32_t y, ray_in rays[4], int hit[4])
+{
+    const wcast_volume *v = r->volume;
+    const double d = r->base_step;
+    __m256d sx, o[3], t_enter = _mm256_set1_pd(-HUGE_VAL), t_exit = _mm256_set1_pd(HUGE_VAL);
+    __m256d enter_steps, exit_steps, k0, k1, count, ok, fail;
+    __m256i base_i[3], count_i;
+    int64_t bases[3][4], counts[4];
+    double miss[4], bad[4];
+    int a, j;
+    ok = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+    sx = _mm256_add_pd(_mm256_setr_pd((double)x0, (double)x0 + 1.0, (double)x0 + 2.0, (double)x0 + 3.0),
+                       _mm256_set1_pd(0.5));
+    sx = _mm256_mul_pd(_mm256_sub_pd(_mm256_div_pd(_mm256_mul_pd(_mm256_set1_pd(2.0), sx),
+                                                   _mm256_set1_pd((double)view->width)),
+                                     _mm256_set1_pd(1.0)),
+                       _mm256_set1_pd(view->half_width));
+    for (a = 0; a < 3; a++) {
+        const double top = (double)(v->dims[a] - 1);
+        __m256d origin = _mm256_add_pd(_mm256_add_pd(_mm256_set1_pd(view->plane_centre[a]),
+                                                     _mm256_mul_pd(sx, _mm256_set1_pd(view->right[a]))),
+                                       _mm256_set1_pd(sy * view->up[a]));
+        o[a] = rf->spacing_pow2[a] ? _mm256_mul_pd(origin, _mm256_set1_pd(rf->inv_spacing[a]))
+                                   : _mm256_div_pd(origin, _mm256_set1_pd(v->spacing[a]));
+        if (rf->dv[a] != 0.0) {
+            const __m256d dv = _mm256_set1_pd(rf->dv[a]);
+            __m256d t1 = _mm256_div_pd(_mm256_sub_pd(_mm256_setzero_pd(), o[a]), dv);
+            __m256d t2 = _mm256_div_pd(_mm256_sub_pd(_mm256_set1_pd(top), o[a]), dv);
+            __m256d less = _mm256_cmp_pd(t1, t2, _CMP_LT_OQ);
+            __m256d lo = _mm256_blendv_pd(t2, t1, less), hi = _mm256_blendv_pd(t1, t2, less);
+            t_enter = _mm256_blendv_pd(t_enter, lo, _mm256_cmp_pd(lo, t_enter, _CMP_GT_OQ));
+            t_exit = _mm256_blendv_pd(t_exit, hi, _mm256_cmp_pd(hi, t_exit, _CMP_LT_OQ));
+        } else {
+            /* parallel to the faces: outside them is a miss */
+            __m256d out = _mm256_or_pd(_mm256_cmp_pd(o[a], _mm256_setzero_pd(), _CMP_LT_OQ),
+                                       _mm256_cmp_pd(o[a], _mm256_set1_pd(top), _CMP_GT_OQ));
+            ok = _mm256_andnot_pd(out, ok);
+        }
+    }
+    ok = _mm256_and_pd(ok, _mm256_cmp_pd(t_enter, t_exit, _CMP_LE_OQ));
+    enter_steps = rf->step_pow2 ? _mm256_mul_pd(t_enter, _mm256_set1_pd(rf->inv_d))
+                                : _mm256_div_pd(t_enter, _mm256_set1_pd(d));
+    exit_steps = rf->step_pow2 ? _mm256_mul_pd(t_exit, _mm256_set1_pd(rf->inv_d))
+                               : _mm256_div_pd(t_exit, _mm256_set1_pd(d));
+    {
+        /* ray_setup misses beyond 2^52 steps; beyond 2^50 (kept well inside
+         * the conversion's range) ray_setup decides. */
+        const __m256d abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(INT64_MAX));
+        __m256d e = _mm256_and_pd(enter_steps, abs_mask), x = _mm256_and_pd(exit_steps, abs_mask);
+        fail = _mm256_or_pd(_mm256_cmp_pd(e, _mm256_set1_pd(0x1p50), _CMP_NLT_UQ),
+                            _mm256_cmp_pd(x, _mm256_set1_pd(0x1p50), _CMP_NLT_UQ));
+    }
+    k0 = _mm256_round_pd(enter_steps, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
+    k1 = _mm256_round_pd(exit_steps, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+    /* the count as ray_setup's int64 difference: exact in double here */
+    count = _mm256_blendv_pd(_mm256_setzero_pd(),
+                             _mm256_add_pd(_mm256_sub_pd(k1, k0), _mm256_set1_pd(1.0)),
+                             _mm256_cmp_pd(k1, k0, _CMP_GE_OQ));
+    for (a = 0; a < 3; a++) {
+        __m256d base = _mm256_mul_pd(
+            _mm256_add_pd(o[a], _mm256_mul_pd(_mm256_mul_pd(k0, _mm256_set1_pd(d)),
+                                              _mm256_set1_pd(rf->dv[a]))),
+            _mm256_set1_pd((double)FIXED_ONE));
+        __m256d abs_base = _mm256_and_pd(base, _mm256_castsi256_pd(_mm256_set1_epi64x(INT64_MAX)));
+        /* ray_setup misses at |base| >= 2^50 */
+        ok = _mm256_and_pd(ok, _mm256_cmp_pd(abs_base, _mm256_set1_pd(0x1p50), _CMP_LT_OQ));
+        /* round_int: floor(base + 0.5) */
+        base_i[a] = setup_to_int64(_mm256_round_pd(_mm256_add_pd(base, _mm256_set1_pd(0.5)),
+                                                   _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+        _mm256_storeu_si256((__m256i *)(void *)bases[a], base_i[a]);
+    }
+    count_i = setup_to_int64(_mm256_andnot_pd(fail, count));
+    _mm256_storeu_si256((__m256i *)(void *)counts, count_i);
+    _mm256_storeu_pd(miss, ok);
+    _mm256_storeu_pd(bad, fail);
+    for (j = 0; j < 4; j++) {
+        uint64_t okbits, badbits;
+        ray_in *ray = &rays[j];
+        memcpy(&okbits, &miss[j], sizeof okbits);
+        memcpy(&badbits, &bad[j], sizeof badbits);
+        if (badbits) {
+            hit[j] = ray_setup(r, view, rf, sy, x0 + (uint32_t)j, y, ray);
+            continue;
+        }
+        if (!okbits) {
+            hit[j] = 0;
+            continue;
+        }
+        ray->count = counts[j];
+        for (a = 0; a < 3; a++) {
+            ray->light[a] = rf->light[a];
+            ray->step[a] = rf->step[a];
+            ray->inv_step[a] = rf->inv_step[a];
+            ray->base[a] = bases[a][j];
+        }
+        hit[j] = ray_fit_box(v, ray);
+    }
+}
+#endif
 
 /* Orthographic rays of one image row share a direction and their origins
  * are linear in the pixel's sx, so the box's slab test is linear in sx:
@@ -2050,6 +2175,52 @@ static void finish_ray(const wcast_frame *frame, uint32_t x, uint32_t y, const f
 #define WCAST__PACKET 1
 #endif
 
+uint64_t wcast__ray_setup4_mismatches(const wcast_renderer *renderer, const wcast_camera *camera,
+                                      uint32_t width, uint32_t height, uint64_t *compared)
+{
+    uint64_t bad = 0;
+    *compared = 0;
+#if WCAST__AVX2
+    if (wcast__caster_best_isa() == 1 && camera->projection == WCAST_PROJECTION_ORTHOGRAPHIC &&
+        width >= 4) {
+        wcast__view view;
+        ray_frame rays;
+        uint32_t x, y;
+        int j, a;
+        wcast__view_setup(camera, renderer->volume, width, height, &view);
+        ray_frame_setup(renderer, &view, &rays);
+        for (y = 0; y < height; y++) {
+            double row_sy = (1.0 - 2.0 * ((double)y + 0.5) / view.height) * view.half_height;
+            for (x = 0; x + 4 <= width; x++) {
+                ray_in four[4], one;
+                int hit[4];
+                ray_setup4_ortho(renderer, &view, &rays, row_sy, x, y, four, hit);
+                for (j = 0; j < 4; j++) {
+                    int want = ray_setup(renderer, &view, &rays, row_sy, x + (uint32_t)j, y, &one);
+                    int same = want == hit[j];
+                    if (same && want) {
+                        same = one.count == four[j].count;
+                        for (a = 0; a < 3; a++)
+                            same = same && one.base[a] == four[j].base[a] &&
+                                   one.step[a] == four[j].step[a] && one.last[a] == four[j].last[a] &&
+                                   one.light[a] == four[j].light[a] &&
+                                   one.inv_step[a] == four[j].inv_step[a];
+                    }
+                    (*compared)++;
+                    bad += !same;
+                }
+            }
+        }
+    }
+#else
+    (void)renderer;
+    (void)camera;
+    (void)width;
+    (void)height;
+#endif
+    return bad;
+}
+
 /* Marches n queued rays (n >= 1) as one packet. */
 static void run_packet(const wcast_renderer *r, const march_ctx *m, const ray_in *rays_in,
                        ray_out *rays_out, int n, uint64_t *per_level)
@@ -2089,7 +2260,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     uint8_t miss[4];
     ray_frame rays;
     uint32_t x, y;
-    int k, packets;
+    int k, packets, setup4;
 
     if ((st = wcast__render_check(renderer, camera, frame, err)) != WCAST_OK) return st;
     if (tile_width == 0 || tile_height == 0 || tile_x >= frame->width ||
@@ -2109,6 +2280,9 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     wcast_counters_init(&c);
     bg = renderer->background;
     packets = packet_ok(renderer);
+    /* (the packet loops' renderers have AVX2; ray_frame_setup ran) */
+    setup4 = packets && view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
+    (void)setup4;
 
     {
         /* A missing ray's pixel: the background over nothing. */
@@ -2136,6 +2310,32 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
             ray_out res;
             memset(&res, 0, sizeof res);
             res.transmittance = 1.0f;
+#if WCAST__AVX2
+            if (setup4 && x + 3 < tile_x + tile_width && (int64_t)x >= span_first &&
+                (int64_t)x + 3 <= span_last) {
+                /* Four orthographic rays set up at once (the same rays). */
+                ray_in four[4];
+                int hit[4], j;
+                ray_setup4_ortho(renderer, &view, &rays, row_sy, x, y, four, hit);
+                for (j = 0; j < 4; j++) {
+                    if (!hit[j]) {
+                        finish_ray(frame, x + (uint32_t)j, y, bg, &res, &c);
+                        continue;
+                    }
+                    c.rays_hit++;
+                    rays_in[queued] = four[j];
+                    rays_x[queued++] = x + (uint32_t)j;
+                    if (queued == WCAST__PACKET) {
+                        run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
+                        for (k = 0; k < queued; k++)
+                            finish_ray(frame, rays_x[k], y, bg, &rays_out[k], &c);
+                        queued = 0;
+                    }
+                }
+                x += 3;
+                continue;
+            }
+#endif
             if ((int64_t)x < span_first || (int64_t)x > span_last) {
                 /* Certain to miss: what ray_setup's miss would write. */
                 size_t pixel = (size_t)y * frame->width + x;
@@ -2156,7 +2356,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                 continue;
             }
             rays_x[queued++] = x;
-            if (queued == WCAST__PACKET || x + 1 == tile_x + tile_width) {
+            if (queued == WCAST__PACKET) {
                 run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
                 for (k = 0; k < queued; k++) finish_ray(frame, rays_x[k], y, bg, &rays_out[k], &c);
                 queued = 0;

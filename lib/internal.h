@@ -344,6 +344,14 @@ struct wcast_renderer {
 /* The best ray-loop variant this CPU runs (renderer.isa): 0 or 1. */
 WCAST_HIDDEN uint32_t wcast__caster_best_isa(void);
 
+/* Test hook: sets up every orthographic ray of a width x height frame both
+ * four at a time (the AVX2 set-up) and one by one (ray_setup), for every
+ * start column; returns how many of the *compared rays differ (hit or not,
+ * count, base, step, last, light, inv_step). *compared is 0 without AVX2. */
+WCAST_HIDDEN uint64_t wcast__ray_setup4_mismatches(const wcast_renderer *renderer,
+                                                   const wcast_camera *camera, uint32_t width,
+                                                   uint32_t height, uint64_t *compared);
+
 /* The checks wcast_render_tile makes of renderer, camera and frame (not the
  * tile rectangle), shared with wcast_render_image. */
 WCAST_HIDDEN wcast_status wcast__render_check(const wcast_renderer *renderer,

@@ -1540,6 +1540,18 @@ static void test_row_spans(void)
                 else if (views[view_k][3] > 1.0f) cam.fov_y_degrees = 0.01f; /* a speck */
                 if (view_k == 5) cam.target[0] += 3.0f; /* off centre */
                 im = render(v, NULL, &ro, &cam, w, h);
+                if (!fov) {
+                    /* The AVX2 four-ray set-up against ray_setup, ray by ray. */
+                    wcast_renderer *r = NULL;
+                    uint64_t compared = 0, differ = 1;
+                    if (wcast_renderer_create(v, NULL, &ro, &r, NULL) == WCAST_OK)
+                        differ = wcast__ray_setup4_mismatches(r, &cam, w, h, &compared);
+                    CHECK(differ == 0 && (compared > 0 || wcast__caster_best_isa() == 0),
+                          "four-ray set-up %ux%ux%u spacing %d view %d: %llu of %llu rays differ",
+                          (unsigned)shapes[s][0], (unsigned)shapes[s][1], (unsigned)shapes[s][2],
+                          sp, view_k, (unsigned long long)differ, (unsigned long long)compared);
+                    wcast_renderer_destroy(r);
+                }
                 wcast__view_setup(&cam, v, w, h, &view);
                 for (y = 0; y < h; y++)
                     for (x = 0; x < w; x++) {
