@@ -1275,8 +1275,11 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
         i = zero;                                                                          \
         alive = _mm256_cmpgt_epi32(count, zero);                                           \
         while (!_mm256_testz_si256(alive, alive)) {                                        \
-            const __m256i act = alive;                                                     \
-            __m256i vx, vy, vz, cx, cy, cz, cell, advance, work;                           \
+            /* act: lanes still marching. inrange: lanes whose point is on their */       \
+            /* ray; positions, reads and steps use it, so the next point never    */       \
+            /* waits on this one's compositing (a finished lane runs on unseen).  */       \
+            const __m256i act = alive, inrange = _mm256_cmpgt_epi32(count, i);             \
+            __m256i vx, vy, vz, cx, cy, cz, cell, advance, work, work_r;                   \
             __m256i lo_x, lo_y, lo_z;                                                      \
             __m256 fx, fy, fz;                                                             \
             unsigned todo;                                                                 \
@@ -1304,7 +1307,7 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
             cz = _mm256_min_epi32(vz, cell_max_z);                                         \
             cell = _mm256_add_epi32(cx, _mm256_add_epi32(_mm256_mullo_epi32(cy, vsy),      \
                                                          _mm256_mullo_epi32(cz, vsz)));    \
-            cell = _mm256_blendv_epi8(safe_cell, cell, act);                               \
+            cell = _mm256_blendv_epi8(safe_cell, cell, inrange);                           \
             /* Fractions; on a top face the clamped cell adds exactly 1. */               \
             fx = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_x), fraction_scale),   \
                                _mm256_cvtepi32_ps(_mm256_sub_epi32(vx, cx)));              \
@@ -1313,6 +1316,7 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
             fz = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_z), fraction_scale),   \
                                _mm256_cvtepi32_ps(_mm256_sub_epi32(vz, cz)));              \
             work = act;                                                                    \
+            work_r = inrange;                                                              \
             advance = one;                                                                 \
             if (SKIP_EMPTY) {                                                              \
                 /* Two independent products: the next point waits on this read. */        \
@@ -1321,12 +1325,13 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
                                      _mm256_mullo_epi32(block_dx, _mm256_srli_epi32(cy, WCAST__BLOCK_SHIFT))), \
                     _mm256_mullo_epi32(block_dxy, _mm256_srli_epi32(cz, WCAST__BLOCK_SHIFT))); \
                 __m256i code, dist, empty, jump;                                           \
-                bidx = _mm256_and_si256(bidx, act); /* idle lanes read block 0 */          \
+                bidx = _mm256_and_si256(bidx, inrange); /* lanes off their ray: block 0 */ \
                 code = _mm256_i32gather_epi32((const int *)(const void *)m->block_empty, bidx, 1); \
                 dist = _mm256_and_si256(code, _mm256_set1_epi32((int32_t)WCAST__BLOCK_DIST_MASK)); \
-                empty = _mm256_and_si256(_mm256_cmpgt_epi32(dist, zero), act);             \
+                empty = _mm256_and_si256(_mm256_cmpgt_epi32(dist, zero), inrange);         \
                 steps = _mm256_and_si256(code, _mm256_set1_epi32((int32_t)WCAST__BLOCK_STEPS)); \
                 work = _mm256_andnot_si256(empty, act);                                    \
+                work_r = _mm256_andnot_si256(empty, inrange);                              \
                 /* A predicted branch: inside occupied space the next point then   */     \
                 /* need not wait for the jumps of lanes that have none.            */     \
                 if (!_mm256_testz_si256(empty, empty)) {                                   \
@@ -1356,7 +1361,8 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
                     jump = _mm256_add_epi32(_mm256_max_epi32(_mm256_cvttps_epi32(most), zero), one); \
                     jump = _mm256_min_epi32(jump, _mm256_sub_epi32(count, i));             \
                     advance = _mm256_blendv_epi8(one, jump, empty);                        \
-                    skipped = _mm256_add_epi32(skipped, _mm256_and_si256(advance, empty)); \
+                    skipped = _mm256_add_epi32(skipped,                                    \
+                                               _mm256_and_si256(advance, _mm256_and_si256(empty, act))); \
                 }                                                                          \
             }                                                                              \
             todo = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(work));                \
@@ -1389,14 +1395,14 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
                 e = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(value, value_scale), value_offset)); \
                 e = _mm256_min_epi32(_mm256_max_epi32(e, zero), entry_last);               \
                 e = _mm256_mullo_epi32(e, entry_stride);                                   \
-                if (ADAPTIVE && (!SKIP_EMPTY || !_mm256_testz_si256(steps, work))) {       \
+                if (ADAPTIVE && (!SKIP_EMPTY || !_mm256_testz_si256(steps, work_r))) {     \
                     /* (With skipping, only blocks flagged as stepping have levels > 0.) */ \
                     /* The level of voxel (vx, vy, vz): its nibble, read as the top   */  \
                     /* byte of the word 3 bytes before it (never past the index's end). */ \
                     __m256i voxel = _mm256_add_epi32(                                      \
                         vx, _mm256_add_epi32(_mm256_mullo_epi32(vy, vsy), _mm256_mullo_epi32(vz, vsz))); \
                     __m256i at, w;                                                         \
-                    voxel = _mm256_blendv_epi8(safe_cell, voxel, work);                    \
+                    voxel = _mm256_blendv_epi8(safe_cell, voxel, work_r);                  \
                     at = _mm256_sub_epi32(_mm256_srli_epi32(voxel, 1), _mm256_set1_epi32(3)); \
                     if (_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(zero, at)))) { \
                         int32_t vs[WCAST__LANES], lv[WCAST__LANES];                        \
@@ -1413,8 +1419,11 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
                             _mm256_slli_epi32(_mm256_and_si256(voxel, one), 2));           \
                         level = _mm256_and_si256(level, _mm256_set1_epi32(15));            \
                     }                                                                      \
-                    level = _mm256_min_epi32(level, level_max);                            \
+                    level = _mm256_and_si256(_mm256_min_epi32(level, level_max), work_r);  \
                     e = _mm256_add_epi32(e, _mm256_slli_epi32(level, 2));                  \
+                    /* A point at level L steps 2^L grid points. */                        \
+                    if (!_mm256_testz_si256(level, level))                                 \
+                        advance = _mm256_blendv_epi8(advance, _mm256_sllv_epi32(one, level), work_r); \
                 }                                                                          \
                 r = _mm256_i32gather_ps(tables, e, 4);                                     \
                 g = _mm256_i32gather_ps(tables + 1, e, 4);                                 \
@@ -1508,7 +1517,6 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
                             sampled &= sampled - 1u;                                       \
                             lane_levels[lv[l]][l]++;                                       \
                         }                                                                  \
-                        advance = _mm256_blendv_epi8(advance, _mm256_sllv_epi32(one, level), work); \
                     }                                                                      \
                 }                                                                          \
                 {                                                                          \
@@ -1522,7 +1530,7 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
                     }                                                                      \
                 }                                                                          \
             }                                                                              \
-            i = _mm256_add_epi32(i, _mm256_and_si256(advance, alive));                     \
+            i = _mm256_add_epi32(i, advance);                                              \
             alive = _mm256_and_si256(alive, _mm256_cmpgt_epi32(count, i));                 \
         }                                                                                  \
         terminated = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(stopped_any));       \
