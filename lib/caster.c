@@ -1062,7 +1062,7 @@ WCAST__AVX2_ATTR static inline __m256 packet_trilinear(const __m256 k[8], __m256
  * along x the word at row - 1 holds (c - 1, c, c + 1, c + 2); along y and z
  * the word at the -1 neighbour starts with its pair, the one ending 2 before
  * the +2 neighbour ends with its pair, so no word reaches outside the volume. */
-WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
+WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
     const uint8_t *v, const march_ctx *m, const __m256 light[3], __m256i cell, __m256i cx,
     __m256i cy, __m256i cz, __m256 fx, __m256 fy, __m256 fz, const __m256 k[8], __m256 alpha,
     __m256i lit, __m256 *scale, __m256 *add)
@@ -1086,7 +1086,7 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
     inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cz, zero));
     inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(_mm256_set1_epi32((int32_t)m->inner_cells[2]),
                                                        _mm256_sub_epi32(cz, one)));
-    if (_mm256_testz_si256(inner, inner)) return 0u;
+    if (_mm256_testz_si256(inner, inner)) return inner;
 #define GATHER_AT(OFFSET) _mm256_mask_i32gather_epi32(zero, base, _mm256_add_epi32(cell, (OFFSET)), inner, 1)
 #define BYTE0(x) _mm256_cvtepi32_ps(_mm256_and_si256((x), low))
 #define BYTE1(x) _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32((x), 8), low))
@@ -1171,13 +1171,13 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
     specular = _mm256_blendv_ps(_mm256_setzero_ps(), specular, lit_g);
     *scale = _mm256_add_ps(_mm256_set1_ps(SHADE_AMBIENT), _mm256_mul_ps(_mm256_set1_ps(SHADE_DIFFUSE), diffuse));
     *add = _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(SHADE_SPECULAR), specular), alpha);
-    return (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(inner));
+    return inner;
 }
 
 /* Other sample types shade lane by lane. */
 #define PACKET_SHADE_u8 packet_shade_u8
 #define PACKET_SHADE_OTHER(v, m, light, cell, cx, cy, cz, fx, fy, fz, k, alpha, lit, scale, add) \
-    ((void)(v), (void)(scale), (void)(add), 0u)
+    ((void)(v), (void)(scale), (void)(add), _mm256_setzero_si256())
 #define PACKET_SHADE_i16 PACKET_SHADE_OTHER
 #define PACKET_SHADE_u16 PACKET_SHADE_OTHER
 #define PACKET_SHADE_f32 PACKET_SHADE_OTHER
@@ -1437,14 +1437,13 @@ WCAST__AVX2_ATTR static inline unsigned packet_shade_u8(
                     unsigned lit = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(lit_v)); \
                     if (lit) {                                                             \
                         __m256 sh_scale, sh_add;                                           \
-                        unsigned done_lanes = PACKET_SHADE_##SUFFIX(                       \
+                        __m256i done_v = PACKET_SHADE_##SUFFIX(                            \
                             vox, m, light, cell, cx, cy, cz, fx, fy, fz, k, alpha, lit_v,  \
                             &sh_scale, &sh_add);                                           \
+                        unsigned done_lanes =                                              \
+                            (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(done_v));     \
                         if (done_lanes) {                                                  \
-                            int32_t bits_[WCAST__LANES];                                   \
-                            __m256 sel;                                                    \
-                            for (l = 0; l < WCAST__LANES; l++) bits_[l] = (done_lanes >> l & 1u) ? -1 : 0; \
-                            sel = _mm256_castsi256_ps(_mm256_loadu_si256((const __m256i *)(const void *)bits_)); \
+                            const __m256 sel = _mm256_castsi256_ps(done_v);                \
                             r = _mm256_blendv_ps(r, _mm256_add_ps(_mm256_mul_ps(r, sh_scale), sh_add), sel); \
                             g = _mm256_blendv_ps(g, _mm256_add_ps(_mm256_mul_ps(g, sh_scale), sh_add), sel); \
                             b = _mm256_blendv_ps(b, _mm256_add_ps(_mm256_mul_ps(b, sh_scale), sh_add), sel); \
