@@ -1225,6 +1225,9 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
         const __m256i block_dxy = _mm256_set1_epi32((int32_t)(m->block_dx * m->block_dy));  \
         const float *tables = m->tables;                                                   \
         __m256i base_lo[3], base_hi[3], step_lo[3], step_hi[3];                            \
+        /* the lanes' current points and steps as 32.32 halves, in ray order */         \
+        __m256i pos_int[3], pos_frac[3], step_int[3], step_frac[3];                        \
+        int fresh = 1;                                                                     \
         __m256i i, count, samples = zero, skipped = zero, level_sum = zero, done_at = zero; \
         __m256 cr = _mm256_setzero_ps(), cg = _mm256_setzero_ps(), cb = _mm256_setzero_ps(); \
         __m256 tr = _mm256_set1_ps(1.0f);                                                  \
@@ -1272,6 +1275,10 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
                 step_down[a] = _mm256_loadu_si256((const __m256i *)(const void *)down[a]); \
             }                                                                              \
         }                                                                                  \
+        for (a = 0; a < 3; a++) {                                                          \
+            step_int[a] = PACKET_HIGH(step_lo[a], step_hi[a]);                             \
+            step_frac[a] = PACKET_LOW(step_lo[a], step_hi[a]);                             \
+        }                                                                                  \
         i = zero;                                                                          \
         alive = _mm256_cmpgt_epi32(count, zero);                                           \
         while (!_mm256_testz_si256(alive, alive)) {                                        \
@@ -1283,24 +1290,24 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
             __m256i lo_x, lo_y, lo_z;                                                      \
             __m256 fx, fy, fz;                                                             \
             unsigned todo;                                                                 \
-            {                                                                              \
-                /* Positions of the lanes' current points. */                              \
+            if (fresh) {                                                                   \
+                /* Positions of the lanes' points from i: base + i * step, exact. */       \
                 __m256i i_lo = _mm256_cvtepu32_epi64(_mm256_castsi256_si128(i));           \
                 __m256i i_hi = _mm256_cvtepu32_epi64(_mm256_extracti128_si256(i, 1));      \
-                __m256i p_lo, p_hi;                                                        \
-                p_lo = packet_coord(base_lo[0], step_lo[0], i_lo);                         \
-                p_hi = packet_coord(base_hi[0], step_hi[0], i_hi);                         \
-                vx = PACKET_HIGH(p_lo, p_hi);                                              \
-                lo_x = PACKET_LOW(p_lo, p_hi);                                             \
-                p_lo = packet_coord(base_lo[1], step_lo[1], i_lo);                         \
-                p_hi = packet_coord(base_hi[1], step_hi[1], i_hi);                         \
-                vy = PACKET_HIGH(p_lo, p_hi);                                              \
-                lo_y = PACKET_LOW(p_lo, p_hi);                                             \
-                p_lo = packet_coord(base_lo[2], step_lo[2], i_lo);                         \
-                p_hi = packet_coord(base_hi[2], step_hi[2], i_hi);                         \
-                vz = PACKET_HIGH(p_lo, p_hi);                                              \
-                lo_z = PACKET_LOW(p_lo, p_hi);                                             \
+                for (a = 0; a < 3; a++) {                                                  \
+                    __m256i p_lo = packet_coord(base_lo[a], step_lo[a], i_lo);             \
+                    __m256i p_hi = packet_coord(base_hi[a], step_hi[a], i_hi);             \
+                    pos_int[a] = PACKET_HIGH(p_lo, p_hi);                                  \
+                    pos_frac[a] = PACKET_LOW(p_lo, p_hi);                                  \
+                }                                                                          \
+                fresh = 0;                                                                 \
             }                                                                              \
+            vx = pos_int[0];                                                               \
+            vy = pos_int[1];                                                               \
+            vz = pos_int[2];                                                               \
+            lo_x = pos_frac[0];                                                            \
+            lo_y = pos_frac[1];                                                            \
+            lo_z = pos_frac[2];                                                            \
             /* Cells: clamped to the last one on the top faces (fraction 1). */           \
             cx = _mm256_min_epi32(vx, cell_max_x);                                         \
             cy = _mm256_min_epi32(vy, cell_max_y);                                         \
@@ -1530,6 +1537,23 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
                 }                                                                          \
             }                                                                              \
             i = _mm256_add_epi32(i, advance);                                              \
+            {                                                                              \
+                /* One point on in every lane (the common case): add the step as  */      \
+                /* 32.32 halves with the carry, exactly; otherwise recompute.     */      \
+                __m256i not_one = _mm256_xor_si256(advance, one);                          \
+                if (_mm256_testz_si256(not_one, not_one)) {                                \
+                    const __m256i sign = _mm256_set1_epi32(INT32_MIN);                     \
+                    for (a = 0; a < 3; a++) {                                              \
+                        __m256i f = _mm256_add_epi32(pos_frac[a], step_frac[a]);           \
+                        __m256i carry = _mm256_cmpgt_epi32(_mm256_xor_si256(pos_frac[a], sign), \
+                                                           _mm256_xor_si256(f, sign));     \
+                        pos_int[a] = _mm256_sub_epi32(_mm256_add_epi32(pos_int[a], step_int[a]), carry); \
+                        pos_frac[a] = f;                                                   \
+                    }                                                                      \
+                } else {                                                                   \
+                    fresh = 1;                                                             \
+                }                                                                          \
+            }                                                                              \
             alive = _mm256_and_si256(alive, _mm256_cmpgt_epi32(count, i));                 \
         }                                                                                  \
         terminated = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(stopped_any));       \
