@@ -26,6 +26,14 @@
  * a frame's rays share (orthographic direction, step, divisions by powers
  * of two as products) is computed once per tile, by the same operations,
  * so every ray keeps its bits.
+ *
+ * Two implementations of the march, one reference for the other: the
+ * scalar loops (one ray at a time; the only ones without AVX2) and, on
+ * AVX2 CPUs, packets of eight rays of a row, one per vector lane, each
+ * lane on its own grid point (packet_*). The packets repeat the scalar
+ * operations lane by lane, so images and counters are the same bits
+ * (test_caster compares them in every mode, type and view); they overlap
+ * eight compositing chains and interpolate eight samples per instruction.
  */
 #include "internal.h"
 
