@@ -1040,6 +1040,41 @@ WCAST__AVX2_ATTR static inline void packet_corners_f32(const float *v, __m256i c
     }
 }
 
+/* Shaded bytes read the corners as the words at c - 1 (c - 1 .. c + 2 of
+ * each row: the x neighbours of the gradient come with them), when every
+ * lane has 1 <= c < the last cell (whose top row would end one byte past
+ * the volume). Other types: never. */
+#define PACKET_WIDE_OK_u8(c, last)                                                         \
+    (_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_or_si256(                               \
+         _mm256_cmpgt_epi32(_mm256_set1_epi32(1), (c)),                                    \
+         _mm256_cmpgt_epi32((c), _mm256_set1_epi32((last) - 1))))) == 0)
+#define PACKET_WIDE_OK_i16(c, last) ((void)(last), 0)
+#define PACKET_WIDE_OK_u16(c, last) ((void)(last), 0)
+#define PACKET_WIDE_OK_f32(c, last) ((void)(last), 0)
+WCAST__AVX2_ATTR static inline void packet_corners_wide_u8(const uint8_t *v, __m256i c, __m256i sy,
+                                                            __m256i sz, __m256 k[8], __m256i words[4])
+{
+    const int *base = (const int *)(const void *)v;
+    const __m256i low = _mm256_set1_epi32(0xff);
+    __m256i row[4];
+    int q;
+    row[0] = _mm256_sub_epi32(c, _mm256_set1_epi32(1));
+    row[1] = _mm256_add_epi32(row[0], sy);
+    row[2] = _mm256_add_epi32(row[0], sz);
+    row[3] = _mm256_add_epi32(row[1], sz);
+    for (q = 0; q < 4; q++) {
+        __m256i w = _mm256_i32gather_epi32(base, row[q], 1);
+        words[q] = w;
+        k[2 * q] = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(w, 8), low));
+        k[2 * q + 1] = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(w, 16), low));
+    }
+}
+#define PACKET_CORNERS_WIDE_u8(v, c, sy, sz, k, words) packet_corners_wide_u8(v, c, sy, sz, k, words)
+#define PACKET_CORNERS_WIDE_OTHER(v, c, sy, sz, k, words) ((void)(v), (void)(words))
+#define PACKET_CORNERS_WIDE_i16 PACKET_CORNERS_WIDE_OTHER
+#define PACKET_CORNERS_WIDE_u16 PACKET_CORNERS_WIDE_OTHER
+#define PACKET_CORNERS_WIDE_f32 PACKET_CORNERS_WIDE_OTHER
+
 /* Bytes read the word at c - 2: a cell below 2 (the first two cells of the
  * volume) sends the packet's corners through scalar reads. */
 #define PACKET_GATHER_OK_u8(c)                                                             \
@@ -1072,8 +1107,8 @@ WCAST__AVX2_ATTR static inline __m256 packet_trilinear(const __m256 k[8], __m256
  * the +2 neighbour ends with its pair, so no word reaches outside the volume. */
 WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
     const uint8_t *v, const march_ctx *m, const __m256 light[3], __m256i cell, __m256i cx,
-    __m256i cy, __m256i cz, __m256 fx, __m256 fy, __m256 fz, const __m256 k[8], __m256 alpha,
-    __m256i lit, __m256 *scale, __m256 *add)
+    __m256i cy, __m256i cz, __m256 fx, __m256 fy, __m256 fz, const __m256 k[8],
+    const __m256i *xwords, __m256 alpha, __m256i lit, __m256 *scale, __m256 *add)
 {
     const int *base = (const int *)(const void *)v;
     const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1);
@@ -1111,7 +1146,8 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
         __m256 dx[4];
         const __m256i rows[4] = {zero, sy, sz, _mm256_add_epi32(sy, sz)};
         for (q = 0; q < 4; q++) {
-            w = GATHER_AT(_mm256_sub_epi32(rows[q], one));
+            /* the corners' words, when they were read from c - 1 */
+            w = xwords ? xwords[q] : GATHER_AT(_mm256_sub_epi32(rows[q], one));
             dx[q] = LERP_DIFF(ux, fx, k[2 * q + 1], BYTE0(w), BYTE3(w), k[2 * q]);
         }
         gx = _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(dx[0], uy), _mm256_mul_ps(dx[1], fy)), uz),
@@ -1184,7 +1220,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
 
 /* Other sample types shade lane by lane. */
 #define PACKET_SHADE_u8 packet_shade_u8
-#define PACKET_SHADE_OTHER(v, m, light, cell, cx, cy, cz, fx, fy, fz, k, alpha, lit, scale, add) \
+#define PACKET_SHADE_OTHER(v, m, light, cell, cx, cy, cz, fx, fy, fz, k, xw, alpha, lit, scale, add) \
     ((void)(v), (void)(scale), (void)(add), _mm256_setzero_si256())
 #define PACKET_SHADE_i16 PACKET_SHADE_OTHER
 #define PACKET_SHADE_u16 PACKET_SHADE_OTHER
@@ -1218,10 +1254,11 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
         const __m256i cell_max_x = _mm256_set1_epi32(m->cell_max[0]);                      \
         const __m256i cell_max_y = _mm256_set1_epi32(m->cell_max[1]);                      \
         const __m256i cell_max_z = _mm256_set1_epi32(m->cell_max[2]);                      \
-        /* Where lanes without work read: the last cell (valid, >= 2 by packet_ok). */    \
-        const __m256i safe_cell = _mm256_set1_epi32(                                       \
-            m->cell_max[0] + (int32_t)m->stride_y * m->cell_max[1] +                       \
-            (int32_t)m->stride_z * m->cell_max[2]);                                        \
+        /* Where lanes without work read: one below the last cell, so that even */       \
+        /* the words reaching c + 2 (shading) stay inside the volume.            */       \
+        const int32_t last_cell = m->cell_max[0] + (int32_t)m->stride_y * m->cell_max[1] +  \
+                                  (int32_t)m->stride_z * m->cell_max[2];                   \
+        const __m256i safe_cell = _mm256_set1_epi32(last_cell - 1);                        \
         const __m256 fraction_scale = _mm256_set1_ps(1.0f / (float)FIXED_ONE);             \
         const __m256 value_scale = _mm256_set1_ps(m->value_scale);                         \
         const __m256 value_offset = _mm256_set1_ps(m->value_offset);                       \
@@ -1384,7 +1421,14 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
             if (todo) {                                                                    \
                 __m256 k[8], value, r, g, b, alpha;                                        \
                 __m256i e, level = zero;                                                   \
-                if (PACKET_GATHER_OK_##SUFFIX(cell)) {                                     \
+                int wide = 0; /* xwords hold c - 1 .. c + 2 of each row (bytes) */          \
+                __m256i xwords[4];                                                         \
+                (void)xwords;                                                              \
+                (void)wide;                                                                \
+                if (SHADING && PACKET_WIDE_OK_##SUFFIX(cell, last_cell)) {                 \
+                    PACKET_CORNERS_WIDE_##SUFFIX(vox, cell, vsy, vsz, k, xwords);          \
+                    wide = 1;                                                              \
+                } else if (PACKET_GATHER_OK_##SUFFIX(cell)) {                              \
                     packet_corners_##SUFFIX(vox, cell, vsy, vsz, k);                       \
                 } else {                                                                   \
                     float corner[8][WCAST__LANES];                                         \
@@ -1453,7 +1497,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
                     if (lit) {                                                             \
                         __m256 sh_scale, sh_add;                                           \
                         __m256i done_v = PACKET_SHADE_##SUFFIX(                            \
-                            vox, m, light, cell, cx, cy, cz, fx, fy, fz, k, alpha, lit_v,  \
+                            vox, m, light, cell, cx, cy, cz, fx, fy, fz, k, wide ? xwords : NULL, alpha, lit_v, \
                             &sh_scale, &sh_add);                                           \
                         unsigned done_lanes =                                              \
                             (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(done_v));     \

@@ -19,7 +19,9 @@ void wcast_image_options_init(wcast_image_options *opts)
     memset(opts, 0, sizeof *opts);
     opts->struct_size = (uint32_t)sizeof *opts;
     opts->threads = 0;
-    opts->tile_size = 16;
+    /* 32: the per-tile set-up (view, clipping of each row) stays small, and
+     * a 512x512 frame still has 256 tiles to share between threads */
+    opts->tile_size = 32;
 }
 
 void wcast_frame_init(wcast_frame *frame, uint32_t width, uint32_t height, uint8_t *rgba)

@@ -257,7 +257,7 @@ static void test_bad_options(const wcast_renderer *r, const wcast_camera *cam)
           err.message);
     CHECK(wcast_render_image(r, cam, &fr, NULL, NULL, &err) == WCAST_OK, "NULL counters");
     wcast_image_options_init(&io);
-    CHECK(io.threads == 0 && io.tile_size == 16, "image option defaults");
+    CHECK(io.threads == 0 && io.tile_size == 32, "image option defaults");
     io.threads = 257;
     CHECK(wcast_render_image(r, cam, &fr, &io, &c, &err) == WCAST_ERR_INVALID && err.message[0],
           "257 threads");
