@@ -2594,9 +2594,10 @@ static uint8_t to_byte(float x)
 }
 
 /* Ray packets gather with 32-bit offsets from the volume's start and read
- * x and x + 1 of a cell together: every axis needs two voxels, all offsets
- * must fit in int32, and the last cell (where idle lanes read) must be at
- * least 2 (packet_corners_u8). */
+ * x and x + 1 of a cell together: every axis needs two voxels and all
+ * offsets must fit in int32. With at least 16 voxels the cell where idle
+ * lanes read (one below the last) is at least 1; the gathers that need
+ * more check their cells and fall back to scalar reads. */
 static int packet_ok(const wcast_renderer *r)
 {
     const wcast_volume *v = r->volume;
