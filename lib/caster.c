@@ -213,9 +213,11 @@ static void distance_pass(uint8_t *dist, const uint32_t dims[3], int axis, uint3
 }
 
 /* ADAPTIVE: flags the occupied blocks where a ray may step longer than d,
- * i.e. some voxel a point of the block's cells reads its level from
- * (voxels 2b .. 2b + 2 per axis, the +2 for points on the top face) has a
- * capped level > 0. Elsewhere the loop need not read the index. */
+ * i.e. some voxel a point of the block's cells reads its level from has a
+ * capped level > 0: the voxel at the point's cell corner, voxels 2b ..
+ * 2b + 1 per axis, plus the last voxel for the block holding the last cell
+ * (points on the volume's top face). Elsewhere the loop need not read the
+ * index. */
 static void mark_stepping_blocks(wcast_renderer *r)
 {
     const wcast_index *ix = r->index;
@@ -228,8 +230,10 @@ static void mark_stepping_blocks(wcast_renderer *r)
                 uint32_t lo[3], hi[3], x, y, z, steps = 0;
                 if (*code) continue;
                 for (a = 0; a < 3; a++) {
+                    uint32_t last_cell = ix->dims[a] > 1 ? ix->dims[a] - 2 : 0;
                     lo[a] = b[a] * WCAST__BLOCK;
-                    hi[a] = lo[a] + WCAST__BLOCK;
+                    hi[a] = lo[a] + WCAST__BLOCK - 1;
+                    if (hi[a] >= last_cell) hi[a] = last_cell + 1;
                     if (hi[a] > ix->dims[a] - 1) hi[a] = ix->dims[a] - 1;
                 }
                 for (z = lo[2]; z <= hi[2] && !steps; z++)

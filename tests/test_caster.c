@@ -652,6 +652,42 @@ static void test_skipping(const wcast_volume *vol, const wcast_volume *vol_f32,
  * uniform one; an index stepping only through empty space is recognised
  * and rendered by the uniform loop, identical (pixels and counters) to
  * uniform + skipping. */
+/* The stepping flags of the block map only spare index reads: with every
+ * occupied block flagged (the index read at every sample) the frame must be
+ * the same bits, in both loop implementations. */
+static void flags_spare_reads(const char *what, wcast_renderer *r, const wcast_camera *cam,
+                              uint32_t w, uint32_t h)
+{
+    size_t nb = (size_t)r->block_dims[0] * r->block_dims[1] * r->block_dims[2], k;
+    int isa;
+    for (isa = 0; isa <= (int)wcast__caster_best_isa(); isa++) {
+        uint8_t *rgba_a = (uint8_t *)calloc((size_t)w * h, 4), *rgba_b = (uint8_t *)calloc((size_t)w * h, 4);
+        uint8_t *saved = (uint8_t *)malloc(nb);
+        wcast_frame fa, fb;
+        wcast_counters ca, cb;
+        int ok = rgba_a && rgba_b && saved;
+        r->isa = (uint32_t)isa;
+        if (ok) {
+            memcpy(saved, r->block_empty, nb);
+            wcast_frame_init(&fa, w, h, rgba_a);
+            wcast_frame_init(&fb, w, h, rgba_b);
+            ok = wcast_render_image(r, cam, &fa, NULL, &ca, NULL) == WCAST_OK;
+            for (k = 0; k < nb; k++)
+                if (!r->block_empty[k]) r->block_empty[k] = (uint8_t)WCAST__BLOCK_STEPS;
+            ok = ok && wcast_render_image(r, cam, &fb, NULL, &cb, NULL) == WCAST_OK;
+            memcpy(r->block_empty, saved, nb);
+            ok = ok && memcmp(rgba_a, rgba_b, (size_t)w * h * 4) == 0 &&
+                 memcmp(&ca, &cb, sizeof ca) == 0;
+        }
+        CHECK(ok, "%s, isa %d: flagging every occupied block as stepping changes the frame", what,
+              isa);
+        free(rgba_a);
+        free(rgba_b);
+        free(saved);
+    }
+    r->isa = wcast__caster_best_isa();
+}
+
 static void test_adaptive_skip_loop(const wcast_volume *vol)
 {
     wcast_render_options ro;
@@ -685,10 +721,18 @@ static void test_adaptive_skip_loop(const wcast_volume *vol)
             for (b[1] = 0; b[1] < r->block_dims[1]; b[1]++)
                 for (b[0] = 0; b[0] < r->block_dims[0]; b[0]++) {
                     size_t id = b[0] + r->block_dims[0] * (b[1] + (size_t)r->block_dims[1] * b[2]);
-                    uint32_t x, y, z, steps = 0, expect;
-                    for (z = b[2] * WCAST__BLOCK; z <= b[2] * WCAST__BLOCK + 2 && z < vol->dims[2]; z++)
-                        for (y = b[1] * WCAST__BLOCK; y <= b[1] * WCAST__BLOCK + 2 && y < vol->dims[1]; y++)
-                            for (x = b[0] * WCAST__BLOCK; x <= b[0] * WCAST__BLOCK + 2 && x < vol->dims[0]; x++) {
+                    uint32_t x, y, z, steps = 0, expect, hi[3], a;
+                    /* A point reads the level at its cell's corner: voxels 2b .. 2b + 1
+                     * per axis; on the volume's top face the last voxel, in the block
+                     * holding the last cell. */
+                    for (a = 0; a < 3; a++) {
+                        uint32_t last_cell = vol->dims[a] - 2;
+                        hi[a] = b[a] * WCAST__BLOCK + WCAST__BLOCK - 1;
+                        if (hi[a] >= last_cell) hi[a] = last_cell + 1;
+                    }
+                    for (z = b[2] * WCAST__BLOCK; z <= hi[2]; z++)
+                        for (y = b[1] * WCAST__BLOCK; y <= hi[1]; y++)
+                            for (x = b[0] * WCAST__BLOCK; x <= hi[0]; x++) {
                                 uint32_t l = levels[x + vol->dims[0] * ((size_t)y + vol->dims[1] * (size_t)z)];
                                 if ((l < ro.max_level ? l : ro.max_level) > 0) steps = 1;
                             }
@@ -700,9 +744,72 @@ static void test_adaptive_skip_loop(const wcast_volume *vol)
         CHECK(wrong == 0 && stepping > 0, "adaptive block map: %zu blocks wrong, %zu stepping",
               wrong, stepping);
         CHECK(r->adaptive_loop == 1, "stepping blocks, yet the adaptive loop is off");
+        flags_spare_reads("4^3 patches", r, &cam, 64, 64);
     }
     wcast_renderer_destroy(r);
     r = NULL;
+    {
+        /* Levels that change from voxel to voxel (a hash), so a block's
+         * flag depends on each voxel its points read. */
+        wcast_index *fine;
+        for (i = 0; i < vol->voxels; i++) levels[i] = (uint8_t)((i * 2654435761u >> 13) % 4);
+        fine = make_index(vol, levels);
+        CHECK(fine && wcast_renderer_create(vol, fine, &ro, &r, NULL) == WCAST_OK,
+              "fine-grained index renderer");
+        if (r) flags_spare_reads("voxel-fine levels", r, &cam, 64, 64);
+        wcast_renderer_destroy(r);
+        r = NULL;
+        wcast_index_destroy(fine);
+        {
+            /* Odd dims: the last block's top-face points read the voxel past
+             * its cells; views along the axes put ray ends on that face. */
+            static uint8_t odd[33 * 33 * 33], odd_levels[33 * 33 * 33];
+            static const float axes[3][2] = {{0, 0}, {90, 0}, {0, 90}};
+            wcast_volume *ov;
+            wcast_index *oix;
+            size_t x, y, z;
+            int v;
+            for (z = 0; z < 33; z++)
+                for (y = 0; y < 33; y++)
+                    for (x = 0; x < 33; x++) {
+                        size_t o = x + 33 * (y + 33 * z);
+                        odd[o] = builtin_voxels[(2 * x < 63 ? 2 * x : 63) +
+                                                N64 * ((2 * y < 63 ? 2 * y : 63) +
+                                                       N64 * (2 * z < 63 ? 2 * z : 63))];
+                        /* level 1 on the top voxel planes (and on one inner plane,
+                         * so that the renderer runs the adaptive loop at all) */
+                        odd_levels[o] = (uint8_t)(x == 32 || y == 32 || z == 32 || x == 5);
+                    }
+            ov = make_volume(WCAST_SAMPLE_UINT8, 33, 33, 33, odd, NULL);
+            oix = ov ? make_index(ov, odd_levels) : NULL;
+            CHECK(ov && oix && wcast_renderer_create(ov, oix, &ro, &r, NULL) == WCAST_OK,
+                  "odd-dims adaptive renderer");
+            for (v = 0; r && v < 3; v++) {
+                wcast_camera ac = orbit(ov, axes[v][0], axes[v][1], 1.0f, 0.0f);
+                flags_spare_reads("odd dims, top-face levels", r, &ac, 64, 64);
+            }
+            if (r) {
+                /* Rays along z through the voxel centres: the column x = 32
+                 * runs inside the top face. */
+                wcast_camera ac;
+                wcast_camera_init(&ac);
+                ac.eye[0] = 16.0f; ac.eye[1] = 16.0f; ac.eye[2] = 200.0f;
+                ac.target[0] = 16.0f; ac.target[1] = 16.0f; ac.target[2] = 16.0f;
+                ac.up[0] = 0.0f; ac.up[1] = 1.0f; ac.up[2] = 0.0f;
+                ac.ortho_height = 33.0f; /* 33 px: pixel centres at 0, 1, ..., 32 */
+                flags_spare_reads("odd dims, rays in the top face", r, &ac, 33, 33);
+            }
+            wcast_renderer_destroy(r);
+            r = NULL;
+            wcast_index_destroy(oix);
+            wcast_volume_destroy(ov);
+        }
+        for (i = 0; i < vol->voxels; i++) {
+            size_t x = i % vol->dims[0], y = (i / vol->dims[0]) % vol->dims[1];
+            size_t z = i / ((size_t)vol->dims[0] * vol->dims[1]);
+            levels[i] = (uint8_t)(((x / 4) * 7 + (y / 4) * 3 + (z / 4) * 5) % 4);
+        }
+    }
     ada_skip = render(vol, ix, &ro, &cam, 64, 64);
     CHECK(ada_skip.status == WCAST_OK && counters_add_up(&ada_skip.counters) &&
               ada_skip.counters.grid_points == uni.counters.grid_points &&
