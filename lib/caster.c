@@ -409,10 +409,10 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
 typedef struct march_ctx {
     const void *voxels;
     const wcast_index *index;
-    const float *tables;        /* entry e, level l at tables + e * entry_stride + 4 * l */
+    const float *tables;        /* entry e, level l at tables + l * level_stride + 4 * e */
     const uint8_t *level_cap;
     const uint8_t *block_empty;
-    size_t entry_stride;        /* floats per entry: 4 * levels */
+    size_t level_stride;        /* floats per level's table: 4 * entries */
     size_t stride_y, stride_z;  /* voxels between rows and slices */
     size_t next_x, next_y, next_z; /* offsets of the +1 neighbour (0 on a 1-voxel axis) */
     size_t block_dx, block_dy;  /* blocks along x and y */
@@ -777,7 +777,7 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         e = (int32_t)(value * value_scale + value_offset);                                 \
         e = e > 0 ? e : 0;                                                                 \
         e = e < entry_last ? e : entry_last;                                               \
-        entry = tables + 4u * level + entry_stride * (uint32_t)e;                          \
+        entry = tables + level_stride * level + 4u * (uint32_t)e;                          \
         r = entry[0];                                                                      \
         g = entry[1];                                                                      \
         b = entry[2];                                                                      \
@@ -830,8 +830,7 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         const uint32_t level_max = m->level_max;                                           \
         const uint8_t *packed = ADAPTIVE ? m->index->packed : NULL;                        \
         const float *tables = m->tables;                                                   \
-        /* Uniform renderers have one table level: entries are 4 floats apart. */        \
-        const size_t entry_stride = ADAPTIVE ? m->entry_stride : 4u;                       \
+        const size_t level_stride = m->level_stride;                                       \
         const size_t sy = m->stride_y, sz = m->stride_z;                                   \
         const int64_t bx = ray->base[0], by = ray->base[1], bz = ray->base[2];             \
         const uint64_t dx = (uint64_t)ray->step[0], dy = (uint64_t)ray->step[1];           \
@@ -1267,7 +1266,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
         const __m256 value_scale = _mm256_set1_ps(m->value_scale);                         \
         const __m256 value_offset = _mm256_set1_ps(m->value_offset);                       \
         const __m256i entry_last = _mm256_set1_epi32((int32_t)m->entry_top);               \
-        const __m256i entry_stride = _mm256_set1_epi32(ADAPTIVE ? (int32_t)m->entry_stride : 4); \
+        const __m256i level_stride = _mm256_set1_epi32((int32_t)m->level_stride);         \
         const __m256i level_max = _mm256_set1_epi32((int32_t)m->level_max);                \
         const __m256 stop = _mm256_set1_ps(m->stop_transmittance);                         \
         const __m256i block_dx = _mm256_set1_epi32((int32_t)m->block_dx);                  \
@@ -1290,7 +1289,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
         (void)inv_step;                                                                    \
         (void)steps;                                                                       \
         (void)level0;                                                                      \
-        if (ADAPTIVE) memset(lane_levels, 0, sizeof lane_levels);                          \
+        int levels_seen = 0; /* lane_levels is set up at the first level > 0 */            \
         (void)light;                                                                       \
         (void)step_down;                                                                   \
         (void)level_max;                                                                   \
@@ -1457,7 +1456,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
                 /* The scalar entry: truncate, then clamp as integers. */                  \
                 e = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(value, value_scale), value_offset)); \
                 e = _mm256_min_epi32(_mm256_max_epi32(e, zero), entry_last);               \
-                e = _mm256_mullo_epi32(e, entry_stride);                                   \
+                e = _mm256_slli_epi32(e, 2);                                               \
                 if (ADAPTIVE && (!SKIP_EMPTY || !_mm256_testz_si256(steps, work_r))) {     \
                     /* (With skipping, only blocks flagged as stepping have levels > 0.) */ \
                     /* The level of voxel (vx, vy, vz): its nibble, read as the top   */  \
@@ -1483,7 +1482,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
                         level = _mm256_and_si256(level, _mm256_set1_epi32(15));            \
                     }                                                                      \
                     level = _mm256_and_si256(_mm256_min_epi32(level, level_max), work_r);  \
-                    e = _mm256_add_epi32(e, _mm256_slli_epi32(level, 2));                  \
+                    e = _mm256_add_epi32(e, _mm256_mullo_epi32(level, level_stride));      \
                     /* A point at level L steps 2^L grid points. */                        \
                     if (!_mm256_testz_si256(level, level))                                 \
                         advance = _mm256_blendv_epi8(advance, _mm256_sllv_epi32(one, level), work_r); \
@@ -1570,6 +1569,10 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
                         level0 = _mm256_sub_epi32(level0, work);                           \
                     } else {                                                               \
                         int32_t lv[WCAST__LANES];                                          \
+                        if (!levels_seen) {                                                \
+                            memset(lane_levels, 0, sizeof lane_levels);                    \
+                            levels_seen = 1;                                               \
+                        }                                                                  \
                         unsigned sampled = todo;                                           \
                         level_sum = _mm256_add_epi32(level_sum, level);                    \
                         _mm256_storeu_si256((__m256i *)(void *)lv, level);                 \
@@ -1619,7 +1622,8 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
             _mm256_storeu_si256((__m256i *)(void *)z_, level0);                            \
             for (l = 0; l < WCAST__LANES; l++) {                                           \
                 per_level[0] += (uint64_t)(uint32_t)z_[l];                                 \
-                for (lv_ = 0; lv_ < WCAST_LEVEL_COUNT; lv_++) per_level[lv_] += lane_levels[lv_][l]; \
+                if (levels_seen)                                                           \
+                    for (lv_ = 0; lv_ < WCAST_LEVEL_COUNT; lv_++) per_level[lv_] += lane_levels[lv_][l]; \
             }                                                                              \
         }                                                                                  \
         {                                                                                  \
@@ -1674,7 +1678,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
         const __m256 value_scale = _mm256_set1_ps(m->value_scale);                         \
         const __m256 value_offset = _mm256_set1_ps(m->value_offset);                       \
         const __m256i entry_last = _mm256_set1_epi32((int32_t)m->entry_top);               \
-        const __m256i entry_stride = _mm256_set1_epi32(ADAPTIVE ? (int32_t)m->entry_stride : 4); \
+        const __m256i level_stride = _mm256_set1_epi32((int32_t)m->level_stride);         \
         const __m256i level_max = _mm256_set1_epi32((int32_t)m->level_max);                \
         const __m256 stop = _mm256_set1_ps(m->stop_transmittance);                         \
         const __m256i block_dx = _mm256_set1_epi32((int32_t)m->block_dx);                  \
@@ -1697,7 +1701,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
         (void)inv_step;                                                                    \
         (void)steps;                                                                       \
         (void)level0;                                                                      \
-        if (ADAPTIVE) memset(lane_levels, 0, sizeof lane_levels);                          \
+        int levels_seen = 0; /* lane_levels is set up at the first level > 0 */            \
         (void)light;                                                                       \
         (void)step_down;                                                                   \
         (void)level_max;                                                                   \
@@ -1876,7 +1880,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
                 /* The scalar entry: truncate, then clamp as integers. */                  \
                 e = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(value, value_scale), value_offset)); \
                 e = _mm256_min_epi32(_mm256_max_epi32(e, zero), entry_last);               \
-                e = _mm256_mullo_epi32(e, entry_stride);                                   \
+                e = _mm256_slli_epi32(e, 2);                                               \
                 if (ADAPTIVE && (!SKIP_EMPTY || !_mm256_testz_si256(steps, work_r))) {     \
                     /* (With skipping, only blocks flagged as stepping have levels > 0.) */ \
                     /* The level of voxel (vx, vy, vz): its nibble, read as the top   */  \
@@ -1902,7 +1906,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
                         level = _mm256_and_si256(level, _mm256_set1_epi32(15));            \
                     }                                                                      \
                     level = _mm256_and_si256(_mm256_min_epi32(level, level_max), work_r);  \
-                    e = _mm256_add_epi32(e, _mm256_slli_epi32(level, 2));                  \
+                    e = _mm256_add_epi32(e, _mm256_mullo_epi32(level, level_stride));      \
                     /* A point at level L steps 2^L grid points. */                        \
                     if (!_mm256_testz_si256(level, level))                                 \
                         advance = _mm256_blendv_epi8(advance, _mm256_sllv_epi32(one, level), work_r); \
@@ -1943,6 +1947,10 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
                         level0 = _mm256_sub_epi32(level0, work);                           \
                     } else {                                                               \
                         int32_t lv[WCAST__LANES];                                          \
+                        if (!levels_seen) {                                                \
+                            memset(lane_levels, 0, sizeof lane_levels);                    \
+                            levels_seen = 1;                                               \
+                        }                                                                  \
                         unsigned sampled = todo_b;                                           \
                         level_sum = _mm256_add_epi32(level_sum, level);                    \
                         _mm256_storeu_si256((__m256i *)(void *)lv, level);                 \
@@ -1999,7 +2007,8 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
             _mm256_storeu_si256((__m256i *)(void *)z_, level0);                            \
             for (l = 0; l < WCAST__LANES; l++) {                                           \
                 per_level[0] += (uint64_t)(uint32_t)z_[l];                                 \
-                for (lv_ = 0; lv_ < WCAST_LEVEL_COUNT; lv_++) per_level[lv_] += lane_levels[lv_][l]; \
+                if (levels_seen)                                                           \
+                    for (lv_ = 0; lv_ < WCAST_LEVEL_COUNT; lv_++) per_level[lv_] += lane_levels[lv_][l]; \
             }                                                                              \
         }                                                                                  \
         {                                                                                  \
@@ -2122,7 +2131,7 @@ static void march_setup(const wcast_renderer *r, march_ctx *m)
     m->tables = r->tf.rgba;
     m->level_cap = r->level_cap;
     m->block_empty = r->block_empty;
-    m->entry_stride = (size_t)r->tf.levels * 4u;
+    m->level_stride = (size_t)r->tf.entries * 4u;
     m->stride_y = v->dims[0];
     m->stride_z = (size_t)v->dims[0] * v->dims[1];
     m->next_x = v->dims[0] > 1 ? 1 : 0;

@@ -240,11 +240,11 @@ typedef struct wcast__tf_tables {
     float value_scale;         /* entries per data unit (0 for a constant volume) */
     float value_offset;        /* 0.5 - value_min * value_scale: entry = trunc(value *
                                   value_scale + value_offset), nearest entry, clamped */
-    /* entries * levels * 4 floats: at (e * levels + l) * 4, for entry e
+    /* entries * levels * 4 floats: at (l * entries + e) * 4, for entry e
      * and level l, (r*alpha_l, g*alpha_l, b*alpha_l, alpha_l) with
-     * alpha_l = 1 - (1 - opacity)^(2^l * step / unit_distance). The levels
-     * of one entry sit together, so adaptive rays, which change level more
-     * often than value, stay in the same cache lines. */
+     * alpha_l = 1 - (1 - opacity)^(2^l * step / unit_distance). One table
+     * per level: most samples are at level 0 (always, where the data has
+     * detail), and their table then stays as small as the uniform one. */
     float *rgba;
     /* entries + 1 counts: visible_prefix[k] = entries below k whose alpha
      * is > 0 at some level, so any entry range is tested in O(1). */

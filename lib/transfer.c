@@ -112,7 +112,7 @@ wcast_status wcast__tf_tables_build(const wcast_tf_point *points, uint32_t count
             /* Opacity of a slab 2^l * d thick, from the opacity per unit. */
             double exponent = ldexp(step_world / unit_distance, (int)l);
             double alpha = 1.0 - pow(1.0 - c[3], exponent);
-            float *dst = rgba + ((size_t)e * levels + l) * 4;
+            float *dst = rgba + ((size_t)l * n + e) * 4;
             if (alpha < 0.0) alpha = 0.0;
             if (alpha > 1.0) alpha = 1.0;
             dst[0] = (float)(c[0] * alpha);
