@@ -16,6 +16,7 @@
 #include "wavecast.h"
 
 #include <stdarg.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -237,6 +238,7 @@ static const mode_case mode_template[] = {
 
 static void bench_volume(FILE *md, volume_case *vc, int reps, uint8_t *rgba)
 {
+    const int thread_reps = 3 * reps < MAX_REPS ? 3 * reps : MAX_REPS;
     mode_case mc[2][MODES];
     size_t s, k;
     int rep;
@@ -277,22 +279,31 @@ static void bench_volume(FILE *md, volume_case *vc, int reps, uint8_t *rgba)
         }
     }
     /* Thread scaling, shading off: reference and D4 E=0 + skipping. */
-    fprintf(md, "\nThreads (shading off): wall ms per frame (median), speed-up of 2 threads over 1,"
-                " CPU ms of all threads.\n\n| mode | 1 thread ms | 2 threads ms | speed-up |"
-                " 2-thread CPU ms |\n|---|---|---|---|---|\n");
+    /* Thread scaling is wall time, which other jobs on a shared machine can
+     * only lengthen: 1- and 2-thread frames alternate, three times as many
+     * as the other measurements, and the speed-up is taken from each one's
+     * fastest frame (the least disturbed); the medians are shown beside. */
+    fprintf(md, "\nThreads (shading off): wall ms per frame, fastest and median of %d alternating"
+                " frames each, speed-up of 2 threads over 1 from the fastest (median beside),"
+                " CPU ms of all threads (median).\n\n| mode | 1 thread ms (median) |"
+                " 2 threads ms (median) | speed-up (medians) | 2-thread CPU ms |\n"
+                "|---|---|---|---|---|\n",
+            thread_reps);
     for (k = 0; k < MODES; k += 3) {
-        double w1[MAX_REPS], w2[MAX_REPS], c2[MAX_REPS], m1, m2;
-        for (rep = 0; rep < reps; rep++) {
+        double w1[MAX_REPS], w2[MAX_REPS], c2[MAX_REPS], b1 = HUGE_VAL, b2 = HUGE_VAL, m1, m2;
+        for (rep = 0; rep < thread_reps; rep++) {
             (void)render(vc, mc[0][k].r, 1, rgba, NULL, &w1[rep]);
             c2[rep] = render(vc, mc[0][k].r, 2, rgba, NULL, &w2[rep]);
+            if (w1[rep] < b1) b1 = w1[rep];
+            if (w2[rep] < b2) b2 = w2[rep];
         }
-        m1 = median(w1, reps);
-        m2 = median(w2, reps);
-        fprintf(md, "| %s | %.1f | %.1f | %.2fx | %.1f |\n", mc[0][k].name, m1, m2, m1 / m2,
-                median(c2, reps));
-        sm->speedup[k / 3] = m1 / m2;
-        printf("%s %s threads: 1: %.1f ms, 2: %.1f ms, %.2fx\n", vc->name, mc[0][k].name, m1, m2,
-               m1 / m2);
+        m1 = median(w1, thread_reps);
+        m2 = median(w2, thread_reps);
+        fprintf(md, "| %s | %.1f (%.1f) | %.1f (%.1f) | %.2fx (%.2fx) | %.1f |\n", mc[0][k].name, b1,
+                m1, b2, m2, b1 / b2, m1 / m2, median(c2, thread_reps));
+        sm->speedup[k / 3] = b1 / b2;
+        printf("%s %s threads: 1: %.1f ms, 2: %.1f ms (fastest), %.2fx\n", vc->name,
+               mc[0][k].name, b1, b2, b1 / b2);
     }
     for (s = 0; s < 2; s++)
         for (k = 0; k < MODES; k++) wcast_renderer_destroy(mc[s][k].r);
