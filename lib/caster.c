@@ -1242,421 +1242,16 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
         (dst_hi) = _mm256_loadu_si256((const __m256i *)(const void *)(tmp_ + 4));         \
     } while (0)
 
+/* What stage B's shading needs of a point that stage A read. */
+typedef struct packet_shade_state {
+    __m256 k[8], fx, fy, fz;
+    __m256i cell, cx, cy, cz, xwords[4];
+    int wide;
+} packet_shade_state;
+
 /* One packet: every lane marches its ray (counters and colour in its
  * ray_out, samples per level added to per_level). */
 #define DEFINE_PACKET_MARCH(SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING)          \
-    WCAST__AVX2_ATTR static void packet_##SUFFIX##_##VARIANT(const march_ctx *m,           \
-                                                            const ray_packet *pk,          \
-                                                            uint64_t *per_level)           \
-    {                                                                                      \
-        const TYPE *vox = (const TYPE *)m->voxels;                                         \
-        const float *byte_value = m->byte_value;                                           \
-        const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1);           \
-        const __m256i vsy = _mm256_set1_epi32((int32_t)m->stride_y);                       \
-        const __m256i vsz = _mm256_set1_epi32((int32_t)m->stride_z);                       \
-        const __m256i cell_max_x = _mm256_set1_epi32(m->cell_max[0]);                      \
-        const __m256i cell_max_y = _mm256_set1_epi32(m->cell_max[1]);                      \
-        const __m256i cell_max_z = _mm256_set1_epi32(m->cell_max[2]);                      \
-        /* Where lanes without work read: one below the last cell, so that even */       \
-        /* the words reaching c + 2 (shading) stay inside the volume.            */       \
-        const int32_t last_cell = m->cell_max[0] + (int32_t)m->stride_y * m->cell_max[1] +  \
-                                  (int32_t)m->stride_z * m->cell_max[2];                   \
-        const __m256i safe_cell = _mm256_set1_epi32(last_cell - 1);                        \
-        const __m256 fraction_scale = _mm256_set1_ps(1.0f / (float)FIXED_ONE);             \
-        const __m256 value_scale = _mm256_set1_ps(m->value_scale);                         \
-        const __m256 value_offset = _mm256_set1_ps(m->value_offset);                       \
-        const __m256i entry_last = _mm256_set1_epi32((int32_t)m->entry_top);               \
-        const __m256i level_stride = _mm256_set1_epi32((int32_t)m->level_stride);         \
-        const __m256i level_max = _mm256_set1_epi32((int32_t)m->level_max);                \
-        const __m256 stop = _mm256_set1_ps(m->stop_transmittance);                         \
-        const __m256i block_dx = _mm256_set1_epi32((int32_t)m->block_dx);                  \
-        const __m256i block_dxy = _mm256_set1_epi32((int32_t)(m->block_dx * m->block_dy));  \
-        const float *tables = m->tables;                                                   \
-        __m256i base_lo[3], base_hi[3], step_lo[3], step_hi[3];                            \
-        /* the lanes' current points and steps as 32.32 halves, in ray order */         \
-        __m256i pos_int[3], pos_frac[3], step_int[3], step_frac[3];                        \
-        int fresh = 1;                                                                     \
-        __m256i i, count, samples = zero, skipped = zero, level_sum = zero, done_at = zero; \
-        __m256 cr = _mm256_setzero_ps(), cg = _mm256_setzero_ps(), cb = _mm256_setzero_ps(); \
-        __m256 tr = _mm256_set1_ps(1.0f);                                                  \
-        __m256 inv_step[3], light[3];                                                      \
-        __m256i step_down[3];                                                              \
-        __m256i alive, stopped_any = zero, level0 = zero, steps = zero;                    \
-        uint32_t lane_levels[WCAST_LEVEL_COUNT][WCAST__LANES];                             \
-        unsigned terminated;                                                               \
-        int a, l;                                                                          \
-        (void)byte_value;                                                                  \
-        (void)inv_step;                                                                    \
-        (void)steps;                                                                       \
-        (void)level0;                                                                      \
-        int levels_seen = 0; /* lane_levels is set up at the first level > 0 */            \
-        (void)light;                                                                       \
-        (void)step_down;                                                                   \
-        (void)level_max;                                                                   \
-        (void)block_dx;                                                                    \
-        (void)block_dxy;                                                                   \
-        for (a = 0; a < 3; a++) {                                                          \
-            PACKET_LOAD64(base_lo[a], base_hi[a], ray_->base[a]);                          \
-            PACKET_LOAD64(step_lo[a], step_hi[a], ray_->step[a]);                          \
-        }                                                                                  \
-        {                                                                                  \
-            int32_t n[WCAST__LANES], down[3][WCAST__LANES];                                \
-            float inv[3][WCAST__LANES];                                                    \
-            for (l = 0; l < WCAST__LANES; l++) {                                           \
-                const ray_in *r_ = pk->ray[l < pk->lanes ? l : 0];                         \
-                n[l] = l < pk->lanes ? (int32_t)r_->count : 0;                             \
-                for (a = 0; a < 3; a++) {                                                  \
-                    /* Points per voxel along the axis, shrunk by far more than the   */  \
-                    /* float rounding of the jump below; a still axis never limits.   */  \
-                    int64_t s_ = r_->step[a] < 0 ? -r_->step[a] : r_->step[a];             \
-                    inv[a][l] = s_ ? (float)((double)FIXED_ONE / (double)s_ * (1.0 - 0x1p-20)) \
-                                   : 0x1p30f;                                              \
-                    down[a][l] = r_->step[a] < 0 ? -1 : 0;                                 \
-                }                                                                          \
-            }                                                                              \
-            count = _mm256_loadu_si256((const __m256i *)(const void *)n);                  \
-            for (a = 0; a < 3; a++) {                                                      \
-                float li[WCAST__LANES];                                                    \
-                for (l = 0; l < WCAST__LANES; l++) li[l] = pk->ray[l < pk->lanes ? l : 0]->light[a]; \
-                light[a] = _mm256_loadu_ps(li);                                            \
-                inv_step[a] = _mm256_loadu_ps(inv[a]);                                     \
-                step_down[a] = _mm256_loadu_si256((const __m256i *)(const void *)down[a]); \
-            }                                                                              \
-        }                                                                                  \
-        for (a = 0; a < 3; a++) {                                                          \
-            step_int[a] = PACKET_HIGH(step_lo[a], step_hi[a]);                             \
-            step_frac[a] = PACKET_LOW(step_lo[a], step_hi[a]);                             \
-        }                                                                                  \
-        i = zero;                                                                          \
-        alive = _mm256_cmpgt_epi32(count, zero);                                           \
-        while (!_mm256_testz_si256(alive, alive)) {                                        \
-            /* act: lanes still marching. inrange: lanes whose point is on their */       \
-            /* ray; positions, reads and steps use it, so the next point never    */       \
-            /* waits on this one's compositing (a finished lane runs on unseen).  */       \
-            const __m256i act = alive, inrange = _mm256_cmpgt_epi32(count, i);             \
-            __m256i vx, vy, vz, cx, cy, cz, cell, advance, work, work_r;                   \
-            __m256i lo_x, lo_y, lo_z;                                                      \
-            __m256 fx, fy, fz;                                                             \
-            unsigned todo;                                                                 \
-            if (fresh) {                                                                   \
-                /* Positions of the lanes' points from i: base + i * step, exact. */       \
-                __m256i i_lo = _mm256_cvtepu32_epi64(_mm256_castsi256_si128(i));           \
-                __m256i i_hi = _mm256_cvtepu32_epi64(_mm256_extracti128_si256(i, 1));      \
-                for (a = 0; a < 3; a++) {                                                  \
-                    __m256i p_lo = packet_coord(base_lo[a], step_lo[a], i_lo);             \
-                    __m256i p_hi = packet_coord(base_hi[a], step_hi[a], i_hi);             \
-                    pos_int[a] = PACKET_HIGH(p_lo, p_hi);                                  \
-                    pos_frac[a] = PACKET_LOW(p_lo, p_hi);                                  \
-                }                                                                          \
-                fresh = 0;                                                                 \
-            }                                                                              \
-            vx = pos_int[0];                                                               \
-            vy = pos_int[1];                                                               \
-            vz = pos_int[2];                                                               \
-            lo_x = pos_frac[0];                                                            \
-            lo_y = pos_frac[1];                                                            \
-            lo_z = pos_frac[2];                                                            \
-            /* Cells: clamped to the last one on the top faces (fraction 1). */           \
-            cx = _mm256_min_epi32(vx, cell_max_x);                                         \
-            cy = _mm256_min_epi32(vy, cell_max_y);                                         \
-            cz = _mm256_min_epi32(vz, cell_max_z);                                         \
-            cell = _mm256_add_epi32(cx, _mm256_add_epi32(_mm256_mullo_epi32(cy, vsy),      \
-                                                         _mm256_mullo_epi32(cz, vsz)));    \
-            cell = _mm256_blendv_epi8(safe_cell, cell, inrange);                           \
-            /* Fractions; on a top face the clamped cell adds exactly 1. */               \
-            fx = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_x), fraction_scale),   \
-                               _mm256_cvtepi32_ps(_mm256_sub_epi32(vx, cx)));              \
-            fy = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_y), fraction_scale),   \
-                               _mm256_cvtepi32_ps(_mm256_sub_epi32(vy, cy)));              \
-            fz = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_z), fraction_scale),   \
-                               _mm256_cvtepi32_ps(_mm256_sub_epi32(vz, cz)));              \
-            work = act;                                                                    \
-            work_r = inrange;                                                              \
-            advance = one;                                                                 \
-            if (SKIP_EMPTY) {                                                              \
-                /* Two independent products: the next point waits on this read. */        \
-                __m256i bidx = _mm256_add_epi32(                                           \
-                    _mm256_add_epi32(_mm256_srli_epi32(cx, WCAST__BLOCK_SHIFT),            \
-                                     _mm256_mullo_epi32(block_dx, _mm256_srli_epi32(cy, WCAST__BLOCK_SHIFT))), \
-                    _mm256_mullo_epi32(block_dxy, _mm256_srli_epi32(cz, WCAST__BLOCK_SHIFT))); \
-                __m256i code, dist, empty, jump;                                           \
-                bidx = _mm256_and_si256(bidx, inrange); /* lanes off their ray: block 0 */ \
-                code = _mm256_i32gather_epi32((const int *)(const void *)m->block_empty, bidx, 1); \
-                dist = _mm256_and_si256(code, _mm256_set1_epi32((int32_t)WCAST__BLOCK_DIST_MASK)); \
-                empty = _mm256_and_si256(_mm256_cmpgt_epi32(dist, zero), inrange);         \
-                steps = _mm256_and_si256(code, _mm256_set1_epi32((int32_t)WCAST__BLOCK_STEPS)); \
-                work = _mm256_andnot_si256(empty, act);                                    \
-                work_r = _mm256_andnot_si256(empty, inrange);                              \
-                /* A predicted branch: inside occupied space the next point then   */     \
-                /* need not wait for the jumps of lanes that have none.            */     \
-                if (!_mm256_testz_si256(empty, empty)) {                                   \
-                    /* The empty box of chessboard distance d spans blocks b - d + 1 ..  */ \
-                    /* b + d - 1 per axis. Points i + j stay in it while j * |step| <    */ \
-                    /* the room r to its face ahead; r less a margin above its float     */ \
-                    /* error (2^-20 voxel), times the shrunk 1 / |step|, truncated, is a */ \
-                    /* j that does: skip points i .. i + j (the scalar loop's exact end  */ \
-                    /* can only be as far or farther, and the points are all empty).     */ \
-                    const __m256i d2 = _mm256_slli_epi32(dist, WCAST__BLOCK_SHIFT);        \
-                    const __m256 margin = _mm256_set1_ps(0x1p-20f);                        \
-                    const __m256i cc[3] = {cx, cy, cz};                                    \
-                    const __m256 ff[3] = {fx, fy, fz};                                     \
-                    __m256 most = _mm256_cvtepi32_ps(_mm256_sub_epi32(count, i));          \
-                    for (a = 0; a < 3; a++) {                                              \
-                        /* block start (cells) of the lane's block */                        \
-                        __m256i start = _mm256_slli_epi32(_mm256_srli_epi32(cc[a], WCAST__BLOCK_SHIFT), \
-                                                          WCAST__BLOCK_SHIFT);             \
-                        __m256i top = _mm256_add_epi32(start, d2);                         \
-                        __m256i bottom = _mm256_sub_epi32(                                 \
-                            _mm256_add_epi32(start, _mm256_set1_epi32((int32_t)WCAST__BLOCK)), d2); \
-                        __m256 up = _mm256_sub_ps(_mm256_cvtepi32_ps(_mm256_sub_epi32(top, cc[a])), ff[a]); \
-                        __m256 dn = _mm256_add_ps(_mm256_cvtepi32_ps(_mm256_sub_epi32(cc[a], bottom)), ff[a]); \
-                        __m256 room = _mm256_blendv_ps(up, dn, _mm256_castsi256_ps(step_down[a])); \
-                        most = _mm256_min_ps(most, _mm256_mul_ps(_mm256_sub_ps(room, margin), inv_step[a])); \
-                    }                                                                      \
-                    jump = _mm256_add_epi32(_mm256_max_epi32(_mm256_cvttps_epi32(most), zero), one); \
-                    jump = _mm256_min_epi32(jump, _mm256_sub_epi32(count, i));             \
-                    advance = _mm256_blendv_epi8(one, jump, empty);                        \
-                    skipped = _mm256_add_epi32(skipped,                                    \
-                                               _mm256_and_si256(advance, _mm256_and_si256(empty, act))); \
-                }                                                                          \
-            }                                                                              \
-            todo = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(work));                \
-            if (todo) {                                                                    \
-                __m256 k[8], value, r, g, b, alpha;                                        \
-                __m256i e, level = zero;                                                   \
-                int wide = 0; /* xwords hold c - 1 .. c + 2 of each row (bytes) */          \
-                __m256i xwords[4];                                                         \
-                (void)xwords;                                                              \
-                (void)wide;                                                                \
-                if (SHADING && PACKET_WIDE_OK_##SUFFIX(cell, last_cell)) {                 \
-                    PACKET_CORNERS_WIDE_##SUFFIX(vox, cell, vsy, vsz, k, xwords);          \
-                    wide = 1;                                                              \
-                } else if (PACKET_GATHER_OK_##SUFFIX(cell)) {                              \
-                    packet_corners_##SUFFIX(vox, cell, vsy, vsz, k);                       \
-                } else {                                                                   \
-                    float corner[8][WCAST__LANES];                                         \
-                    int32_t cells[WCAST__LANES];                                           \
-                    const size_t sy = m->stride_y, sz = m->stride_z;                       \
-                    int q;                                                                 \
-                    _mm256_storeu_si256((__m256i *)(void *)cells, cell);                   \
-                    for (l = 0; l < WCAST__LANES; l++) {                                   \
-                        const TYPE *c = vox + cells[l];                                    \
-                        corner[0][l] = TO_FLOAT_##SUFFIX(c[0]);                            \
-                        corner[1][l] = TO_FLOAT_##SUFFIX(c[1]);                            \
-                        corner[2][l] = TO_FLOAT_##SUFFIX(c[sy]);                           \
-                        corner[3][l] = TO_FLOAT_##SUFFIX(c[sy + 1]);                       \
-                        corner[4][l] = TO_FLOAT_##SUFFIX(c[sz]);                           \
-                        corner[5][l] = TO_FLOAT_##SUFFIX(c[sz + 1]);                       \
-                        corner[6][l] = TO_FLOAT_##SUFFIX(c[sz + sy]);                      \
-                        corner[7][l] = TO_FLOAT_##SUFFIX(c[sz + sy + 1]);                  \
-                    }                                                                      \
-                    for (q = 0; q < 8; q++) k[q] = _mm256_loadu_ps(corner[q]);             \
-                }                                                                          \
-                value = packet_trilinear(k, fx, fy, fz);                                   \
-                /* The scalar entry: truncate, then clamp as integers. */                  \
-                e = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(value, value_scale), value_offset)); \
-                e = _mm256_min_epi32(_mm256_max_epi32(e, zero), entry_last);               \
-                e = _mm256_slli_epi32(e, 2);                                               \
-                if (ADAPTIVE && (!SKIP_EMPTY || !_mm256_testz_si256(steps, work_r))) {     \
-                    /* (With skipping, only blocks flagged as stepping have levels > 0.) */ \
-                    /* The level of voxel (vx, vy, vz): its nibble, read as the top   */  \
-                    /* byte of the word 3 bytes before it (never past the index's end). */ \
-                    __m256i voxel = _mm256_add_epi32(                                      \
-                        vx, _mm256_add_epi32(_mm256_mullo_epi32(vy, vsy), _mm256_mullo_epi32(vz, vsz))); \
-                    __m256i at, w;                                                         \
-                    voxel = _mm256_blendv_epi8(safe_cell, voxel, work_r);                  \
-                    at = _mm256_sub_epi32(_mm256_srli_epi32(voxel, 1), _mm256_set1_epi32(3)); \
-                    if (_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(zero, at)))) { \
-                        int32_t vs[WCAST__LANES], lv[WCAST__LANES];                        \
-                        _mm256_storeu_si256((__m256i *)(void *)vs, voxel);                 \
-                        for (l = 0; l < WCAST__LANES; l++)                                 \
-                            lv[l] = (m->index->packed[(uint32_t)vs[l] >> 1] >>             \
-                                     (((uint32_t)vs[l] & 1u) << 2)) & 15;                  \
-                        level = _mm256_loadu_si256((const __m256i *)(const void *)lv);     \
-                    } else {                                                               \
-                        w = _mm256_i32gather_epi32(                                        \
-                            (const int *)(const void *)m->index->packed, at, 1);           \
-                        level = _mm256_srlv_epi32(                                         \
-                            _mm256_srli_epi32(w, 24),                                      \
-                            _mm256_slli_epi32(_mm256_and_si256(voxel, one), 2));           \
-                        level = _mm256_and_si256(level, _mm256_set1_epi32(15));            \
-                    }                                                                      \
-                    level = _mm256_and_si256(_mm256_min_epi32(level, level_max), work_r);  \
-                    e = _mm256_add_epi32(e, _mm256_mullo_epi32(level, level_stride));      \
-                    /* A point at level L steps 2^L grid points. */                        \
-                    if (!_mm256_testz_si256(level, level))                                 \
-                        advance = _mm256_blendv_epi8(advance, _mm256_sllv_epi32(one, level), work_r); \
-                }                                                                          \
-                r = _mm256_i32gather_ps(tables, e, 4);                                     \
-                g = _mm256_i32gather_ps(tables + 1, e, 4);                                 \
-                b = _mm256_i32gather_ps(tables + 2, e, 4);                                 \
-                alpha = _mm256_i32gather_ps(tables + 3, e, 4);                             \
-                if (SHADING) {                                                             \
-                    /* Visible samples: eight at a time where the cell is inner (bytes), */ \
-                    /* the other lanes by the scalar function.                          */ \
-                    __m256i lit_v = _mm256_and_si256(                                      \
-                        _mm256_castps_si256(_mm256_cmp_ps(alpha, _mm256_setzero_ps(), _CMP_GT_OQ)), work); \
-                    unsigned lit = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(lit_v)); \
-                    if (lit) {                                                             \
-                        __m256 sh_scale, sh_add;                                           \
-                        __m256i done_v = PACKET_SHADE_##SUFFIX(                            \
-                            vox, m, light, cell, cx, cy, cz, fx, fy, fz, k, wide ? xwords : NULL, alpha, lit_v, \
-                            &sh_scale, &sh_add);                                           \
-                        unsigned done_lanes =                                              \
-                            (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(done_v));     \
-                        if (done_lanes) {                                                  \
-                            const __m256 sel = _mm256_castsi256_ps(done_v);                \
-                            r = _mm256_blendv_ps(r, _mm256_add_ps(_mm256_mul_ps(r, sh_scale), sh_add), sel); \
-                            g = _mm256_blendv_ps(g, _mm256_add_ps(_mm256_mul_ps(g, sh_scale), sh_add), sel); \
-                            b = _mm256_blendv_ps(b, _mm256_add_ps(_mm256_mul_ps(b, sh_scale), sh_add), sel); \
-                            lit &= ~done_lanes;                                            \
-                        }                                                                  \
-                    }                                                                      \
-                    if (lit) {                                                             \
-                        float corner[8][WCAST__LANES], fxs[WCAST__LANES], fys[WCAST__LANES]; \
-                        float fzs[WCAST__LANES], al[WCAST__LANES];                         \
-                        float rs[WCAST__LANES], gs[WCAST__LANES], bs[WCAST__LANES];        \
-                        int32_t cells[WCAST__LANES], lx[WCAST__LANES], ly[WCAST__LANES];   \
-                        int32_t lz[WCAST__LANES];                                          \
-                        int q;                                                             \
-                        for (q = 0; q < 8; q++) _mm256_storeu_ps(corner[q], k[q]);         \
-                        _mm256_storeu_ps(fxs, fx);                                         \
-                        _mm256_storeu_ps(fys, fy);                                         \
-                        _mm256_storeu_ps(fzs, fz);                                         \
-                        _mm256_storeu_ps(al, alpha);                                       \
-                        _mm256_storeu_ps(rs, r);                                           \
-                        _mm256_storeu_ps(gs, g);                                           \
-                        _mm256_storeu_ps(bs, b);                                           \
-                        _mm256_storeu_si256((__m256i *)(void *)cells, cell);               \
-                        _mm256_storeu_si256((__m256i *)(void *)lx, cx);                    \
-                        _mm256_storeu_si256((__m256i *)(void *)ly, cy);                    \
-                        _mm256_storeu_si256((__m256i *)(void *)lz, cz);                    \
-                        while (lit) {                                                      \
-                            float kc[8];                                                   \
-                            shade_terms t;                                                 \
-                            l = __builtin_ctz(lit);                                        \
-                            lit &= lit - 1u;                                               \
-                            for (q = 0; q < 8; q++) kc[q] = corner[q][l];                  \
-                            t = shade_avx2_##SUFFIX(vox, m, pk->ray[l], (size_t)cells[l],  \
-                                                    lx[l], ly[l], lz[l], fxs[l], fys[l],   \
-                                                    fzs[l], kc, al[l]);                    \
-                            rs[l] = rs[l] * t.scale + t.add;                               \
-                            gs[l] = gs[l] * t.scale + t.add;                               \
-                            bs[l] = bs[l] * t.scale + t.add;                               \
-                        }                                                                  \
-                        r = _mm256_loadu_ps(rs);                                           \
-                        g = _mm256_loadu_ps(gs);                                           \
-                        b = _mm256_loadu_ps(bs);                                           \
-                    }                                                                      \
-                }                                                                          \
-                /* Lanes without a sample composite zeros: no change, bit for bit. */    \
-                {                                                                          \
-                    __m256 mask = _mm256_castsi256_ps(work);                               \
-                    r = _mm256_and_ps(r, mask);                                            \
-                    g = _mm256_and_ps(g, mask);                                            \
-                    b = _mm256_and_ps(b, mask);                                            \
-                    alpha = _mm256_and_ps(alpha, mask);                                    \
-                }                                                                          \
-                cr = _mm256_add_ps(cr, _mm256_mul_ps(tr, r));                              \
-                cg = _mm256_add_ps(cg, _mm256_mul_ps(tr, g));                              \
-                cb = _mm256_add_ps(cb, _mm256_mul_ps(tr, b));                              \
-                tr = _mm256_sub_ps(tr, _mm256_mul_ps(tr, alpha));                          \
-                samples = _mm256_sub_epi32(samples, work);                                 \
-                if (ADAPTIVE) {                                                            \
-                    level = _mm256_and_si256(level, work);                                 \
-                    if (_mm256_testz_si256(level, level)) {                                \
-                        /* All at level 0 (a predicted branch: no wait on the index). */   \
-                        level0 = _mm256_sub_epi32(level0, work);                           \
-                    } else {                                                               \
-                        int32_t lv[WCAST__LANES];                                          \
-                        if (!levels_seen) {                                                \
-                            memset(lane_levels, 0, sizeof lane_levels);                    \
-                            levels_seen = 1;                                               \
-                        }                                                                  \
-                        unsigned sampled = todo;                                           \
-                        level_sum = _mm256_add_epi32(level_sum, level);                    \
-                        _mm256_storeu_si256((__m256i *)(void *)lv, level);                 \
-                        /* per lane, so the increments do not wait on each other */        \
-                        while (sampled) {                                                  \
-                            l = __builtin_ctz(sampled);                                    \
-                            sampled &= sampled - 1u;                                       \
-                            lane_levels[lv[l]][l]++;                                       \
-                        }                                                                  \
-                    }                                                                      \
-                }                                                                          \
-                {                                                                          \
-                    /* Early termination, lane by lane: the lane ends at this point. */   \
-                    __m256i stopped = _mm256_and_si256(                                    \
-                        _mm256_castps_si256(_mm256_cmp_ps(tr, stop, _CMP_LE_OQ)), work);   \
-                    if (!_mm256_testz_si256(stopped, stopped)) {                           \
-                        done_at = _mm256_blendv_epi8(done_at, _mm256_add_epi32(i, one), stopped); \
-                        stopped_any = _mm256_or_si256(stopped_any, stopped);               \
-                        alive = _mm256_andnot_si256(stopped, alive);                       \
-                    }                                                                      \
-                }                                                                          \
-            }                                                                              \
-            i = _mm256_add_epi32(i, advance);                                              \
-            {                                                                              \
-                /* One point on in every lane (the common case): add the step as  */      \
-                /* 32.32 halves with the carry, exactly; otherwise recompute.     */      \
-                __m256i not_one = _mm256_xor_si256(advance, one);                          \
-                if (_mm256_testz_si256(not_one, not_one)) {                                \
-                    const __m256i sign = _mm256_set1_epi32(INT32_MIN);                     \
-                    for (a = 0; a < 3; a++) {                                              \
-                        __m256i f = _mm256_add_epi32(pos_frac[a], step_frac[a]);           \
-                        __m256i carry = _mm256_cmpgt_epi32(_mm256_xor_si256(pos_frac[a], sign), \
-                                                           _mm256_xor_si256(f, sign));     \
-                        pos_int[a] = _mm256_sub_epi32(_mm256_add_epi32(pos_int[a], step_int[a]), carry); \
-                        pos_frac[a] = f;                                                   \
-                    }                                                                      \
-                } else {                                                                   \
-                    fresh = 1;                                                             \
-                }                                                                          \
-            }                                                                              \
-            alive = _mm256_and_si256(alive, _mm256_cmpgt_epi32(count, i));                 \
-        }                                                                                  \
-        terminated = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(stopped_any));       \
-        if (ADAPTIVE) {                                                                    \
-            int32_t z_[WCAST__LANES];                                                      \
-            uint32_t lv_;                                                                  \
-            _mm256_storeu_si256((__m256i *)(void *)z_, level0);                            \
-            for (l = 0; l < WCAST__LANES; l++) {                                           \
-                per_level[0] += (uint64_t)(uint32_t)z_[l];                                 \
-                if (levels_seen)                                                           \
-                    for (lv_ = 0; lv_ < WCAST_LEVEL_COUNT; lv_++) per_level[lv_] += lane_levels[lv_][l]; \
-            }                                                                              \
-        }                                                                                  \
-        {                                                                                  \
-            float rs[WCAST__LANES], gs[WCAST__LANES], bs[WCAST__LANES], ts[WCAST__LANES];  \
-            int32_t ns[WCAST__LANES], ss[WCAST__LANES], ks[WCAST__LANES], ls[WCAST__LANES]; \
-            int32_t ds[WCAST__LANES];                                                      \
-            _mm256_storeu_ps(rs, cr);                                                      \
-            _mm256_storeu_ps(gs, cg);                                                      \
-            _mm256_storeu_ps(bs, cb);                                                      \
-            _mm256_storeu_ps(ts, tr);                                                      \
-            _mm256_storeu_si256((__m256i *)(void *)ns, count);                             \
-            _mm256_storeu_si256((__m256i *)(void *)ss, samples);                           \
-            _mm256_storeu_si256((__m256i *)(void *)ks, skipped);                           \
-            _mm256_storeu_si256((__m256i *)(void *)ls, level_sum);                         \
-            _mm256_storeu_si256((__m256i *)(void *)ds, done_at);                           \
-            for (l = 0; l < pk->lanes; l++) {                                              \
-                ray_out *o = pk->out[l];                                                   \
-                int64_t consumed = (terminated >> l & 1u) ? ds[l] : ns[l];                 \
-                o->rgb[0] = rs[l];                                                         \
-                o->rgb[1] = gs[l];                                                         \
-                o->rgb[2] = bs[l];                                                         \
-                o->transmittance = ts[l];                                                  \
-                o->samples = ss[l];                                                        \
-                o->skipped_empty = ks[l];                                                  \
-                o->skipped_adaptive = consumed - ss[l] - ks[l];                            \
-                o->level_sum = (uint64_t)(uint32_t)ls[l];                                  \
-                o->terminated = (int)(terminated >> l & 1u);                               \
-                if (!ADAPTIVE) per_level[0] += (uint64_t)ss[l];                            \
-            }                                                                              \
-        }                                                                                  \
-    }
-
-#define DEFINE_PACKET_MARCH_PIPE(SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY)          \
     WCAST__AVX2_ATTR static void packet_##SUFFIX##_##VARIANT(const march_ctx *m,           \
                                                             const ray_packet *pk,          \
                                                             uint64_t *per_level)           \
@@ -1750,6 +1345,8 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
          * level and grid index, and which lanes it is on the ray for. */                  \
         __m256i p_e = zero, p_work = zero, p_skip = zero, p_level = zero, p_i = zero;      \
         __m256i p_range = zero;                                                            \
+        packet_shade_state shade_state[2]; /* written by stage A, read by B a turn later */ \
+        unsigned turn = 0;                                                                 \
         for (;;) {                                                                         \
             /* act: lanes still marching. inrange: lanes whose point is on their */       \
             /* ray; positions, reads and steps use it, so the next point never    */       \
@@ -1852,7 +1449,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
                 __m256i xwords[4];                                                         \
                 (void)xwords;                                                              \
                 (void)wide;                                                                \
-                if (0 && PACKET_WIDE_OK_##SUFFIX(cell, last_cell)) {                 \
+                if (SHADING && PACKET_WIDE_OK_##SUFFIX(cell, last_cell)) {                 \
                     PACKET_CORNERS_WIDE_##SUFFIX(vox, cell, vsy, vsz, k, xwords);          \
                     wide = 1;                                                              \
                 } else if (PACKET_GATHER_OK_##SUFFIX(cell)) {                              \
@@ -1913,6 +1510,22 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
                 }                                                                          \
                 e_now = e;                                                                 \
                 level_now = level;                                                         \
+                if (SHADING) {                                                             \
+                    /* what the shading of this point needs, for stage B next turn */       \
+                    packet_shade_state *sa = &shade_state[turn & 1u];                      \
+                    int q;                                                                 \
+                    for (q = 0; q < 8; q++) sa->k[q] = k[q];                               \
+                    if (wide)                                                              \
+                        for (q = 0; q < 4; q++) sa->xwords[q] = xwords[q];                 \
+                    sa->wide = wide;                                                       \
+                    sa->fx = fx;                                                           \
+                    sa->fy = fy;                                                           \
+                    sa->fz = fz;                                                           \
+                    sa->cell = cell;                                                       \
+                    sa->cx = cx;                                                           \
+                    sa->cy = cy;                                                           \
+                    sa->cz = cz;                                                           \
+                }                                                                          \
             }                                                                              \
             {                                                                              \
                 /* stage B: the pending point, for lanes still marching */                 \
@@ -1927,6 +1540,67 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
                 g = _mm256_i32gather_ps(tables + 1, e, 4);                                 \
                 b = _mm256_i32gather_ps(tables + 2, e, 4);                                 \
                 alpha = _mm256_i32gather_ps(tables + 3, e, 4);                             \
+                if (SHADING) {                                                             \
+                    const packet_shade_state *sh = &shade_state[(turn & 1u) ^ 1u];         \
+                if (SHADING) {                                                             \
+                    /* Visible samples: eight at a time where the cell is inner (bytes), */ \
+                    /* the other lanes by the scalar function.                          */ \
+                    __m256i lit_v = _mm256_and_si256(                                      \
+                        _mm256_castps_si256(_mm256_cmp_ps(alpha, _mm256_setzero_ps(), _CMP_GT_OQ)), work); \
+                    unsigned lit = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(lit_v)); \
+                    if (lit) {                                                             \
+                        __m256 sh_scale, sh_add;                                           \
+                        __m256i done_v = PACKET_SHADE_##SUFFIX(                            \
+                            vox, m, light, sh->cell, sh->cx, sh->cy, sh->cz, sh->fx, sh->fy, sh->fz, sh->k, sh->wide ? sh->xwords : NULL, alpha, lit_v, \
+                            &sh_scale, &sh_add);                                           \
+                        unsigned done_lanes =                                              \
+                            (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(done_v));     \
+                        if (done_lanes) {                                                  \
+                            const __m256 sel = _mm256_castsi256_ps(done_v);                \
+                            r = _mm256_blendv_ps(r, _mm256_add_ps(_mm256_mul_ps(r, sh_scale), sh_add), sel); \
+                            g = _mm256_blendv_ps(g, _mm256_add_ps(_mm256_mul_ps(g, sh_scale), sh_add), sel); \
+                            b = _mm256_blendv_ps(b, _mm256_add_ps(_mm256_mul_ps(b, sh_scale), sh_add), sel); \
+                            lit &= ~done_lanes;                                            \
+                        }                                                                  \
+                    }                                                                      \
+                    if (lit) {                                                             \
+                        float corner[8][WCAST__LANES], fxs[WCAST__LANES], fys[WCAST__LANES]; \
+                        float fzs[WCAST__LANES], al[WCAST__LANES];                         \
+                        float rs[WCAST__LANES], gs[WCAST__LANES], bs[WCAST__LANES];        \
+                        int32_t cells[WCAST__LANES], lx[WCAST__LANES], ly[WCAST__LANES];   \
+                        int32_t lz[WCAST__LANES];                                          \
+                        int q;                                                             \
+                        for (q = 0; q < 8; q++) _mm256_storeu_ps(corner[q], sh->k[q]);         \
+                        _mm256_storeu_ps(fxs, sh->fx);                                         \
+                        _mm256_storeu_ps(fys, sh->fy);                                         \
+                        _mm256_storeu_ps(fzs, sh->fz);                                         \
+                        _mm256_storeu_ps(al, alpha);                                       \
+                        _mm256_storeu_ps(rs, r);                                           \
+                        _mm256_storeu_ps(gs, g);                                           \
+                        _mm256_storeu_ps(bs, b);                                           \
+                        _mm256_storeu_si256((__m256i *)(void *)cells, sh->cell);               \
+                        _mm256_storeu_si256((__m256i *)(void *)lx, sh->cx);                    \
+                        _mm256_storeu_si256((__m256i *)(void *)ly, sh->cy);                    \
+                        _mm256_storeu_si256((__m256i *)(void *)lz, sh->cz);                    \
+                        while (lit) {                                                      \
+                            float kc[8];                                                   \
+                            shade_terms t;                                                 \
+                            l = __builtin_ctz(lit);                                        \
+                            lit &= lit - 1u;                                               \
+                            for (q = 0; q < 8; q++) kc[q] = corner[q][l];                  \
+                            t = shade_avx2_##SUFFIX(vox, m, pk->ray[l], (size_t)cells[l],  \
+                                                    lx[l], ly[l], lz[l], fxs[l], fys[l],   \
+                                                    fzs[l], kc, al[l]);                    \
+                            rs[l] = rs[l] * t.scale + t.add;                               \
+                            gs[l] = gs[l] * t.scale + t.add;                               \
+                            bs[l] = bs[l] * t.scale + t.add;                               \
+                        }                                                                  \
+                        r = _mm256_loadu_ps(rs);                                           \
+                        g = _mm256_loadu_ps(gs);                                           \
+                        b = _mm256_loadu_ps(bs);                                           \
+                    }                                                                      \
+                }                                                                          \
+                }                                                                          \
                 /* Lanes without a sample composite zeros: no change, bit for bit. */    \
                 {                                                                          \
                     __m256 mask = _mm256_castsi256_ps(work);                               \
@@ -1980,6 +1654,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
             p_level = level_now;                                                           \
             p_i = i;                                                                       \
             p_range = inrange;                                                             \
+            turn++;                                                                        \
             i = _mm256_add_epi32(i, advance);                                              \
             {                                                                              \
                 /* One point on in every lane (the common case): add the step as  */      \
@@ -2042,13 +1717,13 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
     }
 
 #define DEFINE_PACKET_LOOPS(SUFFIX, TYPE)                                                  \
-    DEFINE_PACKET_MARCH_PIPE(SUFFIX, TYPE, 0, 0, 0)                                        \
+    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 0, 0, 0, 0)                                          \
     DEFINE_PACKET_MARCH(SUFFIX, TYPE, 1, 0, 0, 1)                                          \
-    DEFINE_PACKET_MARCH_PIPE(SUFFIX, TYPE, 2, 0, 1)                                        \
+    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 2, 0, 1, 0)                                          \
     DEFINE_PACKET_MARCH(SUFFIX, TYPE, 3, 0, 1, 1)                                          \
-    DEFINE_PACKET_MARCH_PIPE(SUFFIX, TYPE, 4, 1, 0)                                        \
+    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 4, 1, 0, 0)                                          \
     DEFINE_PACKET_MARCH(SUFFIX, TYPE, 5, 1, 0, 1)                                          \
-    DEFINE_PACKET_MARCH_PIPE(SUFFIX, TYPE, 6, 1, 1)                                        \
+    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 6, 1, 1, 0)                                          \
     DEFINE_PACKET_MARCH(SUFFIX, TYPE, 7, 1, 1, 1)
 DEFINE_PACKET_LOOPS(u8, uint8_t)
 DEFINE_PACKET_LOOPS(i16, int16_t)
