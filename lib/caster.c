@@ -1101,6 +1101,31 @@ WCAST__AVX2_ATTR static inline __m256 packet_trilinear(const __m256 k[8], __m256
     return _mm256_add_ps(_mm256_mul_ps(y0, gz), _mm256_mul_ps(y1, fz));
 }
 
+/* One pair of corners of the gradient along an axis (y or z): the
+ * neighbour pairs at cell + minus (x, x + 1: the word's first two bytes)
+ * and cell + plus (read as the last two bytes of the word 2 before, so no
+ * word reaches past it), and the scalar shade's differences
+ * u (k_near - minus) + f (plus - k_far) for x and x + 1. */
+WCAST__AVX2_ATTR static inline void packet_pair_diffs(const int *base, __m256i cell, __m256i inner,
+                                                       __m256i minus, __m256i plus, __m256 u,
+                                                       __m256 f, __m256 k_near0, __m256 k_near1,
+                                                       __m256 k_far0, __m256 k_far1, __m256 *d0,
+                                                       __m256 *d1)
+{
+    const __m256i low = _mm256_set1_epi32(0xff), zero = _mm256_setzero_si256();
+    __m256i lo = _mm256_mask_i32gather_epi32(zero, base, _mm256_add_epi32(cell, minus), inner, 1);
+    __m256i hi = _mm256_mask_i32gather_epi32(
+        zero, base, _mm256_sub_epi32(_mm256_add_epi32(cell, plus), _mm256_set1_epi32(2)), inner, 1);
+    __m256 minus0 = _mm256_cvtepi32_ps(_mm256_and_si256(lo, low));
+    __m256 minus1 = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(lo, 8), low));
+    __m256 plus0 = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(hi, 16), low));
+    __m256 plus1 = _mm256_cvtepi32_ps(_mm256_srli_epi32(hi, 24));
+    *d0 = _mm256_add_ps(_mm256_mul_ps(u, _mm256_sub_ps(k_near0, minus0)),
+                        _mm256_mul_ps(f, _mm256_sub_ps(plus0, k_far0)));
+    *d1 = _mm256_add_ps(_mm256_mul_ps(u, _mm256_sub_ps(k_near1, minus1)),
+                        _mm256_mul_ps(f, _mm256_sub_ps(plus1, k_far1)));
+}
+
 /* Headlight shading of eight byte samples at once: the scalar shade_* and
  * headlight, operation for operation, for the lit lanes whose cell has a
  * voxel of neighbours on every side (returned as a lane mask; the others go
@@ -1121,7 +1146,6 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
     const __m256 fone = _mm256_set1_ps(1.0f);
     __m256i inner = lit, w;
     __m256 ux, uy, uz, d0, d1, d2, d3, gx, gy, gz, g2, dot, diffuse, specular, lit_g;
-    __m256 a0, a1, b0, b1;
     int q;
     inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cx, zero));
     inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(_mm256_set1_epi32((int32_t)m->inner_cells[0]),
@@ -1135,8 +1159,6 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
     if (_mm256_testz_si256(inner, inner)) return inner;
 #define GATHER_AT(OFFSET) _mm256_mask_i32gather_epi32(zero, base, _mm256_add_epi32(cell, (OFFSET)), inner, 1)
 #define BYTE0(x) _mm256_cvtepi32_ps(_mm256_and_si256((x), low))
-#define BYTE1(x) _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32((x), 8), low))
-#define BYTE2(x) _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32((x), 16), low))
 #define BYTE3(x) _mm256_cvtepi32_ps(_mm256_srli_epi32((x), 24))
 #define LERP_DIFF(U, F, KNEAR, MINUS, PLUS, KFAR)                                           \
     _mm256_add_ps(_mm256_mul_ps((U), _mm256_sub_ps((KNEAR), (MINUS))),                       \
@@ -1157,47 +1179,23 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
                            _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(dx[2], uy), _mm256_mul_ps(dx[3], fy)), fz));
     }
     /* along y at the corners (x, z) = 00, 10, 01, 11 */
-    w = GATHER_AT(_mm256_sub_epi32(zero, sy));
-    a0 = BYTE0(w);
-    a1 = BYTE1(w);
-    w = GATHER_AT(_mm256_sub_epi32(_mm256_add_epi32(sy, sy), _mm256_set1_epi32(2)));
-    b0 = BYTE2(w);
-    b1 = BYTE3(w);
-    d0 = LERP_DIFF(uy, fy, k[2], a0, b0, k[0]);
-    d1 = LERP_DIFF(uy, fy, k[3], a1, b1, k[1]);
-    w = GATHER_AT(_mm256_sub_epi32(sz, sy));
-    a0 = BYTE0(w);
-    a1 = BYTE1(w);
-    w = GATHER_AT(_mm256_sub_epi32(_mm256_add_epi32(sz, _mm256_add_epi32(sy, sy)), _mm256_set1_epi32(2)));
-    b0 = BYTE2(w);
-    b1 = BYTE3(w);
-    d2 = LERP_DIFF(uy, fy, k[6], a0, b0, k[4]);
-    d3 = LERP_DIFF(uy, fy, k[7], a1, b1, k[5]);
+    packet_pair_diffs(base, cell, inner, _mm256_sub_epi32(zero, sy), _mm256_add_epi32(sy, sy), uy,
+                      fy, k[2], k[3], k[0], k[1], &d0, &d1);
+    packet_pair_diffs(base, cell, inner, _mm256_sub_epi32(sz, sy),
+                      _mm256_add_epi32(sz, _mm256_add_epi32(sy, sy)), uy, fy, k[6], k[7], k[4], k[5],
+                      &d2, &d3);
     gy = _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d0, ux), _mm256_mul_ps(d1, fx)), uz),
                        _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d2, ux), _mm256_mul_ps(d3, fx)), fz));
     /* along z at the corners (x, y) = 00, 10, 01, 11 */
-    w = GATHER_AT(_mm256_sub_epi32(zero, sz));
-    a0 = BYTE0(w);
-    a1 = BYTE1(w);
-    w = GATHER_AT(_mm256_sub_epi32(_mm256_add_epi32(sz, sz), _mm256_set1_epi32(2)));
-    b0 = BYTE2(w);
-    b1 = BYTE3(w);
-    d0 = LERP_DIFF(uz, fz, k[4], a0, b0, k[0]);
-    d1 = LERP_DIFF(uz, fz, k[5], a1, b1, k[1]);
-    w = GATHER_AT(_mm256_sub_epi32(sy, sz));
-    a0 = BYTE0(w);
-    a1 = BYTE1(w);
-    w = GATHER_AT(_mm256_sub_epi32(_mm256_add_epi32(sy, _mm256_add_epi32(sz, sz)), _mm256_set1_epi32(2)));
-    b0 = BYTE2(w);
-    b1 = BYTE3(w);
-    d2 = LERP_DIFF(uz, fz, k[6], a0, b0, k[2]);
-    d3 = LERP_DIFF(uz, fz, k[7], a1, b1, k[3]);
+    packet_pair_diffs(base, cell, inner, _mm256_sub_epi32(zero, sz), _mm256_add_epi32(sz, sz), uz,
+                      fz, k[4], k[5], k[0], k[1], &d0, &d1);
+    packet_pair_diffs(base, cell, inner, _mm256_sub_epi32(sy, sz),
+                      _mm256_add_epi32(sy, _mm256_add_epi32(sz, sz)), uz, fz, k[6], k[7], k[2], k[3],
+                      &d2, &d3);
     gz = _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d0, ux), _mm256_mul_ps(d1, fx)), uy),
                        _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d2, ux), _mm256_mul_ps(d3, fx)), fy));
 #undef GATHER_AT
 #undef BYTE0
-#undef BYTE1
-#undef BYTE2
 #undef BYTE3
 #undef LERP_DIFF
     /* headlight() */
