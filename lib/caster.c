@@ -1346,11 +1346,11 @@ typedef struct packet_shade_state {
         packet_shade_state shade_state[2]; /* written by stage A, read by B a turn later */ \
         unsigned turn = 0;                                                                 \
         for (;;) {                                                                         \
-            /* act: lanes still marching. inrange: lanes whose point is on their */       \
-            /* ray; positions, reads and steps use it, so the next point never    */       \
-            /* waits on this one's compositing (a finished lane runs on unseen).  */       \
-            const __m256i act = alive, inrange = _mm256_cmpgt_epi32(count, i);             \
-            __m256i vx, vy, vz, cx, cy, cz, cell, advance, work_a, work_r;                   \
+            /* inrange: lanes whose point is on their ray. Stage A's positions, */        \
+            /* reads and steps use it, not alive, so the next point never waits  */       \
+            /* on compositing (a terminated lane runs on unseen).                 */       \
+            const __m256i inrange = _mm256_cmpgt_epi32(count, i);                          \
+            __m256i vx, vy, vz, cx, cy, cz, cell, advance, work_r;                         \
             __m256i lo_x, lo_y, lo_z;                                                      \
             __m256 fx, fy, fz;                                                             \
             unsigned todo;                                                                 \
@@ -1388,7 +1388,6 @@ typedef struct packet_shade_state {
                                _mm256_cvtepi32_ps(_mm256_sub_epi32(vy, cy)));              \
             fz = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_z), fraction_scale),   \
                                _mm256_cvtepi32_ps(_mm256_sub_epi32(vz, cz)));              \
-            work_a = act;                                                                  \
             work_r = inrange;                                                              \
             advance = one;                                                                 \
             if (SKIP_EMPTY) {                                                              \
@@ -1403,7 +1402,6 @@ typedef struct packet_shade_state {
                 dist = _mm256_and_si256(code, _mm256_set1_epi32((int32_t)WCAST__BLOCK_DIST_MASK)); \
                 empty = _mm256_and_si256(_mm256_cmpgt_epi32(dist, zero), inrange);         \
                 steps = _mm256_and_si256(code, _mm256_set1_epi32((int32_t)WCAST__BLOCK_STEPS)); \
-                work_a = _mm256_andnot_si256(empty, act);                                    \
                 work_r = _mm256_andnot_si256(empty, inrange);                              \
                 /* A predicted branch: inside occupied space the next point then   */     \
                 /* need not wait for the jumps of lanes that have none.            */     \
@@ -1437,8 +1435,6 @@ typedef struct packet_shade_state {
                     skip_now = _mm256_and_si256(advance, empty);                           \
                 }                                                                          \
             }                                                                              \
-            (void)work_a;                                                                  \
-            (void)act;                                                                     \
             todo = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_and_si256(work_r, alive)));\
             if (todo) {                                                                    \
                 __m256 k[8], value;                                                        \
@@ -2059,7 +2055,7 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
     __m256d enter_steps, exit_steps, k0, k1, count, ok, fail;
     __m256i base_i[3], count_i;
     int64_t bases[3][4], counts[4];
-    double miss[4], bad[4];
+    double ok_lanes[4], bad[4];
     int a, j;
     ok = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
     sx = _mm256_add_pd(_mm256_setr_pd((double)x0, (double)x0 + 1.0, (double)x0 + 2.0, (double)x0 + 3.0),
@@ -2124,12 +2120,12 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
     }
     count_i = setup_to_int64(_mm256_andnot_pd(fail, count));
     _mm256_storeu_si256((__m256i *)(void *)counts, count_i);
-    _mm256_storeu_pd(miss, ok);
+    _mm256_storeu_pd(ok_lanes, ok);
     _mm256_storeu_pd(bad, fail);
     for (j = 0; j < 4; j++) {
         uint64_t okbits, badbits;
         ray_in *ray = &rays[j];
-        memcpy(&okbits, &miss[j], sizeof okbits);
+        memcpy(&okbits, &ok_lanes[j], sizeof okbits);
         memcpy(&badbits, &bad[j], sizeof badbits);
         if (badbits) {
             hit[j] = ray_setup(r, view, rf, sy, x0 + (uint32_t)j, y, ray);
