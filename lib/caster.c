@@ -317,6 +317,7 @@ void wcast_renderer_destroy(wcast_renderer *renderer)
     alloc = renderer->alloc;
     wcast__tf_tables_free(&alloc, &renderer->tf);
     wcast__free(&alloc, renderer->block_empty);
+    wcast__occupancy_free(&alloc, &renderer->occupancy);
     wcast__free(&alloc, renderer->tf_points);
     wcast__free(&alloc, renderer);
 }
@@ -377,6 +378,9 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
                                 volume->max_value, r->base_step, r->opacity_unit_distance,
                                 levels, &alloc, &r->tf, err);
     if (st == WCAST_OK && r->skip_empty) st = build_blocks(r, err);
+    if (st == WCAST_OK && r->skip_empty)
+        st = wcast__occupancy_build(&r->occupancy, r->block_empty, r->block_dims, &alloc, err);
+    r->use_bounds = 1;
     r->adaptive_loop = r->mode == WCAST_MODE_ADAPTIVE;
     r->isa = wcast__caster_best_isa();
     if (st == WCAST_OK && r->adaptive_loop && r->skip_empty) {
@@ -440,6 +444,7 @@ typedef struct ray_in {
     int64_t count;
     int64_t last[3];            /* grid point count - 1 (ray_fast_range) */
     double inv_step[3];         /* 1 / |step| (0 for step 0): empty-run ends */
+    int64_t k0;                 /* grid point i is at depth (k0 + i) d (occupancy bounds) */
     float light[3];             /* world direction towards the eye */
 } ray_in;
 
@@ -1991,6 +1996,7 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, const ray
         k1 = floor_int(exit_steps);
     }
     ray->count = k1 >= k0 ? k1 - k0 + 1 : 0;
+    ray->k0 = k0;
     for (a = 0; a < 3; a++) {
         double base = (o[a] + (double)k0 * d * dv[a]) * (double)FIXED_ONE;
         /* Likewise a base nowhere near the box (|coordinate| <= 2^15 voxels). */
@@ -2018,6 +2024,7 @@ static int ray_fit_box(const wcast_volume *v, ray_in *ray)
             break;
         }
         for (b = 0; b < 3; b++) ray->base[b] += ray->step[b];
+        ray->k0++;
         ray->count--;
     }
     for (tries = 0; ray->count > 0 && !point_in_box(v, ray, ray->count - 1); tries++) {
@@ -2054,7 +2061,7 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
     __m256d sx, o[3], t_enter = _mm256_set1_pd(-HUGE_VAL), t_exit = _mm256_set1_pd(HUGE_VAL);
     __m256d enter_steps, exit_steps, k0, k1, count, ok, fail;
     __m256i base_i[3], count_i;
-    int64_t bases[3][4], counts[4];
+    int64_t bases[3][4], counts[4], k0s[4];
     double ok_lanes[4], bad[4];
     int a, j;
     ok = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
@@ -2120,6 +2127,8 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
     }
     count_i = setup_to_int64(_mm256_andnot_pd(fail, count));
     _mm256_storeu_si256((__m256i *)(void *)counts, count_i);
+    /* k0 below 2^50 in magnitude where it is used (not failed) */
+    _mm256_storeu_si256((__m256i *)(void *)k0s, setup_to_int64(_mm256_andnot_pd(fail, k0)));
     _mm256_storeu_pd(ok_lanes, ok);
     _mm256_storeu_pd(bad, fail);
     for (j = 0; j < 4; j++) {
@@ -2136,6 +2145,7 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
             continue;
         }
         ray->count = counts[j];
+        ray->k0 = k0s[j];
         for (a = 0; a < 3; a++) {
             ray->light[a] = rf->light[a];
             ray->step[a] = rf->step[a];
@@ -2345,7 +2355,7 @@ uint64_t wcast__ray_setup4_mismatches(const wcast_renderer *renderer, const wcas
                     int want = ray_setup(renderer, &view, &rays, row_sy, x + (uint32_t)j, y, &one);
                     int same = want == hit[j];
                     if (same && want) {
-                        same = one.count == four[j].count;
+                        same = one.count == four[j].count && one.k0 == four[j].k0;
                         for (a = 0; a < 3; a++)
                             same = same && one.base[a] == four[j].base[a] &&
                                    one.step[a] == four[j].step[a] && one.last[a] == four[j].last[a] &&
@@ -2392,6 +2402,56 @@ static void run_packet(const wcast_renderer *r, const march_ctx *m, const ray_in
 #endif
 }
 
+/* Cuts a ray to the points between depths t_in and t_out (the occupancy
+ * bounds: every point outside lies in an empty block). Returns 0 if no
+ * point is left; *lead and *trail are the points dropped in front and
+ * behind. The cut keeps a point of slack at both ends, and behind the
+ * longest step of an adaptive ray, so that the march visits the same
+ * points and counts them the same way as over the whole ray. */
+static int ray_trim(const wcast_renderer *r, ray_in *ray, double t_in, double t_out,
+                    int64_t *lead, int64_t *trail)
+{
+    const double d = r->base_step, n = (double)ray->count;
+    double zf, zl;
+    int64_t first, last;
+    int a;
+    *lead = ray->count;
+    *trail = 0;
+    if (!(t_in <= t_out)) return 0;
+    /* grid indices of the bounds, clamped before conversion */
+    zf = t_in / d - (double)ray->k0;
+    zl = t_out / d - (double)ray->k0;
+    zf = zf < -4.0 ? -4.0 : zf > n + 4.0 ? n + 4.0 : zf;
+    zl = zl < -4.0 ? -4.0 : zl > n + 4.0 ? n + 4.0 : zl;
+    first = floor_int(zf) - 1;
+    last = ceil_int(zl) + 1 + (r->adaptive_loop ? (int64_t)1 << r->max_level : 0);
+    if (first < 0) first = 0;
+    if (last > ray->count - 1) last = ray->count - 1;
+    if (first > last) return 0;
+    *lead = first;
+    *trail = ray->count - 1 - last;
+    if (first > 0) {
+        for (a = 0; a < 3; a++) ray->base[a] += first * ray->step[a];
+        ray->k0 += first;
+    }
+    ray->count = last - first + 1;
+    if (*trail)
+        for (a = 0; a < 3; a++) ray->last[a] = grid_coord(ray->base[a], ray->step[a], ray->count - 1);
+    return 1;
+}
+
+/* The counts of a cut ray as the whole ray's: the dropped points are
+ * empty-skipped (those behind only if the ray ran to its end). */
+static void ray_untrim(ray_out *res, int64_t lead, int64_t trail)
+{
+    res->skipped_empty += lead + (res->terminated ? 0 : trail);
+}
+
+void wcast__renderer_use_bounds(wcast_renderer *renderer, uint32_t on)
+{
+    renderer->use_bounds = on != 0;
+}
+
 wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camera *camera,
                                const wcast_frame *frame, uint32_t tile_x, uint32_t tile_y,
                                uint32_t tile_width, uint32_t tile_height,
@@ -2405,8 +2465,11 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     const float *bg;
     uint8_t miss[4];
     ray_frame rays;
-    uint32_t x, y;
-    int k, packets, setup4;
+    uint32_t x, y, chunk_x, chunk_y;
+    int k, packets, setup4, bounds;
+    /* the occupancy bounds of the current chunk's pixels */
+    double t_in[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
+    double t_out[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
 
     if ((st = wcast__render_check(renderer, camera, frame, err)) != WCAST_OK) return st;
     if (tile_width == 0 || tile_height == 0 || tile_x >= frame->width ||
@@ -2429,6 +2492,8 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     /* (the packet loops' renderers have AVX2; ray_frame_setup ran) */
     setup4 = packets && view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
     (void)setup4;
+    bounds = renderer->use_bounds && renderer->skip_empty && renderer->occupancy.levels &&
+             view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
 
     {
         /* A missing ray's pixel: the background over nothing. */
@@ -2439,42 +2504,69 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
         miss[3] = to_byte(0.0f + keep);
     }
 
-    for (y = tile_y; y < tile_y + tile_height; y++) {
+    /* In chunks of at most WCAST__BOUNDS_TILE^2 pixels, each with its bounds. */
+    for (chunk_y = tile_y; chunk_y < tile_y + tile_height; chunk_y += WCAST__BOUNDS_TILE)
+    for (chunk_x = tile_x; chunk_x < tile_x + tile_width; chunk_x += WCAST__BOUNDS_TILE) {
+    const uint32_t chunk_w = tile_x + tile_width - chunk_x < WCAST__BOUNDS_TILE
+                                 ? tile_x + tile_width - chunk_x : WCAST__BOUNDS_TILE;
+    const uint32_t chunk_h = tile_y + tile_height - chunk_y < WCAST__BOUNDS_TILE
+                                 ? tile_y + tile_height - chunk_y : WCAST__BOUNDS_TILE;
+    const uint32_t end_x = chunk_x + chunk_w;
+    if (bounds)
+        wcast__occupancy_bounds(&renderer->occupancy, renderer->volume, &view, renderer->isa,
+                                chunk_x, chunk_y, chunk_w, chunk_h, t_in, t_out);
+    for (y = chunk_y; y < chunk_y + chunk_h; y++) {
         uint8_t *row = frame->rgba + frame->rgba_stride * y;
+        /* (indexed by x - chunk_x) */
+        const double *row_in = t_in + (size_t)(y - chunk_y) * chunk_w;
+        const double *row_out = t_out + (size_t)(y - chunk_y) * chunk_w;
         int64_t span_first = 0, span_last = (int64_t)frame->width;
         double row_sy = (1.0 - 2.0 * ((double)y + 0.5) / view.height) * view.half_height;
         /* Rays that hit wait in a packet of up to WCAST__PACKET (AVX2: 8). */
         ray_in rays_in[WCAST__PACKET];
         ray_out rays_out[WCAST__PACKET];
         uint32_t rays_x[WCAST__PACKET];
+        int64_t lead[WCAST__PACKET], trail[WCAST__PACKET];
         int queued = 0;
         if (view.projection == WCAST_PROJECTION_ORTHOGRAPHIC)
             ortho_row_span(renderer, &view, y, &span_first, &span_last);
         else
             persp_row_span(&rays, &view, row_sy, &span_first, &span_last);
-        for (x = tile_x; x < tile_x + tile_width; x++) {
+        for (x = chunk_x; x < end_x; x++) {
             ray_out res;
             memset(&res, 0, sizeof res);
             res.transmittance = 1.0f;
 #if WCAST__AVX2
-            if (setup4 && x + 3 < tile_x + tile_width && (int64_t)x >= span_first &&
+            if (setup4 && x + 3 < end_x && (int64_t)x >= span_first &&
                 (int64_t)x + 3 <= span_last) {
                 /* Four orthographic rays set up at once (the same rays). */
                 ray_in four[4];
                 int hit[4], j;
                 ray_setup4_ortho(renderer, &view, &rays, row_sy, x, y, four, hit);
                 for (j = 0; j < 4; j++) {
+                    const uint32_t xj = x + (uint32_t)j;
                     if (!hit[j]) {
-                        finish_ray(frame, x + (uint32_t)j, y, bg, &res, &c);
+                        finish_ray(frame, xj, y, bg, &res, &c);
                         continue;
                     }
                     c.rays_hit++;
+                    lead[queued] = trail[queued] = 0;
+                    if (bounds && !ray_trim(renderer, &four[j], row_in[xj - chunk_x], row_out[xj - chunk_x],
+                                            &lead[queued], &trail[queued])) {
+                        /* every point empty */
+                        res.skipped_empty = lead[queued];
+                        finish_ray(frame, xj, y, bg, &res, &c);
+                        res.skipped_empty = 0;
+                        continue;
+                    }
                     rays_in[queued] = four[j];
-                    rays_x[queued++] = x + (uint32_t)j;
+                    rays_x[queued++] = xj;
                     if (queued == WCAST__PACKET) {
                         run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
-                        for (k = 0; k < queued; k++)
+                        for (k = 0; k < queued; k++) {
+                            ray_untrim(&rays_out[k], lead[k], trail[k]);
                             finish_ray(frame, rays_x[k], y, bg, &rays_out[k], &c);
+                        }
                         queued = 0;
                     }
                 }
@@ -2496,22 +2588,37 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                 continue;
             }
             c.rays_hit++;
+            lead[queued] = trail[queued] = 0;
+            if (bounds && !ray_trim(renderer, &rays_in[queued], row_in[x - chunk_x], row_out[x - chunk_x],
+                                    &lead[queued], &trail[queued])) {
+                res.skipped_empty = lead[queued];
+                finish_ray(frame, x, y, bg, &res, &c);
+                continue;
+            }
             if (!packets) {
                 march(&m, &rays_in[0], &res, c.samples_per_level);
+                ray_untrim(&res, lead[0], trail[0]);
                 finish_ray(frame, x, y, bg, &res, &c);
                 continue;
             }
             rays_x[queued++] = x;
             if (queued == WCAST__PACKET) {
                 run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
-                for (k = 0; k < queued; k++) finish_ray(frame, rays_x[k], y, bg, &rays_out[k], &c);
+                for (k = 0; k < queued; k++) {
+                    ray_untrim(&rays_out[k], lead[k], trail[k]);
+                    finish_ray(frame, rays_x[k], y, bg, &rays_out[k], &c);
+                }
                 queued = 0;
             }
         }
         if (queued) {
             run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
-            for (k = 0; k < queued; k++) finish_ray(frame, rays_x[k], y, bg, &rays_out[k], &c);
+            for (k = 0; k < queued; k++) {
+                ray_untrim(&rays_out[k], lead[k], trail[k]);
+                finish_ray(frame, rays_x[k], y, bg, &rays_out[k], &c);
+            }
         }
+    }
     }
     if (counters) *counters = c;
     return wcast__ok(err);

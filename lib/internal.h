@@ -311,6 +311,36 @@ WCAST_HIDDEN void wcast__view_ray(const wcast__view *view, uint32_t x, uint32_t 
 #define WCAST__BLOCK_DIST_MASK 31u
 #define WCAST__BLOCK_STEPS 128u
 
+/* ---- occupancy.c: per-pixel depth bounds of the occupied blocks --------- */
+
+/* Pixels per side of the rectangles wcast__occupancy_bounds fills. */
+#define WCAST__BOUNDS_TILE 32u
+#define WCAST__OCCUPANCY_LEVELS 16u
+
+/* A pyramid over the empty-space blocks: level 0 has one byte per leaf of
+ * 2^3 blocks, 1 if the leaf is occupied and a face neighbour is not (a
+ * "surface" leaf); each higher level halves the grid and ORs its children. */
+typedef struct wcast__occupancy {
+    uint32_t levels;
+    uint32_t dims[WCAST__OCCUPANCY_LEVELS][3];
+    uint8_t *flags[WCAST__OCCUPANCY_LEVELS];
+} wcast__occupancy;
+
+/* From the renderer's block codes (caster.c: low bits 0 = occupied). */
+WCAST_HIDDEN wcast_status wcast__occupancy_build(wcast__occupancy *o, const uint8_t *block_codes,
+                                                 const uint32_t block_dims[3],
+                                                 const wcast__alloc *alloc, wcast_error *err);
+WCAST_HIDDEN void wcast__occupancy_free(const wcast__alloc *alloc, wcast__occupancy *o);
+/* For the orthographic rays of pixels [x0, x0 + w) x [y0, y0 + h) (w, h at
+ * most WCAST__BOUNDS_TILE), row-major: the depths t (world units from the
+ * image plane, as ray_setup's) between which every ray point in an occupied
+ * block lies, widened by a margin; t_in = +inf, t_out = -inf if none.
+ * isa 1: AVX2 (the caller's renderer.isa). */
+WCAST_HIDDEN void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast_volume *volume,
+                                          const wcast__view *view, uint32_t isa, uint32_t x0,
+                                          uint32_t y0, uint32_t w, uint32_t h, double *t_in,
+                                          double *t_out);
+
 struct wcast_renderer {
     wcast__alloc alloc;
     const wcast_volume *volume;
@@ -339,7 +369,16 @@ struct wcast_renderer {
      * WCAST__BLOCK_STEPS instead of 0 (the others need no index read). */
     uint32_t block_dims[3];
     uint8_t *block_empty;
+    /* skip_empty: the occupied blocks' surface pyramid; orthographic rays
+     * start and end where it says (use_bounds: 0 turns that off, for tests
+     * through wcast__renderer_use_bounds; the pixels and counters are the same) */
+    wcast__occupancy occupancy;
+    uint32_t use_bounds;
 };
+
+/* Test hook: 0 makes the renderer march whole rays (as without the
+ * occupancy bounds), 1 restores the default. */
+WCAST_HIDDEN void wcast__renderer_use_bounds(wcast_renderer *renderer, uint32_t on);
 
 /* The best ray-loop variant this CPU runs (renderer.isa): 0 or 1. */
 WCAST_HIDDEN uint32_t wcast__caster_best_isa(void);

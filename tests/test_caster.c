@@ -133,6 +133,8 @@ static void image_free(image *im)
 /* Renders a whole w x h image on one thread; reports failures. */
 /* >= 0: render() runs the ray loops of this variant (renderer.isa). */
 static int force_isa = -1;
+/* >= 0: render() turns the occupancy bounds on (1) or off (0). */
+static int force_bounds = -1;
 
 static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_render_options *ro,
                     const wcast_camera *cam, uint32_t w, uint32_t h)
@@ -152,6 +154,7 @@ static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_
     im.status = wcast_renderer_create(vol, ix, ro, &r, &err);
     if (im.status == WCAST_OK) {
         if (force_isa >= 0) r->isa = (uint32_t)force_isa;
+        if (force_bounds >= 0) wcast__renderer_use_bounds(r, (uint32_t)force_bounds);
         wcast_frame_init(&fr, w, h, im.rgba);
         fr.samples = im.samples;
         fr.mean_level = im.mean_level;
@@ -979,6 +982,184 @@ static void test_isa_variants(const wcast_volume *vol, const wcast_volume *vol_f
         CHECK(differ == 0, "small volumes: AVX2 loops differ from the baseline in %u of %u cases",
               (unsigned)differ, (unsigned)cases);
     }
+}
+
+/* Renders with the occupancy bounds off and on: the same bits, counters,
+ * samples and mean levels. */
+static int bounds_same(const wcast_volume *vol, const wcast_index *ix,
+                       const wcast_render_options *ro, const wcast_camera *cam, uint32_t w,
+                       uint32_t h)
+{
+    image a, b;
+    int same;
+    force_bounds = 0;
+    a = render(vol, ix, ro, cam, w, h);
+    force_bounds = 1;
+    b = render(vol, ix, ro, cam, w, h);
+    force_bounds = -1;
+    same = a.status == WCAST_OK && b.status == WCAST_OK && same_pixels(&a, &b) &&
+           memcmp(&a.counters, &b.counters, sizeof a.counters) == 0 &&
+           memcmp(a.samples, b.samples, sizeof *a.samples * w * h) == 0 &&
+           memcmp(a.mean_level, b.mean_level, sizeof *a.mean_level * w * h) == 0;
+    if (!same && a.status == WCAST_OK && b.status == WCAST_OK)
+        fprintf(stderr, "  bounds off/on: max channel diff %d, samples %llu/%llu, empty %llu/%llu\n",
+                max_channel_diff(&a, &b), (unsigned long long)a.counters.samples,
+                (unsigned long long)b.counters.samples,
+                (unsigned long long)a.counters.skipped_empty,
+                (unsigned long long)b.counters.skipped_empty);
+    image_free(&a);
+    image_free(&b);
+    return same;
+}
+
+/* Whether the point at voxel coordinates p lies in an occupied block, by
+ * the caster's rule (cell = floor, clamped to the last one; block = cell / 2). */
+static int point_occupied(const wcast_renderer *r, const double p[3])
+{
+    uint32_t b[3], a;
+    for (a = 0; a < 3; a++) {
+        double top = (double)(r->volume->dims[a] - 1), cell_max = top > 0.0 ? top - 1.0 : 0.0;
+        double c = floor(p[a]);
+        if (p[a] < 0.0 || p[a] > top) return 0;
+        if (c > cell_max) c = cell_max;
+        b[a] = (uint32_t)c / WCAST__BLOCK;
+    }
+    return (r->block_empty[b[0] + (size_t)r->block_dims[0] * (b[1] + (size_t)r->block_dims[1] * b[2])] &
+            WCAST__BLOCK_DIST_MASK) == 0;
+}
+
+/* The bounds themselves against a brute force: along every pixel's ray,
+ * points 1/64 voxel apart over the whole box; each one in an occupied
+ * block must lie within [t_in, t_out]. Returns the pixels checked; counts
+ * pixels whose rays meet an occupied block and pixels the bounds call empty. */
+static uint32_t bounds_hold(const wcast_renderer *r, const wcast_camera *cam, uint32_t w,
+                            uint32_t h, uint32_t isa, uint32_t *bad, uint32_t *occupied_rays,
+                            uint32_t *empty_bounds)
+{
+    wcast__view view;
+    double t_in[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE], t_out[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
+    uint32_t cx, cy, x, y, checked = 0;
+    const wcast_volume *v = r->volume;
+    wcast__view_setup(cam, v, w, h, &view);
+    for (cy = 0; cy < h; cy += WCAST__BOUNDS_TILE)
+        for (cx = 0; cx < w; cx += WCAST__BOUNDS_TILE) {
+            uint32_t cw = w - cx < WCAST__BOUNDS_TILE ? w - cx : WCAST__BOUNDS_TILE;
+            uint32_t ch = h - cy < WCAST__BOUNDS_TILE ? h - cy : WCAST__BOUNDS_TILE;
+            wcast__occupancy_bounds(&r->occupancy, v, &view, isa, cx, cy, cw, ch, t_in, t_out);
+            for (y = cy; y < cy + ch; y++)
+                for (x = cx; x < cx + cw; x++) {
+                    double origin[3], dir[3], o[3], dv[3], t0 = -HUGE_VAL, t1 = HUGE_VAL, t;
+                    double lo = t_in[(y - cy) * cw + (x - cx)], hi = t_out[(y - cy) * cw + (x - cx)];
+                    double dt = 1.0 / 64.0 * fmin(v->spacing[0], fmin(v->spacing[1], v->spacing[2]));
+                    int seen = 0, wrong = 0, a;
+                    checked++;
+                    if (!(lo <= hi)) (*empty_bounds)++;
+                    wcast__view_ray(&view, x, y, origin, dir);
+                    if (!ref_clip(v, origin, dir, o, dv, &t0, &t1) || !(t0 <= t1)) continue;
+                    for (t = t0; t <= t1 && !wrong; t += dt) {
+                        double p[3];
+                        for (a = 0; a < 3; a++) p[a] = o[a] + t * dv[a];
+                        if (!point_occupied(r, p)) continue;
+                        seen = 1;
+                        wrong = !(t >= lo && t <= hi);
+                    }
+                    *occupied_rays += (uint32_t)seen;
+                    *bad += (uint32_t)wrong;
+                }
+        }
+    return checked;
+}
+
+/* Orthographic rays start and end at the occupancy bounds of their pixel
+ * (occupancy.c): the pixels, samples and every counter must be those of
+ * the whole rays, in every skipping mode (uniform, adaptive with levels in
+ * patches, shaded or not), for both ray-loop variants, views along the
+ * axes and oblique ones, frames of several chunks with partial ones, early
+ * termination, sparse specks (single bright voxels), data touching the
+ * faces, small and flat volumes and anisotropic voxels. The bounds
+ * themselves are checked against points along each ray. */
+static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *vol_f32,
+                                  const wcast_tf_point *tf_f32)
+{
+    static const float views[][3] = {/* azimuth, elevation, zoom */
+                                     {30, 20, 1},  {0, 0, 1},     {90, 0, 1.3f}, {0, 90, 1},
+                                     {-60, -35, 2.5f}, {123, 71, 3}, {45, 45, 0.7f}, {17, -80, 1.7f}};
+    static const uint32_t shapes[][3] = {{64, 64, 64}, {33, 20, 41}, {5, 2, 7}, {2, 9, 4}, {13, 11, 3}};
+    wcast_index *patchy = make_patchy_index(vol);
+    uint32_t s, mode, k, isa, cases = 0, differ = 0, bad = 0, occ = 0, empty = 0, checked = 0;
+    uint32_t isas = wcast__caster_best_isa() + 1;
+    /* specks: a few bright voxels in a dark volume, and a slab on a face */
+    uint8_t *specks = (uint8_t *)calloc((size_t)64 * 64 * 64, 1);
+    for (s = 0; s < 40; s++) specks[(s * 7919u) % (64u * 64u * 64u)] = 250;
+    for (s = 0; s < 64u * 64u; s++) specks[s] = (uint8_t)(s % 3 ? 0 : 200); /* z = 0 face */
+    for (s = 0; s < sizeof shapes / sizeof shapes[0] + 2; s++) {
+        wcast_volume *own = NULL;
+        const wcast_volume *v;
+        const wcast_tf_point *tf = tf_protein;
+        wcast_index *ix = NULL;
+        if (s == 0) v = vol;
+        else if (s == 1) {
+            v = vol_f32;
+            tf = tf_f32;
+        } else if (s == 2) {
+            own = make_volume(WCAST_SAMPLE_UINT8, 64, 64, 64, specks, NULL);
+            v = own;
+        } else {
+            const uint32_t *d = shapes[s - 2];
+            size_t i, n = (size_t)d[0] * d[1] * d[2];
+            uint8_t *p = (uint8_t *)malloc(n);
+            for (i = 0; i < n; i++) p[i] = builtin_voxels[(i * 2654435761u) % ((size_t)N64 * N64 * N64)] / 2u +
+                                       (uint8_t)(i % 11 == 0 ? 100 : 0);
+            own = make_volume(WCAST_SAMPLE_UINT8, d[0], d[1], d[2], p, NULL);
+            free(p);
+            v = own;
+        }
+        CHECK(v != NULL, "bounds volume %u", (unsigned)s);
+        if (!v) continue;
+        ix = v == vol ? NULL : make_patchy_index(v);
+        for (mode = 0; mode < 4; mode++)
+            for (k = 0; k < (quick ? 3u : sizeof views / sizeof views[0]); k++)
+                for (isa = 0; isa < isas; isa++) {
+                    wcast_render_options ro;
+                    wcast_camera cam = orbit(v, views[k][0], views[k][1], views[k][2], 0.0f);
+                    const wcast_index *use = (mode & 2) ? (v == vol ? patchy : ix) : NULL;
+                    uint32_t w = k & 1 ? 75 : 64, h = k & 2 ? 45 : 70;
+                    if ((mode & 2) && v == vol_f32) continue; /* patchy belongs to vol */
+                    default_options(&ro);
+                    ro.tf_points = tf;
+                    ro.mode = (mode & 2) ? WCAST_MODE_ADAPTIVE : WCAST_MODE_UNIFORM;
+                    ro.skip_empty = 1;
+                    ro.shading = mode & 1;
+                    if (k % 3 == 1) ro.early_termination = 0.6f;
+                    force_isa = (int)isa;
+                    cases++;
+                    if (!bounds_same(v, use, &ro, &cam, w, h)) {
+                        differ++;
+                        fprintf(stderr, "  (volume %u, mode %u, view %u, isa %u)\n", (unsigned)s,
+                                (unsigned)mode, (unsigned)k, (unsigned)isa);
+                    }
+                    force_isa = -1;
+                    if (mode == 0) {
+                        wcast_renderer *r = NULL;
+                        if (wcast_renderer_create(v, NULL, &ro, &r, NULL) == WCAST_OK)
+                            checked += bounds_hold(r, &cam, w, h, isa, &bad, &occ, &empty);
+                        wcast_renderer_destroy(r);
+                    }
+                }
+        wcast_index_destroy(ix);
+        wcast_volume_destroy(own);
+    }
+    free(specks);
+    wcast_index_destroy(patchy);
+    CHECK(differ == 0, "occupancy bounds change %u of %u renders", (unsigned)differ, (unsigned)cases);
+    CHECK(bad == 0, "occupancy bounds miss an occupied point on %u of %u rays", (unsigned)bad,
+          (unsigned)checked);
+    /* Teeth: the bounds must drop whole rays (the specks leave most rays
+     * empty), and some rays must meet occupied blocks. */
+    CHECK(occ > 0 && empty > checked / 10, "occupancy bounds: %u rays meet occupied blocks, %u of %u "
+          "called empty", (unsigned)occ, (unsigned)empty, (unsigned)checked);
+    printf("  occupancy bounds: %u renders identical; %u rays checked, %u meet occupied blocks, "
+           "%u bounded as empty\n", (unsigned)cases, (unsigned)checked, (unsigned)occ, (unsigned)empty);
 }
 
 static void test_adaptive_hand_made(const wcast_volume *vol)
@@ -1875,6 +2056,7 @@ int main(void)
     test_adaptive_hand_made(vol);
     test_adaptive_skip_loop(vol);
     test_isa_variants(vol, vol_f32, vol_i16, tf_f32, tf_i16);
+    test_occupancy_bounds(vol, vol_f32, tf_f32);
     test_opacity_units();
     test_step_convergence(vol);
     test_thin_plate();
