@@ -1092,6 +1092,35 @@ WCAST__AVX2_ATTR static inline void packet_corners_wide_u8(const uint8_t *v, __m
 #define PACKET_GATHER_OK_f32(c) 1
 
 /* The scalar trilinear formula, operation for operation. */
+/* The table entries at float offsets e (multiples of 4: r, g, b, a in a
+ * row) of the eight lanes, as four channel vectors: one 16-byte load per
+ * lane and a 4 x 4 transpose in each half, which here costs well under
+ * half of four 8-lane gathers (the same floats, so the same bits). */
+WCAST__AVX2_ATTR static inline void packet_rgba(const float *tables, __m256i e, __m256 *r,
+                                                __m256 *g, __m256 *b, __m256 *a)
+{
+    int32_t at[WCAST__LANES];
+    __m256 v0, v1, v2, v3, t0, t1, t2, t3;
+    _mm256_storeu_si256((__m256i *)(void *)at, e);
+    /* v_j = [entry of lane j | entry of lane j + 4] */
+    v0 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(tables + at[0])),
+                              _mm_loadu_ps(tables + at[4]), 1);
+    v1 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(tables + at[1])),
+                              _mm_loadu_ps(tables + at[5]), 1);
+    v2 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(tables + at[2])),
+                              _mm_loadu_ps(tables + at[6]), 1);
+    v3 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(tables + at[3])),
+                              _mm_loadu_ps(tables + at[7]), 1);
+    t0 = _mm256_unpacklo_ps(v0, v1); /* r0 r1 g0 g1 | r4 r5 g4 g5 */
+    t1 = _mm256_unpackhi_ps(v0, v1); /* b0 b1 a0 a1 | b4 b5 a4 a5 */
+    t2 = _mm256_unpacklo_ps(v2, v3);
+    t3 = _mm256_unpackhi_ps(v2, v3);
+    *r = _mm256_shuffle_ps(t0, t2, 0x44);
+    *g = _mm256_shuffle_ps(t0, t2, 0xee);
+    *b = _mm256_shuffle_ps(t1, t3, 0x44);
+    *a = _mm256_shuffle_ps(t1, t3, 0xee);
+}
+
 WCAST__AVX2_ATTR static inline __m256 packet_trilinear(const __m256 k[8], __m256 fx, __m256 fy,
                                                         __m256 fz)
 {
@@ -1535,10 +1564,7 @@ typedef struct packet_shade_state {
                     const __m256i e = p_e, work = work_b, i_b = p_i;                       \
                     __m256i level = p_level;                                               \
                     unsigned todo_b = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(work_b));\
-                r = _mm256_i32gather_ps(tables, e, 4);                                     \
-                g = _mm256_i32gather_ps(tables + 1, e, 4);                                 \
-                b = _mm256_i32gather_ps(tables + 2, e, 4);                                 \
-                alpha = _mm256_i32gather_ps(tables + 3, e, 4);                             \
+                packet_rgba(tables, e, &r, &g, &b, &alpha);                                \
                 if (SHADING) {                                                             \
                     const packet_shade_state *sh = &shade_state[(turn & 1u) ^ 1u];         \
                 if (SHADING) {                                                             \
