@@ -951,11 +951,6 @@ DEFINE_LOOPS(avx2, WCAST__AVX2_ATTR, f32, float)
  * of its empty box, and lanes without work are masked. */
 #define WCAST__LANES 8
 
-typedef struct ray_packet {
-    const ray_in *ray[WCAST__LANES];
-    ray_out *out[WCAST__LANES];
-    int lanes;                  /* rays in use: 1..8 */
-} ray_packet;
 
 /* The 8 high (or low) 32-bit halves of the 64-bit lanes of a (rays 0..3)
  * and b (rays 4..7), in ray order. */
@@ -1262,17 +1257,6 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
 #define PACKET_SHADE_f32 PACKET_SHADE_OTHER
 
 /* Splits 8 int64 values into the two 4-lane halves. */
-#define PACKET_LOAD64(dst_lo, dst_hi, EXPR)                                                \
-    do {                                                                                   \
-        int64_t tmp_[WCAST__LANES];                                                        \
-        int l_;                                                                            \
-        for (l_ = 0; l_ < WCAST__LANES; l_++) {                                            \
-            const ray_in *ray_ = pk->ray[l_ < pk->lanes ? l_ : 0];                         \
-            tmp_[l_] = (EXPR);                                                             \
-        }                                                                                  \
-        (dst_lo) = _mm256_loadu_si256((const __m256i *)(const void *)tmp_);                \
-        (dst_hi) = _mm256_loadu_si256((const __m256i *)(const void *)(tmp_ + 4));         \
-    } while (0)
 
 /* What stage B's shading needs of a point that stage A read. */
 typedef struct packet_shade_state {
@@ -1285,7 +1269,8 @@ typedef struct packet_shade_state {
  * ray_out, samples per level added to per_level). */
 #define DEFINE_PACKET_MARCH(SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING)          \
     WCAST__AVX2_ATTR static void packet_##SUFFIX##_##VARIANT(const march_ctx *m,           \
-                                                            const ray_packet *pk,          \
+                                                            const ray_in *rays,            \
+                                                            ray_out *outs, int n,          \
                                                             uint64_t *per_level)           \
     {                                                                                      \
         const TYPE *vox = (const TYPE *)m->voxels;                                         \
@@ -1322,7 +1307,6 @@ typedef struct packet_shade_state {
         __m256i step_down[3];                                                              \
         __m256i alive, stopped_any = zero, level0 = zero, steps = zero;                    \
         uint32_t lane_levels[WCAST_LEVEL_COUNT][WCAST__LANES];                             \
-        unsigned terminated;                                                               \
         int a, l;                                                                          \
         (void)byte_value;                                                                  \
         (void)inv_step;                                                                    \
@@ -1334,40 +1318,31 @@ typedef struct packet_shade_state {
         (void)level_max;                                                                   \
         (void)block_dx;                                                                    \
         (void)block_dxy;                                                                   \
-        for (a = 0; a < 3; a++) {                                                          \
-            PACKET_LOAD64(base_lo[a], base_hi[a], ray_->base[a]);                          \
-            PACKET_LOAD64(step_lo[a], step_hi[a], ray_->step[a]);                          \
-        }                                                                                  \
-        {                                                                                  \
-            int32_t n[WCAST__LANES], down[3][WCAST__LANES];                                \
-            float inv[3][WCAST__LANES];                                                    \
-            for (l = 0; l < WCAST__LANES; l++) {                                           \
-                const ray_in *r_ = pk->ray[l < pk->lanes ? l : 0];                         \
-                n[l] = l < pk->lanes ? (int32_t)r_->count : 0;                             \
-                for (a = 0; a < 3; a++) {                                                  \
-                    /* Points per voxel along the axis, shrunk by far more than the   */  \
-                    /* float rounding of the jump below; a still axis never limits.   */  \
-                    int64_t s_ = r_->step[a] < 0 ? -r_->step[a] : r_->step[a];             \
-                    inv[a][l] = s_ ? (float)((double)FIXED_ONE / (double)s_ * (1.0 - 0x1p-20)) \
-                                   : 0x1p30f;                                              \
-                    down[a][l] = r_->step[a] < 0 ? -1 : 0;                                 \
-                }                                                                          \
-            }                                                                              \
-            count = _mm256_loadu_si256((const __m256i *)(const void *)n);                  \
+        /* Lane l marches rays[lane_ray[l]] (-1: none); when all eight are    */       \
+        /* done the next eight of the n rays enter. The lanes' ray constants  */           \
+        /* are kept here and, as vectors, in the registers.                   */           \
+        int lane_ray[WCAST__LANES], next_ray = 0;                                          \
+        unsigned occupied = 0;                                                             \
+        int64_t lane_base[3][WCAST__LANES], lane_step[3][WCAST__LANES];                   \
+        int32_t lane_count[WCAST__LANES], lane_down[3][WCAST__LANES];                      \
+        float lane_inv[3][WCAST__LANES], lane_light[3][WCAST__LANES];                      \
+        for (l = 0; l < WCAST__LANES; l++) {                                               \
+            lane_ray[l] = -1;                                                              \
+            lane_count[l] = 0;                                                             \
             for (a = 0; a < 3; a++) {                                                      \
-                float li[WCAST__LANES];                                                    \
-                for (l = 0; l < WCAST__LANES; l++) li[l] = pk->ray[l < pk->lanes ? l : 0]->light[a]; \
-                light[a] = _mm256_loadu_ps(li);                                            \
-                inv_step[a] = _mm256_loadu_ps(inv[a]);                                     \
-                step_down[a] = _mm256_loadu_si256((const __m256i *)(const void *)down[a]); \
+                lane_base[a][l] = lane_step[a][l] = 0;                                     \
+                lane_down[a][l] = 0;                                                       \
+                lane_inv[a][l] = 0x1p30f;                                                  \
+                lane_light[a][l] = 0.0f;                                                   \
             }                                                                              \
         }                                                                                  \
+        i = count = alive = zero;                                                          \
         for (a = 0; a < 3; a++) {                                                          \
-            step_int[a] = PACKET_HIGH(step_lo[a], step_hi[a]);                             \
-            step_frac[a] = PACKET_LOW(step_lo[a], step_hi[a]);                             \
+            base_lo[a] = base_hi[a] = step_lo[a] = step_hi[a] = zero;                      \
+            step_int[a] = step_frac[a] = zero;                                             \
+            inv_step[a] = light[a] = _mm256_setzero_ps();                                  \
+            step_down[a] = zero;                                                           \
         }                                                                                  \
-        i = zero;                                                                          \
-        alive = _mm256_cmpgt_epi32(count, zero);                                           \
         {                                                                                  \
         /* Software pipelined: each turn reads the cells and table offsets of the          \
          * lanes' next points (stage A) and composites the points read the turn            \
@@ -1383,13 +1358,136 @@ typedef struct packet_shade_state {
             /* inrange: lanes whose point is on their ray. Stage A's positions, */        \
             /* reads and steps use it, not alive, so the next point never waits  */       \
             /* on compositing (a terminated lane runs on unseen).                 */       \
-            const __m256i inrange = _mm256_cmpgt_epi32(count, i);                          \
+            __m256i inrange = _mm256_cmpgt_epi32(count, i);                                \
             __m256i vx, vy, vz, cx, cy, cz, cell, advance, work_r;                         \
             __m256i lo_x, lo_y, lo_z;                                                      \
             __m256 fx, fy, fz;                                                             \
             unsigned todo;                                                                 \
             __m256i e_now = zero, level_now = zero, skip_now = zero;                       \
-            if (_mm256_testz_si256(alive, _mm256_or_si256(inrange, p_range))) break;       \
+            {                                                                              \
+                /* busy: lanes with a point to read or composite */                        \
+                const unsigned busy = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(    \
+                    _mm256_and_si256(alive, _mm256_or_si256(inrange, p_range))));          \
+                /* New rays enter when every lane is done: refilling lanes one by */     \
+                /* one (or four at a time) kept fewer lanes idle but cost more    */     \
+                /* than it saved (neghip 512x512 with skipping: 7-12 % slower).   */     \
+                if (!busy) {                                                               \
+                    const unsigned ended = occupied;                                       \
+                    unsigned fill = 0;                                                     \
+                    if (ended) {                                                           \
+                        /* the pixels and counts of the rays that are done */              \
+                        float rs[WCAST__LANES], gs[WCAST__LANES], bs[WCAST__LANES];        \
+                        float ts[WCAST__LANES];                                            \
+                        int32_t ss[WCAST__LANES], ks[WCAST__LANES], ls[WCAST__LANES];      \
+                        int32_t ds[WCAST__LANES], zs[WCAST__LANES];                        \
+                        unsigned stopped_bits, e_ = ended;                                 \
+                        _mm256_storeu_ps(rs, cr);                                          \
+                        _mm256_storeu_ps(gs, cg);                                          \
+                        _mm256_storeu_ps(bs, cb);                                          \
+                        _mm256_storeu_ps(ts, tr);                                          \
+                        _mm256_storeu_si256((__m256i *)(void *)ss, samples);               \
+                        _mm256_storeu_si256((__m256i *)(void *)ks, skipped);               \
+                        _mm256_storeu_si256((__m256i *)(void *)ls, level_sum);             \
+                        _mm256_storeu_si256((__m256i *)(void *)ds, done_at);               \
+                        _mm256_storeu_si256((__m256i *)(void *)zs, level0);                \
+                        stopped_bits =                                                     \
+                            (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(stopped_any)); \
+                        while (e_) {                                                       \
+                            ray_out *o;                                                    \
+                            int64_t consumed;                                              \
+                            l = __builtin_ctz(e_);                                         \
+                            e_ &= e_ - 1u;                                                 \
+                            o = &outs[lane_ray[l]];                                        \
+                            consumed = (stopped_bits >> l & 1u) ? ds[l] : lane_count[l];   \
+                            o->rgb[0] = rs[l];                                             \
+                            o->rgb[1] = gs[l];                                             \
+                            o->rgb[2] = bs[l];                                             \
+                            o->transmittance = ts[l];                                      \
+                            o->samples = ss[l];                                            \
+                            o->skipped_empty = ks[l];                                      \
+                            o->skipped_adaptive = consumed - ss[l] - ks[l];                \
+                            o->level_sum = (uint64_t)(uint32_t)ls[l];                      \
+                            o->terminated = (int)(stopped_bits >> l & 1u);                 \
+                            if (ADAPTIVE) {                                                \
+                                uint32_t lv_;                                              \
+                                per_level[0] += (uint64_t)(uint32_t)zs[l];                 \
+                                if (levels_seen)                                           \
+                                    for (lv_ = 0; lv_ < WCAST_LEVEL_COUNT; lv_++) {        \
+                                        per_level[lv_] += lane_levels[lv_][l];             \
+                                        lane_levels[lv_][l] = 0;                           \
+                                    }                                                      \
+                            } else {                                                       \
+                                per_level[0] += (uint64_t)ss[l];                           \
+                            }                                                              \
+                            lane_ray[l] = -1;                                              \
+                            lane_count[l] = 0;                                             \
+                        }                                                                  \
+                    }                                                                      \
+                    for (l = 0; l < WCAST__LANES && next_ray < n; l++) {                   \
+                        const ray_in *r_;                                                  \
+                        if (busy >> l & 1u) continue;                                      \
+                        r_ = &rays[next_ray];                                              \
+                        lane_ray[l] = next_ray++;                                          \
+                        fill |= 1u << l;                                                   \
+                        lane_count[l] = (int32_t)r_->count;                                \
+                        for (a = 0; a < 3; a++) {                                          \
+                            /* Points per voxel along the axis, shrunk by far more */    \
+                            /* than the float rounding of the jump below; a still   */   \
+                            /* axis never limits.                                   */   \
+                            int64_t s_ = r_->step[a] < 0 ? -r_->step[a] : r_->step[a];     \
+                            lane_inv[a][l] =                                               \
+                                s_ ? (float)((double)FIXED_ONE / (double)s_ * (1.0 - 0x1p-20)) \
+                                   : 0x1p30f;                                              \
+                            lane_down[a][l] = r_->step[a] < 0 ? -1 : 0;                    \
+                            lane_base[a][l] = r_->base[a];                                 \
+                            lane_step[a][l] = r_->step[a];                                 \
+                            lane_light[a][l] = r_->light[a];                               \
+                        }                                                                  \
+                    }                                                                      \
+                    occupied = busy | fill;                                                \
+                    if (!occupied) break;                                                  \
+                    if (fill) {                                                            \
+                        /* the new rays' constants, and their lanes started afresh */      \
+                        int32_t fm_[WCAST__LANES];                                         \
+                        __m256i fm;                                                        \
+                        for (l = 0; l < WCAST__LANES; l++) fm_[l] = (fill >> l & 1u) ? -1 : 0; \
+                        fm = _mm256_loadu_si256((const __m256i *)(const void *)fm_);       \
+                        for (a = 0; a < 3; a++) {                                          \
+                            base_lo[a] = _mm256_loadu_si256((const __m256i *)(const void *)lane_base[a]); \
+                            base_hi[a] = _mm256_loadu_si256((const __m256i *)(const void *)(lane_base[a] + 4)); \
+                            step_lo[a] = _mm256_loadu_si256((const __m256i *)(const void *)lane_step[a]); \
+                            step_hi[a] = _mm256_loadu_si256((const __m256i *)(const void *)(lane_step[a] + 4)); \
+                            step_int[a] = PACKET_HIGH(step_lo[a], step_hi[a]);             \
+                            step_frac[a] = PACKET_LOW(step_lo[a], step_hi[a]);             \
+                            inv_step[a] = _mm256_loadu_ps(lane_inv[a]);                    \
+                            step_down[a] = _mm256_loadu_si256((const __m256i *)(const void *)lane_down[a]); \
+                            light[a] = _mm256_loadu_ps(lane_light[a]);                     \
+                        }                                                                  \
+                        count = _mm256_loadu_si256((const __m256i *)(const void *)lane_count); \
+                        {                                                                  \
+                            const __m256 fmf = _mm256_castsi256_ps(fm);                    \
+                            cr = _mm256_andnot_ps(fmf, cr);                                \
+                            cg = _mm256_andnot_ps(fmf, cg);                                \
+                            cb = _mm256_andnot_ps(fmf, cb);                                \
+                            tr = _mm256_blendv_ps(tr, _mm256_set1_ps(1.0f), fmf);          \
+                        }                                                                  \
+                        samples = _mm256_andnot_si256(fm, samples);                        \
+                        skipped = _mm256_andnot_si256(fm, skipped);                        \
+                        level_sum = _mm256_andnot_si256(fm, level_sum);                    \
+                        done_at = _mm256_andnot_si256(fm, done_at);                        \
+                        stopped_any = _mm256_andnot_si256(fm, stopped_any);                \
+                        level0 = _mm256_andnot_si256(fm, level0);                          \
+                        i = _mm256_andnot_si256(fm, i);                                    \
+                        alive = _mm256_or_si256(_mm256_andnot_si256(fm, alive),            \
+                                                _mm256_and_si256(fm, _mm256_cmpgt_epi32(count, zero))); \
+                        p_work = _mm256_andnot_si256(fm, p_work);                          \
+                        p_range = _mm256_andnot_si256(fm, p_range);                        \
+                        p_skip = _mm256_andnot_si256(fm, p_skip);                          \
+                        inrange = _mm256_cmpgt_epi32(count, i);                            \
+                        fresh = 1;                                                         \
+                    }                                                                      \
+                }                                                                          \
+            }                                                                              \
             if (fresh) {                                                                   \
                 /* Positions of the lanes' points from i: base + i * step, exact. */       \
                 __m256i i_lo = _mm256_cvtepu32_epi64(_mm256_castsi256_si128(i));           \
@@ -1613,7 +1711,7 @@ typedef struct packet_shade_state {
                             l = __builtin_ctz(lit);                                        \
                             lit &= lit - 1u;                                               \
                             for (q = 0; q < 8; q++) kc[q] = corner[q][l];                  \
-                            t = shade_avx2_##SUFFIX(vox, m, pk->ray[l], (size_t)cells[l],  \
+                            t = shade_avx2_##SUFFIX(vox, m, &rays[lane_ray[l]], (size_t)cells[l], \
                                                     lx[l], ly[l], lz[l], fxs[l], fys[l],   \
                                                     fzs[l], kc, al[l]);                    \
                             rs[l] = rs[l] * t.scale + t.add;                               \
@@ -1700,45 +1798,6 @@ typedef struct packet_shade_state {
             }                                                                              \
         }                                                                                  \
         }                                                                                  \
-        terminated = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(stopped_any));       \
-        if (ADAPTIVE) {                                                                    \
-            int32_t z_[WCAST__LANES];                                                      \
-            uint32_t lv_;                                                                  \
-            _mm256_storeu_si256((__m256i *)(void *)z_, level0);                            \
-            for (l = 0; l < WCAST__LANES; l++) {                                           \
-                per_level[0] += (uint64_t)(uint32_t)z_[l];                                 \
-                if (levels_seen)                                                           \
-                    for (lv_ = 0; lv_ < WCAST_LEVEL_COUNT; lv_++) per_level[lv_] += lane_levels[lv_][l]; \
-            }                                                                              \
-        }                                                                                  \
-        {                                                                                  \
-            float rs[WCAST__LANES], gs[WCAST__LANES], bs[WCAST__LANES], ts[WCAST__LANES];  \
-            int32_t ns[WCAST__LANES], ss[WCAST__LANES], ks[WCAST__LANES], ls[WCAST__LANES]; \
-            int32_t ds[WCAST__LANES];                                                      \
-            _mm256_storeu_ps(rs, cr);                                                      \
-            _mm256_storeu_ps(gs, cg);                                                      \
-            _mm256_storeu_ps(bs, cb);                                                      \
-            _mm256_storeu_ps(ts, tr);                                                      \
-            _mm256_storeu_si256((__m256i *)(void *)ns, count);                             \
-            _mm256_storeu_si256((__m256i *)(void *)ss, samples);                           \
-            _mm256_storeu_si256((__m256i *)(void *)ks, skipped);                           \
-            _mm256_storeu_si256((__m256i *)(void *)ls, level_sum);                         \
-            _mm256_storeu_si256((__m256i *)(void *)ds, done_at);                           \
-            for (l = 0; l < pk->lanes; l++) {                                              \
-                ray_out *o = pk->out[l];                                                   \
-                int64_t consumed = (terminated >> l & 1u) ? ds[l] : ns[l];                 \
-                o->rgb[0] = rs[l];                                                         \
-                o->rgb[1] = gs[l];                                                         \
-                o->rgb[2] = bs[l];                                                         \
-                o->transmittance = ts[l];                                                  \
-                o->samples = ss[l];                                                        \
-                o->skipped_empty = ks[l];                                                  \
-                o->skipped_adaptive = consumed - ss[l] - ks[l];                            \
-                o->level_sum = (uint64_t)(uint32_t)ls[l];                                  \
-                o->terminated = (int)(terminated >> l & 1u);                               \
-                if (!ADAPTIVE) per_level[0] += (uint64_t)ss[l];                            \
-            }                                                                              \
-        }                                                                                  \
     }
 
 #define DEFINE_PACKET_LOOPS(SUFFIX, TYPE)                                                  \
@@ -1755,7 +1814,7 @@ DEFINE_PACKET_LOOPS(i16, int16_t)
 DEFINE_PACKET_LOOPS(u16, uint16_t)
 DEFINE_PACKET_LOOPS(f32, float)
 
-typedef void (*packet_fn)(const march_ctx *, const ray_packet *, uint64_t *);
+typedef void (*packet_fn)(const march_ctx *, const ray_in *, ray_out *, int, uint64_t *);
 #define PACKET_ROW(SUFFIX)                                                                 \
     {packet_##SUFFIX##_0, packet_##SUFFIX##_1, packet_##SUFFIX##_2, packet_##SUFFIX##_3,   \
      packet_##SUFFIX##_4, packet_##SUFFIX##_5, packet_##SUFFIX##_6, packet_##SUFFIX##_7}
@@ -2351,8 +2410,10 @@ static void finish_ray(const wcast_frame *frame, uint32_t x, uint32_t y, const f
             res->samples ? (float)((double)res->level_sum / (double)res->samples) : 0.0f;
 }
 
+/* Rays queued for the lanes at a time: a lane whose ray ends takes the
+ * next queued one, so a longer queue leaves lanes idle less often. */
 #if WCAST__AVX2
-#define WCAST__PACKET WCAST__LANES
+#define WCAST__PACKET 32
 #else
 #define WCAST__PACKET 1
 #endif
@@ -2403,21 +2464,14 @@ uint64_t wcast__ray_setup4_mismatches(const wcast_renderer *renderer, const wcas
     return bad;
 }
 
-/* Marches n queued rays (n >= 1) as one packet. */
+/* Marches n queued rays (n >= 1) through the eight lanes. */
 static void run_packet(const wcast_renderer *r, const march_ctx *m, const ray_in *rays_in,
                        ray_out *rays_out, int n, uint64_t *per_level)
 {
 #if WCAST__AVX2
-    ray_packet pk;
-    int l;
-    for (l = 0; l < n; l++) {
-        pk.ray[l] = &rays_in[l];
-        pk.out[l] = &rays_out[l];
-    }
-    pk.lanes = n;
     packet_table[r->volume->sample_type - 1][(r->adaptive_loop != 0) * 4 +
                                              (r->skip_empty != 0) * 2 + (r->shading != 0)](
-        m, &pk, per_level);
+        m, rays_in, rays_out, n, per_level);
 #else
     (void)r;
     (void)m;
@@ -2541,6 +2595,12 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     if (bounds)
         wcast__occupancy_bounds(&renderer->occupancy, renderer->volume, &view, renderer->isa,
                                 chunk_x, chunk_y, chunk_w, chunk_h, t_in, t_out);
+    /* Rays that hit wait in a queue of up to WCAST__PACKET (AVX2: the lanes'). */
+    ray_in rays_in[WCAST__PACKET];
+    ray_out rays_out[WCAST__PACKET];
+    uint32_t rays_x[WCAST__PACKET], rays_y[WCAST__PACKET];
+    int64_t lead[WCAST__PACKET], trail[WCAST__PACKET];
+    int queued = 0;
     for (y = chunk_y; y < chunk_y + chunk_h; y++) {
         uint8_t *row = frame->rgba + frame->rgba_stride * y;
         /* (indexed by x - chunk_x) */
@@ -2548,12 +2608,6 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
         const double *row_out = t_out + (size_t)(y - chunk_y) * chunk_w;
         int64_t span_first = 0, span_last = (int64_t)frame->width;
         double row_sy = (1.0 - 2.0 * ((double)y + 0.5) / view.height) * view.half_height;
-        /* Rays that hit wait in a packet of up to WCAST__PACKET (AVX2: 8). */
-        ray_in rays_in[WCAST__PACKET];
-        ray_out rays_out[WCAST__PACKET];
-        uint32_t rays_x[WCAST__PACKET];
-        int64_t lead[WCAST__PACKET], trail[WCAST__PACKET];
-        int queued = 0;
         if (view.projection == WCAST_PROJECTION_ORTHOGRAPHIC)
             ortho_row_span(renderer, &view, y, &span_first, &span_last);
         else
@@ -2586,12 +2640,13 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                         continue;
                     }
                     rays_in[queued] = four[j];
+                    rays_y[queued] = y;
                     rays_x[queued++] = xj;
                     if (queued == WCAST__PACKET) {
                         run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
                         for (k = 0; k < queued; k++) {
                             ray_untrim(&rays_out[k], lead[k], trail[k]);
-                            finish_ray(frame, rays_x[k], y, bg, &rays_out[k], &c);
+                            finish_ray(frame, rays_x[k], rays_y[k], bg, &rays_out[k], &c);
                         }
                         queued = 0;
                     }
@@ -2627,22 +2682,23 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                 finish_ray(frame, x, y, bg, &res, &c);
                 continue;
             }
+            rays_y[queued] = y;
             rays_x[queued++] = x;
             if (queued == WCAST__PACKET) {
                 run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
                 for (k = 0; k < queued; k++) {
                     ray_untrim(&rays_out[k], lead[k], trail[k]);
-                    finish_ray(frame, rays_x[k], y, bg, &rays_out[k], &c);
+                    finish_ray(frame, rays_x[k], rays_y[k], bg, &rays_out[k], &c);
                 }
                 queued = 0;
             }
         }
-        if (queued) {
-            run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
-            for (k = 0; k < queued; k++) {
-                ray_untrim(&rays_out[k], lead[k], trail[k]);
-                finish_ray(frame, rays_x[k], y, bg, &rays_out[k], &c);
-            }
+    }
+    if (queued) {
+        run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
+        for (k = 0; k < queued; k++) {
+            ray_untrim(&rays_out[k], lead[k], trail[k]);
+            finish_ray(frame, rays_x[k], rays_y[k], bg, &rays_out[k], &c);
         }
     }
     }
