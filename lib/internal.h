@@ -317,11 +317,13 @@ WCAST_HIDDEN void wcast__view_ray(const wcast__view *view, uint32_t x, uint32_t 
 #define WCAST__BOUNDS_TILE 32u
 #define WCAST__OCCUPANCY_LEVELS 16u
 
-/* A pyramid over the empty-space blocks: level 0 has one byte per leaf of
- * 2^3 blocks, 1 if the leaf is occupied and a face neighbour is not (a
+/* A pyramid over the empty-space blocks: level 0 has one byte per leaf (a
+ * block), 1 if the leaf is occupied and a face neighbour is not (a
  * "surface" leaf); each higher level halves the grid and ORs its children. */
 typedef struct wcast__occupancy {
     uint32_t levels;
+    uint32_t small_node;        /* nodes narrower than this on screen (pixels, both
+                                   ways) are bounded whole; tests set 0 */
     uint32_t dims[WCAST__OCCUPANCY_LEVELS][3];
     uint8_t *flags[WCAST__OCCUPANCY_LEVELS];
 } wcast__occupancy;

@@ -8,7 +8,8 @@
  * empty boxes, but a jump costs a whole step of the ray loop, and most of
  * them happen before the first and after the last occupied block (over
  * half the rays of a typical frame never meet one). Here the occupied
- * blocks are grouped into leaves of LEAF_BLOCKS^3 blocks; a leaf is a
+ * blocks are grouped into leaves of LEAF_BLOCKS^3 blocks (1: each block is
+ * a leaf); a leaf is a
  * *surface* leaf if it is occupied and a face neighbour is not (or lies
  * outside the grid). A ray's first point in an occupied block lies in the
  * closed box of an occupied leaf, and the first such box the ray enters
@@ -27,9 +28,11 @@
 #include <math.h>
 #include <string.h>
 
-/* Blocks per leaf along each axis: 2 (4 cells) keeps the bounds within a
- * few ray steps of the blocks themselves and the leaf count moderate. */
-#define LEAF_BLOCKS 2u
+/* Blocks per leaf along each axis: 1, the blocks themselves, so the bounds
+ * are as tight as the map; small nodes are bounded whole (below), which
+ * keeps the walk short at low resolutions. Measured on neghip and the
+ * 256^3 built-in volume at 150x150 and 512x512 against 2 (4 cells). */
+#define LEAF_BLOCKS 1u
 /* The leaf boxes grow by this many voxels on every side: far more than
  * the fixed-point grid drifts from the exact ray (below 2^-9 voxel for the
  * longest rays) and the rounding of the slab test here. */
@@ -37,7 +40,7 @@
 /* A node whose screen rectangle (with its one-pixel apron) spans fewer
  * pixels than this both ways is bounded whole, not leaf by leaf: its few
  * rays gain little from tighter depths than the walk would cost. */
-#define SMALL_NODE_PIXELS 8u
+#define SMALL_NODE_PIXELS 10u
 
 /* The walk's helpers are inlined into both compilations of it. */
 #if defined(__GNUC__)
@@ -66,6 +69,7 @@ wcast_status wcast__occupancy_build(wcast__occupancy *o, const uint8_t *block_co
     uint8_t *occupied;
     size_t leaves;
     memset(o, 0, sizeof *o);
+    o->small_node = SMALL_NODE_PIXELS;
     for (a = 0; a < 3; a++) o->dims[0][a] = (block_dims[a] + LEAF_BLOCKS - 1) / LEAF_BLOCKS;
     leaves = (size_t)o->dims[0][0] * o->dims[0][1] * o->dims[0][2];
     occupied = (uint8_t *)wcast__calloc(alloc, leaves, 1);
@@ -299,7 +303,7 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_row_avx2(const double *sx, 
         if (!o->flags[level][cell_index(d, n[0], n[1], n[2])]) return;                     \
         node_box(b, level, n, lo, hi);                                                     \
         if (!box_pixels(b, lo, hi, &px0, &px1, &py0, &py1)) return;                        \
-        if (level == 0 || (px1 - px0 < SMALL_NODE_PIXELS && py1 - py0 < SMALL_NODE_PIXELS)) { \
+        if (level == 0 || (px1 - px0 < o->small_node && py1 - py0 < o->small_node)) {     \
             /* (a node this small on screen is bounded as one box: it holds */           \
             /* all its leaves, so its depths bound theirs)                   */           \
             add_leaf_##SUFFIX(b, lo, hi, px0, px1, py0, py1);                              \

@@ -135,6 +135,8 @@ static void image_free(image *im)
 static int force_isa = -1;
 /* >= 0: render() turns the occupancy bounds on (1) or off (0). */
 static int force_bounds = -1;
+/* 1: the bounds walk every node down to its leaves (no small-node boxes). */
+static int force_leaves = 0;
 
 static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_render_options *ro,
                     const wcast_camera *cam, uint32_t w, uint32_t h)
@@ -155,6 +157,7 @@ static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_
     if (im.status == WCAST_OK) {
         if (force_isa >= 0) r->isa = (uint32_t)force_isa;
         if (force_bounds >= 0) wcast__renderer_use_bounds(r, (uint32_t)force_bounds);
+        if (force_leaves) r->occupancy.small_node = 0;
         wcast_frame_init(&fr, w, h, im.rgba);
         fr.samples = im.samples;
         fr.mean_level = im.mean_level;
@@ -1119,7 +1122,7 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
         ix = v == vol ? NULL : make_patchy_index(v);
         for (mode = 0; mode < 4; mode++)
             for (k = 0; k < (quick ? 3u : sizeof views / sizeof views[0]); k++)
-                for (isa = 0; isa < isas; isa++) {
+                for (isa = 0; isa < 2 * isas; isa++) {
                     wcast_render_options ro;
                     wcast_camera cam = orbit(v, views[k][0], views[k][1], views[k][2], 0.0f);
                     const wcast_index *use = (mode & 2) ? (v == vol ? patchy : ix) : NULL;
@@ -1131,7 +1134,9 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
                     ro.skip_empty = 1;
                     ro.shading = mode & 1;
                     if (k % 3 == 1) ro.early_termination = 0.6f;
-                    force_isa = (int)isa;
+                    /* every ISA with small nodes bounded whole, then leaf by leaf */
+                    force_isa = (int)(isa % isas);
+                    force_leaves = isa >= isas;
                     cases++;
                     if (!bounds_same(v, use, &ro, &cam, w, h)) {
                         differ++;
@@ -1141,9 +1146,12 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
                     force_isa = -1;
                     if (mode == 0) {
                         wcast_renderer *r = NULL;
-                        if (wcast_renderer_create(v, NULL, &ro, &r, NULL) == WCAST_OK)
-                            checked += bounds_hold(r, &cam, w, h, isa, &bad, &occ, &empty);
+                        if (wcast_renderer_create(v, NULL, &ro, &r, NULL) == WCAST_OK) {
+                            if (force_leaves) r->occupancy.small_node = 0;
+                            checked += bounds_hold(r, &cam, w, h, isa % isas, &bad, &occ, &empty);
+                        }
                         wcast_renderer_destroy(r);
+                        force_leaves = 0;
                     }
                 }
         wcast_index_destroy(ix);
