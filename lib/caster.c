@@ -444,6 +444,7 @@ typedef struct ray_in {
     int64_t count;
     int64_t last[3];            /* grid point count - 1 (ray_fast_range) */
     double inv_step[3];         /* 1 / |step| (0 for step 0): empty-run ends */
+    float jump_inv[3];          /* ray packets' empty jumps: points per voxel, shrunk */
     int64_t k0;                 /* grid point i is at depth (k0 + i) d (occupancy bounds) */
     float light[3];             /* world direction towards the eye */
 } ray_in;
@@ -1431,13 +1432,7 @@ typedef struct packet_shade_state {
                         fill |= 1u << l;                                                   \
                         lane_count[l] = (int32_t)r_->count;                                \
                         for (a = 0; a < 3; a++) {                                          \
-                            /* Points per voxel along the axis, shrunk by far more */    \
-                            /* than the float rounding of the jump below; a still   */   \
-                            /* axis never limits.                                   */   \
-                            int64_t s_ = r_->step[a] < 0 ? -r_->step[a] : r_->step[a];     \
-                            lane_inv[a][l] =                                               \
-                                s_ ? (float)((double)FIXED_ONE / (double)s_ * (1.0 - 0x1p-20)) \
-                                   : 0x1p30f;                                              \
+                            lane_inv[a][l] = r_->jump_inv[a];                              \
                             lane_down[a][l] = r_->step[a] < 0 ? -1 : 0;                    \
                             lane_base[a][l] = r_->base[a];                                 \
                             lane_step[a][l] = r_->step[a];                                 \
@@ -1974,6 +1969,7 @@ typedef struct ray_frame {
     int spacing_pow2[3], step_pow2;
     double inv_spacing[3], inv_d;
     double inv_step[3];         /* orthographic: as ray_in.inv_step */
+    float jump_inv[3];          /* orthographic: as ray_in.jump_inv */
     /* Perspective, the box wholly in front of the eye: its corners on the
      * image plane (tangents sx, sy as in wcast__view_ray). */
     int corners_ok;
@@ -1988,6 +1984,15 @@ static int is_pow2(double x)
 {
     int e;
     return x > 0.0 && frexp(x, &e) == 0.5 && e > -1020 && e < 1020;
+}
+
+/* Points per voxel along an axis for the packets' empty jumps, shrunk by
+ * far more than the float rounding of the jump bound; a still axis never
+ * limits. */
+static float jump_inv(int64_t step)
+{
+    int64_t s = step < 0 ? -step : step;
+    return s ? (float)((double)FIXED_ONE / (double)s * (1.0 - 0x1p-20)) : 0x1p30f;
 }
 
 static void ray_frame_setup(const wcast_renderer *r, const wcast__view *view, ray_frame *rf)
@@ -2029,6 +2034,7 @@ static void ray_frame_setup(const wcast_renderer *r, const wcast__view *view, ra
         rf->step[a] = round_int(r->base_step * rf->dv[a] * (double)FIXED_ONE);
         rf->light[a] = (float)-view->forward[a];
         rf->inv_step[a] = rf->step[a] ? 1.0 / fabs((double)rf->step[a]) : 0.0;
+        rf->jump_inv[a] = jump_inv(rf->step[a]);
     }
 }
 
@@ -2089,6 +2095,7 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, const ray
         ray->step[a] = rf->ortho ? rf->step[a] : round_int(d * dv[a] * (double)FIXED_ONE);
         ray->inv_step[a] = rf->ortho ? rf->inv_step[a]
                            : ray->step[a] ? 1.0 / fabs((double)ray->step[a]) : 0.0;
+        ray->jump_inv[a] = rf->ortho ? rf->jump_inv[a] : jump_inv(ray->step[a]);
         ray->base[a] = round_int(base);
     }
     return ray_fit_box(v, ray);
@@ -2235,6 +2242,7 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
             ray->light[a] = rf->light[a];
             ray->step[a] = rf->step[a];
             ray->inv_step[a] = rf->inv_step[a];
+            ray->jump_inv[a] = rf->jump_inv[a];
             ray->base[a] = bases[a][j];
         }
         hit[j] = ray_fit_box(v, ray);
@@ -2447,7 +2455,8 @@ uint64_t wcast__ray_setup4_mismatches(const wcast_renderer *renderer, const wcas
                             same = same && one.base[a] == four[j].base[a] &&
                                    one.step[a] == four[j].step[a] && one.last[a] == four[j].last[a] &&
                                    one.light[a] == four[j].light[a] &&
-                                   one.inv_step[a] == four[j].inv_step[a];
+                                   one.inv_step[a] == four[j].inv_step[a] &&
+                                   one.jump_inv[a] == four[j].jump_inv[a];
                     }
                     (*compared)++;
                     bad += !same;
@@ -2527,6 +2536,20 @@ static void ray_untrim(ray_out *res, int64_t lead, int64_t trail)
     res->skipped_empty += lead + (res->terminated ? 0 : trail);
 }
 
+/* Marches the n queued rays and writes their pixels and counts. */
+static void run_queue(const wcast_renderer *r, const march_ctx *m, const wcast_frame *frame,
+                      const float bg[4], const ray_in *rays_in, ray_out *rays_out,
+                      const uint32_t *xs, const uint32_t *ys, const int64_t *lead,
+                      const int64_t *trail, int n, wcast_counters *c)
+{
+    int k;
+    run_packet(r, m, rays_in, rays_out, n, c->samples_per_level);
+    for (k = 0; k < n; k++) {
+        ray_untrim(&rays_out[k], lead[k], trail[k]);
+        finish_ray(frame, xs[k], ys[k], bg, &rays_out[k], c);
+    }
+}
+
 void wcast__renderer_use_bounds(wcast_renderer *renderer, uint32_t on)
 {
     renderer->use_bounds = on != 0;
@@ -2546,7 +2569,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     uint8_t miss[4];
     ray_frame rays;
     uint32_t x, y, chunk_x, chunk_y;
-    int k, packets, setup4, bounds;
+    int packets, setup4, bounds;
     /* the occupancy bounds of the current chunk's pixels */
     double t_in[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
     double t_out[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
@@ -2619,9 +2642,16 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
 #if WCAST__AVX2
             if (setup4 && x + 3 < end_x && (int64_t)x >= span_first &&
                 (int64_t)x + 3 <= span_last) {
-                /* Four orthographic rays set up at once (the same rays). */
-                ray_in four[4];
+                /* Four orthographic rays set up at once (the same rays), in place
+                 * at the end of the queue, which the hits are then packed into. */
+                ray_in *four;
                 int hit[4], j;
+                if (queued + 4 > WCAST__PACKET) {
+                    run_queue(renderer, &m, frame, bg, rays_in, rays_out, rays_x, rays_y, lead,
+                              trail, queued, &c);
+                    queued = 0;
+                }
+                four = rays_in + queued;
                 ray_setup4_ortho(renderer, &view, &rays, row_sy, x, y, four, hit);
                 for (j = 0; j < 4; j++) {
                     const uint32_t xj = x + (uint32_t)j;
@@ -2639,17 +2669,14 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                         res.skipped_empty = 0;
                         continue;
                     }
-                    rays_in[queued] = four[j];
+                    if (&four[j] != &rays_in[queued]) rays_in[queued] = four[j];
                     rays_y[queued] = y;
                     rays_x[queued++] = xj;
-                    if (queued == WCAST__PACKET) {
-                        run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
-                        for (k = 0; k < queued; k++) {
-                            ray_untrim(&rays_out[k], lead[k], trail[k]);
-                            finish_ray(frame, rays_x[k], rays_y[k], bg, &rays_out[k], &c);
-                        }
-                        queued = 0;
-                    }
+                }
+                if (queued == WCAST__PACKET) {
+                    run_queue(renderer, &m, frame, bg, rays_in, rays_out, rays_x, rays_y, lead,
+                              trail, queued, &c);
+                    queued = 0;
                 }
                 x += 3;
                 continue;
@@ -2685,22 +2712,15 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
             rays_y[queued] = y;
             rays_x[queued++] = x;
             if (queued == WCAST__PACKET) {
-                run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
-                for (k = 0; k < queued; k++) {
-                    ray_untrim(&rays_out[k], lead[k], trail[k]);
-                    finish_ray(frame, rays_x[k], rays_y[k], bg, &rays_out[k], &c);
-                }
+                run_queue(renderer, &m, frame, bg, rays_in, rays_out, rays_x, rays_y, lead, trail,
+                          queued, &c);
                 queued = 0;
             }
         }
     }
-    if (queued) {
-        run_packet(renderer, &m, rays_in, rays_out, queued, c.samples_per_level);
-        for (k = 0; k < queued; k++) {
-            ray_untrim(&rays_out[k], lead[k], trail[k]);
-            finish_ray(frame, rays_x[k], rays_y[k], bg, &rays_out[k], &c);
-        }
-    }
+    if (queued)
+        run_queue(renderer, &m, frame, bg, rays_in, rays_out, rays_x, rays_y, lead, trail, queued,
+                  &c);
     }
     if (counters) *counters = c;
     return wcast__ok(err);
