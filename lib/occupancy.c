@@ -141,7 +141,13 @@ typedef struct bounds_walk {
     double sx[WCAST__BOUNDS_TILE], row_origin[WCAST__BOUNDS_TILE][3];
     double inv_forward[3];
     double slope[3];            /* d t / d sx of every face of axis a: -right / forward */
+    /* screen position of a world point: sx = p . right - centre_x, pixel
+     * x = sx * x_scale + x_offset; rows: y = y_offset - sy * y_scale */
+    double centre_x, centre_y, x_scale, x_offset, y_scale, y_offset;
+    double abs_right[3], abs_up[3];
+    double row_step[3];         /* d t / d row of every face of axis a */
     int avx2;
+    int oblique;                /* no axis parallel to the view (all inv_forward != 0) */
 } bounds_walk;
 
 /* The box of leaves [n << level, (n + 1) << level) per axis in world
@@ -164,30 +170,31 @@ OCC_INLINE void node_box(const bounds_walk *b, uint32_t level, const uint32_t n[
 /* Pixels [*px0, *px1] x [*py0, *py1] of the walk's rectangle whose rays may
  * meet the box (its projection widened by a pixel); 0 if none. */
 OCC_INLINE int box_pixels(const bounds_walk *b, const double lo[3], const double hi[3],
-                      uint32_t *px0, uint32_t *px1, uint32_t *py0, uint32_t *py1)
+                          uint32_t *px0, uint32_t *px1, uint32_t *py0, uint32_t *py1)
 {
-    const wcast__view *v = b->view;
-    double sx = 0.0, sy = 0.0, ex = 0.0, ey = 0.0, fx0, fx1, fy0, fy1;
+    double sx = -b->centre_x, sy = -b->centre_y, ex = 0.0, ey = 0.0, fx0, fx1, fy0, fy1;
+    const double last_x = (double)(b->x0 + b->w - 1), last_y = (double)(b->y0 + b->h - 1);
     int a;
     for (a = 0; a < 3; a++) {
-        double c = 0.5 * (lo[a] + hi[a]) - v->plane_centre[a], half = 0.5 * (hi[a] - lo[a]);
-        sx += c * v->right[a];
-        sy += c * v->up[a];
-        ex += half * fabs(v->right[a]);
-        ey += half * fabs(v->up[a]);
+        double c = 0.5 * (lo[a] + hi[a]), half = 0.5 * (hi[a] - lo[a]);
+        sx += c * b->view->right[a];
+        sy += c * b->view->up[a];
+        ex += half * b->abs_right[a];
+        ey += half * b->abs_up[a];
     }
-    /* pixel x of sx: (sx / half_width + 1) width / 2 - 0.5; rows run down */
-    fx0 = ((sx - ex) / v->half_width + 1.0) * 0.5 * v->width - 1.5;
-    fx1 = ((sx + ex) / v->half_width + 1.0) * 0.5 * v->width + 0.5;
-    fy0 = (1.0 - (sy + ey) / v->half_height) * 0.5 * v->height - 1.5;
-    fy1 = (1.0 - (sy - ey) / v->half_height) * 0.5 * v->height + 0.5;
-    if (!(fx1 >= (double)b->x0 && fx0 <= (double)(b->x0 + b->w - 1) && fy1 >= (double)b->y0 &&
-          fy0 <= (double)(b->y0 + b->h - 1)))
+    /* pixel x of sx: (sx / half_width + 1) width / 2 - 0.5; rows run down;
+     * widened by a pixel, far more than the rounding here */
+    fx0 = (sx - ex) * b->x_scale + b->x_offset - 1.0;
+    fx1 = (sx + ex) * b->x_scale + b->x_offset + 1.0;
+    fy0 = b->y_offset - (sy + ey) * b->y_scale - 1.0;
+    fy1 = b->y_offset - (sy - ey) * b->y_scale + 1.0;
+    if (!(fx1 >= (double)b->x0 && fx0 <= last_x && fy1 >= (double)b->y0 && fy0 <= last_y))
         return 0;
-    *px0 = fx0 <= (double)b->x0 ? b->x0 : (uint32_t)ceil(fx0);
-    *px1 = fx1 >= (double)(b->x0 + b->w - 1) ? b->x0 + b->w - 1 : (uint32_t)floor(fx1);
-    *py0 = fy0 <= (double)b->y0 ? b->y0 : (uint32_t)ceil(fy0);
-    *py1 = fy1 >= (double)(b->y0 + b->h - 1) ? b->y0 + b->h - 1 : (uint32_t)floor(fy1);
+    /* inside [x0, last]: the truncations are floors of non-negative values */
+    *px0 = fx0 <= (double)b->x0 ? b->x0 : (uint32_t)fx0 + ((double)(uint32_t)fx0 < fx0);
+    *px1 = fx1 >= last_x ? b->x0 + b->w - 1 : (uint32_t)fx1;
+    *py0 = fy0 <= (double)b->y0 ? b->y0 : (uint32_t)fy0 + ((double)(uint32_t)fy0 < fy0);
+    *py1 = fy1 >= last_y ? b->y0 + b->h - 1 : (uint32_t)fy1;
     return *px0 <= *px1 && *py0 <= *py1;
 }
 
@@ -239,6 +246,50 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_row_avx2(const double *sx, 
     }
     if (x <= x1) leaf_row(sx, t_in, t_out, x, x1, near, far, c);
 }
+
+/* A leaf's rectangle of rows, when no axis is parallel to the view: the
+ * face depths of row y are those of row y0 plus (y - y0) row_step (they
+ * are linear in the row; the accumulated rounding is far inside the
+ * margin); the last columns of a row through masked loads and stores. */
+__attribute__((target("avx2"))) OCC_INLINE void leaf_rect_avx2(const bounds_walk *b,
+                                                                 const double near[3],
+                                                                 const double far[3],
+                                                                 uint32_t x0, uint32_t x1,
+                                                                 uint32_t y0, uint32_t y1)
+{
+    const __m256d c0 = _mm256_set1_pd(b->slope[0]), c1 = _mm256_set1_pd(b->slope[1]);
+    const __m256d c2 = _mm256_set1_pd(b->slope[2]), r0 = _mm256_set1_pd(b->row_step[0]);
+    const __m256d r1 = _mm256_set1_pd(b->row_step[1]), r2 = _mm256_set1_pd(b->row_step[2]);
+    const __m256i lane = _mm256_setr_epi64x(0, 1, 2, 3);
+    __m256d n0 = _mm256_set1_pd(near[0]), n1 = _mm256_set1_pd(near[1]);
+    __m256d n2 = _mm256_set1_pd(near[2]), f0 = _mm256_set1_pd(far[0]);
+    __m256d f1 = _mm256_set1_pd(far[1]), f2 = _mm256_set1_pd(far[2]);
+    uint32_t x, y;
+    for (y = y0; y <= y1; y++) {
+        double *t_in = b->t_in + (size_t)y * b->w, *t_out = b->t_out + (size_t)y * b->w;
+        for (x = x0; x <= x1; x += 4) {
+            /* lanes x .. x + 3 that are columns of the rectangle */
+            const __m256i valid = _mm256_cmpgt_epi64(_mm256_set1_epi64x((int64_t)(x1 - x) + 1), lane);
+            __m256d s = _mm256_maskload_pd(b->sx + x, valid), a0 = _mm256_mul_pd(s, c0);
+            __m256d a1 = _mm256_mul_pd(s, c1), a2 = _mm256_mul_pd(s, c2);
+            __m256d enter = _mm256_max_pd(_mm256_max_pd(_mm256_add_pd(n0, a0), _mm256_add_pd(n1, a1)),
+                                          _mm256_add_pd(n2, a2));
+            __m256d leave = _mm256_min_pd(_mm256_min_pd(_mm256_add_pd(f0, a0), _mm256_add_pd(f1, a1)),
+                                          _mm256_add_pd(f2, a2));
+            __m256d hit = _mm256_and_pd(_mm256_cmp_pd(enter, leave, _CMP_LE_OQ),
+                                        _mm256_castsi256_pd(valid));
+            __m256d ti = _mm256_maskload_pd(t_in + x, valid), to = _mm256_maskload_pd(t_out + x, valid);
+            _mm256_maskstore_pd(t_in + x, valid, _mm256_blendv_pd(ti, _mm256_min_pd(ti, enter), hit));
+            _mm256_maskstore_pd(t_out + x, valid, _mm256_blendv_pd(to, _mm256_max_pd(to, leave), hit));
+        }
+        n0 = _mm256_add_pd(n0, r0);
+        n1 = _mm256_add_pd(n1, r1);
+        n2 = _mm256_add_pd(n2, r2);
+        f0 = _mm256_add_pd(f0, r0);
+        f1 = _mm256_add_pd(f1, r1);
+        f2 = _mm256_add_pd(f2, r2);
+    }
+}
 #else
 #define OCC_AVX2 0
 #endif
@@ -246,13 +297,26 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_row_avx2(const double *sx, 
 /* A leaf's entry and exit depths into the walk's per-pixel bounds, and the
  * walk down the pyramid; twice, for the baseline and for AVX2 (one whole
  * walk per ISA, so no call crosses between the two encodings). */
-#define DEFINE_WALK(SUFFIX, ATTR, ROW)                                                      \
+#define DEFINE_WALK(SUFFIX, ATTR, ROW, RECT)                                                \
     ATTR static void add_leaf_##SUFFIX(bounds_walk *b, const double lo[3], const double hi[3], \
                                        uint32_t px0, uint32_t px1, uint32_t py0, uint32_t py1) \
     {                                                                                      \
         const wcast__view *v = b->view;                                                    \
         uint32_t y;                                                                        \
         int a;                                                                             \
+        if (RECT && b->oblique) {                                                          \
+            const double *ro = b->row_origin[py0 - b->y0];                                 \
+            double near[3], far[3];                                                        \
+            for (a = 0; a < 3; a++) {                                                      \
+                const double inv = b->inv_forward[a];                                      \
+                double t_lo = (lo[a] - ro[a]) * inv, t_hi = (hi[a] - ro[a]) * inv;         \
+                near[a] = inv > 0.0 ? t_lo : t_hi;                                         \
+                far[a] = inv > 0.0 ? t_hi : t_lo;                                          \
+            }                                                                              \
+            LEAF_RECT_##SUFFIX(b, near, far, px0 - b->x0, px1 - b->x0, py0 - b->y0,        \
+                               py1 - b->y0);                                               \
+            return;                                                                        \
+        }                                                                                  \
         for (y = py0; y <= py1; y++) {                                                     \
             const double *ro = b->row_origin[y - b->y0];                                   \
             double near[3], far[3];                                                        \
@@ -319,9 +383,12 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_row_avx2(const double *sx, 
         }                                                                                  \
     }
 
-DEFINE_WALK(base, , leaf_row)
+#define LEAF_RECT_base(b, near, far, x0, x1, y0, y1)                                       \
+    ((void)(b), (void)(near), (void)(far), (void)(x0), (void)(x1), (void)(y0), (void)(y1))
+#define LEAF_RECT_avx2 leaf_rect_avx2
+DEFINE_WALK(base, , leaf_row, 0)
 #if OCC_AVX2
-DEFINE_WALK(avx2, __attribute__((target("avx2"))), leaf_row_avx2)
+DEFINE_WALK(avx2, __attribute__((target("avx2"))), leaf_row_avx2, 1)
 #endif
 
 void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast_volume *volume,
@@ -346,6 +413,10 @@ void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast_volume *volu
     b.t_in = t_in;
     b.t_out = t_out;
     b.avx2 = OCC_AVX2 && isa == 1;
+    b.x_scale = 0.5 * view->width / view->half_width;
+    b.x_offset = 0.5 * view->width - 0.5;
+    b.y_scale = 0.5 * view->height / view->half_height;
+    b.y_offset = 0.5 * view->height - 0.5;
     for (a = 0; a < 3; a++) {
         b.spacing[a] = volume->spacing[a];
         b.top[a] = (double)(volume->dims[a] - 1);
@@ -353,7 +424,14 @@ void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast_volume *volu
          * volume: treated as parallel, which is then exact enough) */
         b.inv_forward[a] = fabs(view->forward[a]) > 1e-100 ? 1.0 / view->forward[a] : 0.0;
         b.slope[a] = -view->right[a] * b.inv_forward[a];
+        b.abs_right[a] = fabs(view->right[a]);
+        /* sy falls by 2 half_height / height per row; o = ... + sy up */
+        b.row_step[a] = 2.0 * view->half_height / view->height * view->up[a] * b.inv_forward[a];
+        b.abs_up[a] = fabs(view->up[a]);
+        b.centre_x += view->plane_centre[a] * view->right[a];
+        b.centre_y += view->plane_centre[a] * view->up[a];
     }
+    b.oblique = b.inv_forward[0] != 0.0 && b.inv_forward[1] != 0.0 && b.inv_forward[2] != 0.0;
     /* The origins as ray_setup forms them (the rounding differs by far less
      * than the margin): plane_centre + sx right + sy up. */
     for (i = 0; i < w; i++)
