@@ -9,9 +9,8 @@
  * them happen before the first and after the last occupied block (over
  * half the rays of a typical frame never meet one). Here the occupied
  * blocks are grouped into leaves of LEAF_BLOCKS^3 blocks (1: each block is
- * a leaf); a leaf is a
- * *surface* leaf if it is occupied and a face neighbour is not (or lies
- * outside the grid). A ray's first point in an occupied block lies in the
+ * a leaf); a leaf is a *surface* leaf if it is occupied and a face
+ * neighbour is not (or lies outside the grid). A ray's first point in an occupied block lies in the
  * closed box of an occupied leaf, and the first such box the ray enters
  * is a surface leaf (its entry point is on the boundary of the union of
  * the boxes, which the faces of surface leaves cover, even with the boxes
@@ -19,7 +18,8 @@
  * the surface leaves bound every occupied point of the ray.
  *
  * A pyramid of "has a surface leaf" flags (each level halves the grid) lets
- * a tile visit only the leaves whose screen rectangle meets it. The depth
+ * a tile visit only the leaves whose screen rectangle meets it; a node
+ * small on screen is bounded as one box (it contains its leaves' boxes). The depth
  * of a leaf's box along a pixel's ray is the slab test of ray_setup, in
  * world units from the image plane (t = 0 there, as wcast__view_ray says).
  */
