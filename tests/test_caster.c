@@ -858,9 +858,19 @@ static void test_adaptive_skip_loop(const wcast_volume *vol)
     free(levels);
 }
 
+/* 1 if both renders worked and their pixels, samples and mean levels per
+ * pixel and their counters are all the same. */
+static int same_render(const image *a, const image *b)
+{
+    const size_t n = (size_t)a->w * a->h;
+    return a->status == WCAST_OK && b->status == WCAST_OK && same_pixels(a, b) &&
+           memcmp(&a->counters, &b->counters, sizeof a->counters) == 0 &&
+           memcmp(a->samples, b->samples, sizeof *a->samples * n) == 0 &&
+           memcmp(a->mean_level, b->mean_level, sizeof *a->mean_level * n) == 0;
+}
+
 /* Renders the same frame with the baseline loops and with the AVX2 ones
- * (eight-ray packets where the volume allows): 1 if the pixels, samples
- * and mean levels per pixel and the counters are all the same. */
+ * (eight-ray packets where the volume allows): same_render. */
 static int isa_same(const wcast_volume *vol, const wcast_index *ix, const wcast_render_options *ro,
                     const wcast_camera *cam, uint32_t w, uint32_t h)
 {
@@ -871,10 +881,7 @@ static int isa_same(const wcast_volume *vol, const wcast_index *ix, const wcast_
     force_isa = 1;
     b = render(vol, ix, ro, cam, w, h);
     force_isa = -1;
-    same = a.status == WCAST_OK && b.status == WCAST_OK && same_pixels(&a, &b) &&
-           memcmp(&a.counters, &b.counters, sizeof a.counters) == 0 &&
-           memcmp(a.samples, b.samples, sizeof *a.samples * w * h) == 0 &&
-           memcmp(a.mean_level, b.mean_level, sizeof *a.mean_level * w * h) == 0;
+    same = same_render(&a, &b);
     image_free(&a);
     image_free(&b);
     return same;
@@ -1000,10 +1007,7 @@ static int bounds_same(const wcast_volume *vol, const wcast_index *ix,
     force_bounds = 1;
     b = render(vol, ix, ro, cam, w, h);
     force_bounds = -1;
-    same = a.status == WCAST_OK && b.status == WCAST_OK && same_pixels(&a, &b) &&
-           memcmp(&a.counters, &b.counters, sizeof a.counters) == 0 &&
-           memcmp(a.samples, b.samples, sizeof *a.samples * w * h) == 0 &&
-           memcmp(a.mean_level, b.mean_level, sizeof *a.mean_level * w * h) == 0;
+    same = same_render(&a, &b);
     if (!same && a.status == WCAST_OK && b.status == WCAST_OK)
         fprintf(stderr, "  bounds off/on: max channel diff %d, samples %llu/%llu, empty %llu/%llu\n",
                 max_channel_diff(&a, &b), (unsigned long long)a.counters.samples,
