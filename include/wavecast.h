@@ -380,8 +380,10 @@ typedef struct wcast_render_options {
                                   0 (default) means the smallest voxel spacing */
     float early_termination;   /* stop a ray at this accumulated opacity, (0, 1];
                                   default 0.99; 1 disables */
-    uint32_t skip_empty;       /* 1: skip blocks where the TF is transparent (lossless);
-                                  default 0 (the paper's method alone) */
+    uint32_t skip_empty;       /* 1: skip blocks where the TF is transparent (lossless;
+                                  the renderer then keeps about 0.27 bytes per voxel:
+                                  a block map and its surface pyramid); default 0
+                                  (the paper's method alone) */
     uint32_t shading;          /* 1: gradient (central differences) headlight shading */
     uint32_t max_level;        /* cap on the step level used, 0..15; default 15 */
     float background[4];       /* RGBA in [0, 1] composited behind; default 0,0,0,1 */
