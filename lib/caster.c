@@ -2153,7 +2153,7 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
     __m256d sx, o[3], t_enter = _mm256_set1_pd(-HUGE_VAL), t_exit = _mm256_set1_pd(HUGE_VAL);
     __m256d enter_steps, exit_steps, k0, k1, count, ok, fail;
     __m256i base_i[3], count_i;
-    int64_t bases[3][4], counts[4], k0s[4];
+    int64_t bases[3][4], counts[4], k0s[4], lasts[3][4], fit_lanes[4];
     double ok_lanes[4], bad[4];
     int a, j;
     ok = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
@@ -2219,6 +2219,34 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
     }
     count_i = setup_to_int64(_mm256_andnot_pd(fail, count));
     _mm256_storeu_si256((__m256i *)(void *)counts, count_i);
+    {
+        /* ray_fit_box's common case, four at a time: both ends (so every
+         * point) already inside the box, nothing to nudge; last = base +
+         * (count - 1) step exactly (count - 1 < 2^26, |step| < 2^37 here). */
+        const __m256i c1 = _mm256_sub_epi64(count_i, _mm256_set1_epi64x(1));
+        __m256i fits = _mm256_and_si256(_mm256_cmpgt_epi64(count_i, _mm256_setzero_si256()),
+                                        _mm256_cmpgt_epi64(_mm256_set1_epi64x((int64_t)1 << 26), c1));
+        for (a = 0; a < 3; a++) {
+            const int64_t st = rf->step[a], mag = st < 0 ? -st : st;
+            const __m256i top = _mm256_set1_epi64x((int64_t)(v->dims[a] - 1) * FIXED_ONE);
+            const __m256i minus1 = _mm256_set1_epi64x(-1);
+            __m256i prod = _mm256_add_epi64(
+                _mm256_mul_epu32(c1, _mm256_set1_epi64x(mag & 0xffffffff)),
+                _mm256_slli_epi64(_mm256_mul_epu32(c1, _mm256_set1_epi64x(mag >> 32)), 32));
+            __m256i last, lo, hi;
+            if (st < 0) prod = _mm256_sub_epi64(_mm256_setzero_si256(), prod);
+            last = _mm256_add_epi64(base_i[a], prod);
+            lo = st < 0 ? last : base_i[a];
+            hi = st < 0 ? base_i[a] : last;
+            /* 0 <= lo and hi <= top */
+            fits = _mm256_and_si256(fits, _mm256_cmpgt_epi64(lo, minus1));
+            fits = _mm256_andnot_si256(_mm256_cmpgt_epi64(hi, top), fits);
+            fits = _mm256_and_si256(fits, _mm256_cmpgt_epi64(_mm256_set1_epi64x((int64_t)1 << 37),
+                                                              _mm256_set1_epi64x(mag)));
+            _mm256_storeu_si256((__m256i *)(void *)lasts[a], last);
+        }
+        _mm256_storeu_si256((__m256i *)(void *)fit_lanes, fits);
+    }
     /* k0 below 2^50 in magnitude where it is used (not failed) */
     _mm256_storeu_si256((__m256i *)(void *)k0s, setup_to_int64(_mm256_andnot_pd(fail, k0)));
     _mm256_storeu_pd(ok_lanes, ok);
@@ -2244,8 +2272,9 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
             ray->inv_step[a] = rf->inv_step[a];
             ray->jump_inv[a] = rf->jump_inv[a];
             ray->base[a] = bases[a][j];
+            ray->last[a] = lasts[a][j];
         }
-        hit[j] = ray_fit_box(v, ray);
+        hit[j] = fit_lanes[j] ? 1 : ray_fit_box(v, ray);
     }
 }
 #endif

@@ -1841,16 +1841,25 @@ static void test_row_spans(void)
                 if (view_k == 5) cam.target[0] += 3.0f; /* off centre */
                 im = render(v, NULL, &ro, &cam, w, h);
                 if (!fov) {
-                    /* The AVX2 four-ray set-up against ray_setup, ray by ray. */
-                    wcast_renderer *r = NULL;
-                    uint64_t compared = 0, differ = 1;
-                    if (wcast_renderer_create(v, NULL, &ro, &r, NULL) == WCAST_OK)
-                        differ = wcast__ray_setup4_mismatches(r, &cam, w, h, &compared);
-                    CHECK(differ == 0 && (compared > 0 || wcast__caster_best_isa() == 0),
-                          "four-ray set-up %ux%ux%u spacing %d view %d: %llu of %llu rays differ",
-                          (unsigned)shapes[s][0], (unsigned)shapes[s][1], (unsigned)shapes[s][2],
-                          sp, view_k, (unsigned long long)differ, (unsigned long long)compared);
-                    wcast_renderer_destroy(r);
+                    /* The AVX2 four-ray set-up against ray_setup, ray by ray, for
+                     * steps below and above a voxel (the grid step's high word). */
+                    static const float set_up_steps[] = {0.5f, 2.9f, 16.0f};
+                    size_t q;
+                    for (q = 0; q < sizeof set_up_steps / sizeof set_up_steps[0]; q++) {
+                        wcast_render_options so = ro;
+                        wcast_renderer *r = NULL;
+                        uint64_t compared = 0, differ = 1;
+                        so.step_voxels = set_up_steps[q];
+                        if (wcast_renderer_create(v, NULL, &so, &r, NULL) == WCAST_OK)
+                            differ = wcast__ray_setup4_mismatches(r, &cam, w, h, &compared);
+                        CHECK(differ == 0 && (compared > 0 || wcast__caster_best_isa() == 0),
+                              "four-ray set-up %ux%ux%u spacing %d view %d step %g: %llu of %llu "
+                              "rays differ",
+                              (unsigned)shapes[s][0], (unsigned)shapes[s][1],
+                              (unsigned)shapes[s][2], sp, view_k, (double)set_up_steps[q],
+                              (unsigned long long)differ, (unsigned long long)compared);
+                        wcast_renderer_destroy(r);
+                    }
                 }
                 wcast__view_setup(&cam, v, w, h, &view);
                 for (y = 0; y < h; y++)
