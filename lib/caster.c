@@ -1266,8 +1266,9 @@ typedef struct packet_shade_state {
     int wide;
 } packet_shade_state;
 
-/* One packet: every lane marches its ray (counters and colour in its
- * ray_out, samples per level added to per_level). */
+/* The n queued rays, eight lanes at a time: every lane marches its ray
+ * (counters and colour in its ray_out, samples per level added to
+ * per_level). */
 #define DEFINE_PACKET_MARCH(SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING)          \
     WCAST__AVX2_ATTR static void packet_##SUFFIX##_##VARIANT(const march_ctx *m,           \
                                                             const ray_in *rays,            \
