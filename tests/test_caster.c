@@ -869,22 +869,38 @@ static int same_render(const image *a, const image *b)
            memcmp(a->mean_level, b->mean_level, sizeof *a->mean_level * n) == 0;
 }
 
-/* Renders the same frame with the baseline loops and with the AVX2 ones
- * (eight-ray packets where the volume allows): same_render. */
-static int isa_same(const wcast_volume *vol, const wcast_index *ix, const wcast_render_options *ro,
-                    const wcast_camera *cam, uint32_t w, uint32_t h)
+/* Renders the frame with *knob = 0 and with *knob = 1 (then -1 again: the
+ * renderer's default); same_render of the two, with the difference told
+ * on stderr when they differ. */
+static int same_either_way(int *knob, const char *what, const wcast_volume *vol,
+                           const wcast_index *ix, const wcast_render_options *ro,
+                           const wcast_camera *cam, uint32_t w, uint32_t h)
 {
     image a, b;
     int same;
-    force_isa = 0;
+    *knob = 0;
     a = render(vol, ix, ro, cam, w, h);
-    force_isa = 1;
+    *knob = 1;
     b = render(vol, ix, ro, cam, w, h);
-    force_isa = -1;
+    *knob = -1;
     same = same_render(&a, &b);
+    if (!same && a.status == WCAST_OK && b.status == WCAST_OK)
+        fprintf(stderr, "  %s 0/1: max channel diff %d, samples %llu/%llu, empty %llu/%llu\n",
+                what, max_channel_diff(&a, &b), (unsigned long long)a.counters.samples,
+                (unsigned long long)b.counters.samples,
+                (unsigned long long)a.counters.skipped_empty,
+                (unsigned long long)b.counters.skipped_empty);
     image_free(&a);
     image_free(&b);
     return same;
+}
+
+/* The same frame with the baseline loops and with the AVX2 ones (eight-ray
+ * packets where the volume allows). */
+static int isa_same(const wcast_volume *vol, const wcast_index *ix, const wcast_render_options *ro,
+                    const wcast_camera *cam, uint32_t w, uint32_t h)
+{
+    return same_either_way(&force_isa, "AVX2 loops", vol, ix, ro, cam, w, h);
 }
 
 /* Levels 0..3 in patches, so packet lanes step by different 2^L. */
@@ -994,29 +1010,12 @@ static void test_isa_variants(const wcast_volume *vol, const wcast_volume *vol_f
     }
 }
 
-/* Renders with the occupancy bounds off and on: the same bits, counters,
- * samples and mean levels. */
+/* The same frame with the occupancy bounds off and on. */
 static int bounds_same(const wcast_volume *vol, const wcast_index *ix,
                        const wcast_render_options *ro, const wcast_camera *cam, uint32_t w,
                        uint32_t h)
 {
-    image a, b;
-    int same;
-    force_bounds = 0;
-    a = render(vol, ix, ro, cam, w, h);
-    force_bounds = 1;
-    b = render(vol, ix, ro, cam, w, h);
-    force_bounds = -1;
-    same = same_render(&a, &b);
-    if (!same && a.status == WCAST_OK && b.status == WCAST_OK)
-        fprintf(stderr, "  bounds off/on: max channel diff %d, samples %llu/%llu, empty %llu/%llu\n",
-                max_channel_diff(&a, &b), (unsigned long long)a.counters.samples,
-                (unsigned long long)b.counters.samples,
-                (unsigned long long)a.counters.skipped_empty,
-                (unsigned long long)b.counters.skipped_empty);
-    image_free(&a);
-    image_free(&b);
-    return same;
+    return same_either_way(&force_bounds, "occupancy bounds", vol, ix, ro, cam, w, h);
 }
 
 /* Whether the point at voxel coordinates p lies in an occupied block, by
