@@ -270,7 +270,7 @@ static wcast_status build_blocks(wcast_renderer *r, wcast_error *err)
         for (b[1] = 0; b[1] < r->block_dims[1]; b[1]++)
             for (b[0] = 0; b[0] < r->block_dims[0]; b[0]++) {
                 /* Cells 8b..8b+7 read voxels 8b..8b+8: a one-voxel apron. */
-                uint32_t lo[3], hi[3], x, y, z;
+                uint32_t lo[3], hi[3];
                 double mn = HUGE_VAL, mx = -HUGE_VAL;
                 int64_t first, last;
                 for (a = 0; a < 3; a++) {
@@ -278,15 +278,7 @@ static wcast_status build_blocks(wcast_renderer *r, wcast_error *err)
                     hi[a] = lo[a] + WCAST__BLOCK;
                     if (hi[a] > v->dims[a] - 1) hi[a] = v->dims[a] - 1;
                 }
-                for (z = lo[2]; z <= hi[2]; z++)
-                    for (y = lo[1]; y <= hi[1]; y++) {
-                        size_t row = (size_t)v->dims[0] * ((size_t)y + (size_t)v->dims[1] * z);
-                        for (x = lo[0]; x <= hi[0]; x++) {
-                            double s = wcast__volume_value(v, row + x);
-                            if (s < mn) mn = s;
-                            if (s > mx) mx = s;
-                        }
-                    }
+                wcast__volume_box_range(v, lo, hi, &mn, &mx);
                 entry_range(&r->tf, mn, mx, max_abs, &first, &last);
                 /* Empty: "infinitely" far from an occupied block, before the transform. */
                 r->block_empty[b[0] + (size_t)r->block_dims[0] *

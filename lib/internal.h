@@ -81,6 +81,13 @@ struct wcast_volume {
 
 /* Sample at linear index i as double (no bounds check). */
 WCAST_HIDDEN double wcast__volume_value(const wcast_volume *v, size_t i);
+/* Lowers *mn and raises *mx to the range of samples [first, first + count)
+ * (finite samples; no bounds check). */
+WCAST_HIDDEN void wcast__volume_range(const wcast_volume *v, size_t first, size_t count,
+                                      double *mn, double *mx);
+/* The same for the box of voxels lo..hi (inclusive, lo <= hi, inside). */
+WCAST_HIDDEN void wcast__volume_box_range(const wcast_volume *v, const uint32_t lo[3],
+                                          const uint32_t hi[3], double *mn, double *mx);
 
 /* Converts voxels [first, first+count) to float into out. */
 WCAST_HIDDEN void wcast__volume_to_float(const wcast_volume *v, size_t first, size_t count,

@@ -70,6 +70,62 @@ void wcast__volume_to_float(const wcast_volume *v, size_t first, size_t count, f
     }
 }
 
+/* The typed loop of wcast__volume_range. */
+#define RANGE_LOOP(TYPE)                                                                   \
+    do {                                                                                   \
+        const TYPE *s_ = (const TYPE *)v->samples + first;                                 \
+        TYPE lo_ = s_[0], hi_ = s_[0];                                                     \
+        for (i = 1; i < count; i++) {                                                      \
+            if (s_[i] < lo_) lo_ = s_[i];                                                  \
+            if (s_[i] > hi_) hi_ = s_[i];                                                  \
+        }                                                                                  \
+        if ((double)lo_ < *mn) *mn = (double)lo_;                                          \
+        if ((double)hi_ > *mx) *mx = (double)hi_;                                          \
+    } while (0)
+
+void wcast__volume_range(const wcast_volume *v, size_t first, size_t count, double *mn,
+                         double *mx)
+{
+    size_t i;
+    if (count == 0) return;
+    switch (v->sample_type) {
+    case WCAST_SAMPLE_UINT8: RANGE_LOOP(uint8_t); break;
+    case WCAST_SAMPLE_INT16: RANGE_LOOP(int16_t); break;
+    case WCAST_SAMPLE_UINT16: RANGE_LOOP(uint16_t); break;
+    default: RANGE_LOOP(float); break;
+    }
+}
+
+/* The typed loop of wcast__volume_box_range. */
+#define BOX_RANGE_LOOP(TYPE)                                                               \
+    do {                                                                                   \
+        const TYPE *s_ = (const TYPE *)v->samples;                                         \
+        TYPE lo_ = s_[lo[0] + sy * lo[1] + sz * lo[2]], hi_ = lo_;                          \
+        for (z = lo[2]; z <= hi[2]; z++)                                                   \
+            for (y = lo[1]; y <= hi[1]; y++) {                                             \
+                const TYPE *row_ = s_ + sy * y + sz * z;                                   \
+                for (x = lo[0]; x <= hi[0]; x++) {                                         \
+                    if (row_[x] < lo_) lo_ = row_[x];                                      \
+                    if (row_[x] > hi_) hi_ = row_[x];                                      \
+                }                                                                          \
+            }                                                                              \
+        if ((double)lo_ < *mn) *mn = (double)lo_;                                          \
+        if ((double)hi_ > *mx) *mx = (double)hi_;                                          \
+    } while (0)
+
+void wcast__volume_box_range(const wcast_volume *v, const uint32_t lo[3], const uint32_t hi[3],
+                             double *mn, double *mx)
+{
+    const size_t sy = v->dims[0], sz = (size_t)v->dims[0] * v->dims[1];
+    uint32_t x, y, z;
+    switch (v->sample_type) {
+    case WCAST_SAMPLE_UINT8: BOX_RANGE_LOOP(uint8_t); break;
+    case WCAST_SAMPLE_INT16: BOX_RANGE_LOOP(int16_t); break;
+    case WCAST_SAMPLE_UINT16: BOX_RANGE_LOOP(uint16_t); break;
+    default: BOX_RANGE_LOOP(float); break;
+    }
+}
+
 /* Range scan; for float data also the finiteness check. Returns the index
  * of the first non-finite sample, or voxels if all are finite. */
 static size_t scan_range(const wcast_volume *v, double *lo, double *hi)
@@ -89,12 +145,9 @@ static size_t scan_range(const wcast_volume *v, double *lo, double *hi)
         *hi = fmx;
         return n;
     }
-    mn = mx = wcast__volume_value(v, 0);
-    for (i = 1; i < n; i++) {
-        double x = wcast__volume_value(v, i);
-        if (x < mn) mn = x;
-        if (x > mx) mx = x;
-    }
+    mn = HUGE_VAL;
+    mx = -HUGE_VAL;
+    wcast__volume_range(v, 0, n, &mn, &mx);
     *lo = mn;
     *hi = mx;
     return n;
