@@ -81,11 +81,8 @@ struct wcast_volume {
 
 /* Sample at linear index i as double (no bounds check). */
 WCAST_HIDDEN double wcast__volume_value(const wcast_volume *v, size_t i);
-/* Lowers *mn and raises *mx to the range of samples [first, first + count)
- * (finite samples; no bounds check). */
-WCAST_HIDDEN void wcast__volume_range(const wcast_volume *v, size_t first, size_t count,
-                                      double *mn, double *mx);
-/* The same for the box of voxels lo..hi (inclusive, lo <= hi, inside). */
+/* Lowers *mn and raises *mx to the range of the samples in the box of
+ * voxels lo..hi (inclusive, lo <= hi, inside the volume; finite samples). */
 WCAST_HIDDEN void wcast__volume_box_range(const wcast_volume *v, const uint32_t lo[3],
                                           const uint32_t hi[3], double *mn, double *mx);
 
@@ -395,7 +392,8 @@ WCAST_HIDDEN uint32_t wcast__caster_best_isa(void);
 /* Test hook: sets up every orthographic ray of a width x height frame both
  * four at a time (the AVX2 set-up) and one by one (ray_setup), for every
  * start column; returns how many of the *compared rays differ (hit or not,
- * count, base, step, last, light, inv_step). *compared is 0 without AVX2. */
+ * count, k0, base, step, last, light, inv_step, jump_inv). *compared is 0
+ * without AVX2. */
 WCAST_HIDDEN uint64_t wcast__ray_setup4_mismatches(const wcast_renderer *renderer,
                                                    const wcast_camera *camera, uint32_t width,
                                                    uint32_t height, uint64_t *compared);

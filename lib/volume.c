@@ -70,32 +70,6 @@ void wcast__volume_to_float(const wcast_volume *v, size_t first, size_t count, f
     }
 }
 
-/* The typed loop of wcast__volume_range. */
-#define RANGE_LOOP(TYPE)                                                                   \
-    do {                                                                                   \
-        const TYPE *s_ = (const TYPE *)v->samples + first;                                 \
-        TYPE lo_ = s_[0], hi_ = s_[0];                                                     \
-        for (i = 1; i < count; i++) {                                                      \
-            if (s_[i] < lo_) lo_ = s_[i];                                                  \
-            if (s_[i] > hi_) hi_ = s_[i];                                                  \
-        }                                                                                  \
-        if ((double)lo_ < *mn) *mn = (double)lo_;                                          \
-        if ((double)hi_ > *mx) *mx = (double)hi_;                                          \
-    } while (0)
-
-void wcast__volume_range(const wcast_volume *v, size_t first, size_t count, double *mn,
-                         double *mx)
-{
-    size_t i;
-    if (count == 0) return;
-    switch (v->sample_type) {
-    case WCAST_SAMPLE_UINT8: RANGE_LOOP(uint8_t); break;
-    case WCAST_SAMPLE_INT16: RANGE_LOOP(int16_t); break;
-    case WCAST_SAMPLE_UINT16: RANGE_LOOP(uint16_t); break;
-    default: RANGE_LOOP(float); break;
-    }
-}
-
 /* The typed loop of wcast__volume_box_range. */
 #define BOX_RANGE_LOOP(TYPE)                                                               \
     do {                                                                                   \
@@ -145,9 +119,13 @@ static size_t scan_range(const wcast_volume *v, double *lo, double *hi)
         *hi = fmx;
         return n;
     }
-    mn = HUGE_VAL;
-    mx = -HUGE_VAL;
-    wcast__volume_range(v, 0, n, &mn, &mx);
+    {
+        const uint32_t first[3] = {0, 0, 0};
+        const uint32_t last[3] = {v->dims[0] - 1, v->dims[1] - 1, v->dims[2] - 1};
+        mn = HUGE_VAL;
+        mx = -HUGE_VAL;
+        wcast__volume_box_range(v, first, last, &mn, &mx);
+    }
     *lo = mn;
     *hi = mx;
     return n;
