@@ -148,6 +148,14 @@ typedef struct bounds_walk {
     double row_step[3];         /* d t / d row of every face of axis a */
     int avx2;
     int oblique;                /* no axis parallel to the view (all inv_forward != 0) */
+    /* A node's screen rectangle without forming its box: the pixel x of the
+     * centre of node n of level k is rect_x0[k] + sum_a n[a] rect_dx[k][a]
+     * (linear in n), and its box (grown by the margin, not cut to the
+     * volume: that only widens the rectangle) spans rect_hx[k] either side,
+     * the one-pixel apron included; rows likewise. */
+    double rect_x0[WCAST__OCCUPANCY_LEVELS], rect_dx[WCAST__OCCUPANCY_LEVELS][3];
+    double rect_y0[WCAST__OCCUPANCY_LEVELS], rect_dy[WCAST__OCCUPANCY_LEVELS][3];
+    double rect_hx[WCAST__OCCUPANCY_LEVELS], rect_hy[WCAST__OCCUPANCY_LEVELS];
 } bounds_walk;
 
 /* The box of leaves [n << level, (n + 1) << level) per axis in world
@@ -168,26 +176,18 @@ OCC_INLINE void node_box(const bounds_walk *b, uint32_t level, const uint32_t n[
 }
 
 /* Pixels [*px0, *px1] x [*py0, *py1] of the walk's rectangle whose rays may
- * meet the box (its projection widened by a pixel); 0 if none. */
-OCC_INLINE int box_pixels(const bounds_walk *b, const double lo[3], const double hi[3],
-                          uint32_t *px0, uint32_t *px1, uint32_t *py0, uint32_t *py1)
+ * meet node n of the level (its box's projection widened by a pixel); 0 if
+ * none. */
+OCC_INLINE int node_pixels(const bounds_walk *b, uint32_t level, const uint32_t n[3],
+                           uint32_t *px0, uint32_t *px1, uint32_t *py0, uint32_t *py1)
 {
-    double sx = -b->centre_x, sy = -b->centre_y, ex = 0.0, ey = 0.0, fx0, fx1, fy0, fy1;
     const double last_x = (double)(b->x0 + b->w - 1), last_y = (double)(b->y0 + b->h - 1);
-    int a;
-    for (a = 0; a < 3; a++) {
-        double c = 0.5 * (lo[a] + hi[a]), half = 0.5 * (hi[a] - lo[a]);
-        sx += c * b->view->right[a];
-        sy += c * b->view->up[a];
-        ex += half * b->abs_right[a];
-        ey += half * b->abs_up[a];
-    }
-    /* pixel x of sx: (sx / half_width + 1) width / 2 - 0.5; rows run down;
-     * widened by a pixel, far more than the rounding here */
-    fx0 = (sx - ex) * b->x_scale + b->x_offset - 1.0;
-    fx1 = (sx + ex) * b->x_scale + b->x_offset + 1.0;
-    fy0 = b->y_offset - (sy + ey) * b->y_scale - 1.0;
-    fy1 = b->y_offset - (sy - ey) * b->y_scale + 1.0;
+    const double n0 = (double)n[0], n1 = (double)n[1], n2 = (double)n[2];
+    const double *dx = b->rect_dx[level], *dy = b->rect_dy[level];
+    double cx = b->rect_x0[level] + n0 * dx[0] + n1 * dx[1] + n2 * dx[2];
+    double cy = b->rect_y0[level] + n0 * dy[0] + n1 * dy[1] + n2 * dy[2];
+    double fx0 = cx - b->rect_hx[level], fx1 = cx + b->rect_hx[level];
+    double fy0 = cy - b->rect_hy[level], fy1 = cy + b->rect_hy[level];
     if (!(fx1 >= (double)b->x0 && fx0 <= last_x && fy1 >= (double)b->y0 && fy0 <= last_y))
         return 0;
     /* inside [x0, last]: the truncations are floors of non-negative values */
@@ -365,11 +365,11 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_rect_avx2(const bounds_walk
         double lo[3], hi[3];                                                               \
         uint32_t px0, px1, py0, py1, c[3], k;                                              \
         if (!o->flags[level][cell_index(d, n[0], n[1], n[2])]) return;                     \
-        node_box(b, level, n, lo, hi);                                                     \
-        if (!box_pixels(b, lo, hi, &px0, &px1, &py0, &py1)) return;                        \
+        if (!node_pixels(b, level, n, &px0, &px1, &py0, &py1)) return;                     \
         if (level == 0 || (px1 - px0 < o->small_node && py1 - py0 < o->small_node)) {     \
             /* (a node this small on screen is bounded as one box: it holds */           \
             /* all its leaves, so its depths bound theirs)                   */           \
+            node_box(b, level, n, lo, hi);                                                 \
             add_leaf_##SUFFIX(b, lo, hi, px0, px1, py0, py1);                              \
             return;                                                                        \
         }                                                                                  \
@@ -430,6 +430,24 @@ void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast_volume *volu
         b.abs_up[a] = fabs(view->up[a]);
         b.centre_x += view->plane_centre[a] * view->right[a];
         b.centre_y += view->plane_centre[a] * view->up[a];
+    }
+    for (i = 0; i < o->levels; i++) {
+        double hx = 1.0, hy = 1.0; /* the apron */
+        b.rect_x0[i] = b.x_offset - b.centre_x * b.x_scale;
+        b.rect_y0[i] = b.y_offset + b.centre_y * b.y_scale;
+        for (a = 0; a < 3; a++) {
+            const double size = (double)(2u * LEAF_BLOCKS) * (double)((uint64_t)1 << i) *
+                                volume->spacing[a];
+            const double half = 0.5 * size + BOX_MARGIN * volume->spacing[a];
+            b.rect_dx[i][a] = size * view->right[a] * b.x_scale;
+            b.rect_dy[i][a] = -size * view->up[a] * b.y_scale;
+            b.rect_x0[i] += 0.5 * b.rect_dx[i][a];
+            b.rect_y0[i] += 0.5 * b.rect_dy[i][a];
+            hx += half * b.abs_right[a] * b.x_scale;
+            hy += half * b.abs_up[a] * b.y_scale;
+        }
+        b.rect_hx[i] = hx;
+        b.rect_hy[i] = hy;
     }
     b.oblique = b.inv_forward[0] != 0.0 && b.inv_forward[1] != 0.0 && b.inv_forward[2] != 0.0;
     /* The origins as ray_setup forms them (the rounding differs by far less
