@@ -943,6 +943,16 @@ DEFINE_LOOPS(avx2, WCAST__AVX2_ATTR, f32, float)
  * the result: a lane in an empty block jumps by a cheaper (shorter) bound
  * of its empty box, and lanes without work are masked. */
 #define WCAST__LANES 8
+/* Unrolls the short fixed loops of the packet code (axes, corner rows),
+ * so their vectors stay in registers: -O2 leaves them as loops over
+ * arrays on the stack (neghip 512x512: 5-9 % of a frame). */
+#if defined(__clang__)
+#define WCAST__UNROLL _Pragma("unroll")
+#elif defined(__GNUC__) && __GNUC__ >= 8
+#define WCAST__UNROLL _Pragma("GCC unroll 8")
+#else
+#define WCAST__UNROLL
+#endif
 
 
 /* The 8 high (or low) 32-bit halves of the 64-bit lanes of a (rays 0..3)
@@ -988,7 +998,7 @@ WCAST__AVX2_ATTR static inline void packet_corners_u8(const uint8_t *v, __m256i 
     row[1] = _mm256_add_epi32(row[0], sy);
     row[2] = _mm256_add_epi32(row[0], sz);
     row[3] = _mm256_add_epi32(row[1], sz);
-    for (q = 0; q < 4; q++) {
+    WCAST__UNROLL for (q = 0; q < 4; q++) {
         __m256i w = _mm256_i32gather_epi32(base, row[q], 1);
         k[2 * q] = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(w, 16), low));
         k[2 * q + 1] = _mm256_cvtepi32_ps(_mm256_srli_epi32(w, 24));
@@ -1007,7 +1017,7 @@ WCAST__AVX2_ATTR static inline void packet_corners_u8(const uint8_t *v, __m256i 
         row[1] = _mm256_add_epi32(c, sy);                                                  \
         row[2] = _mm256_add_epi32(c, sz);                                                  \
         row[3] = _mm256_add_epi32(row[1], sz);                                             \
-        for (q = 0; q < 4; q++) {                                                          \
+        WCAST__UNROLL for (q = 0; q < 4; q++) {                                                          \
             __m256i w = _mm256_i32gather_epi32(base, row[q], 2);                           \
             k[2 * q] = _mm256_cvtepi32_ps(LOW(w));                                         \
             k[2 * q + 1] = _mm256_cvtepi32_ps(HIGH(w));                                    \
@@ -1030,7 +1040,7 @@ WCAST__AVX2_ATTR static inline void packet_corners_f32(const float *v, __m256i c
     row[1] = _mm256_add_epi32(c, sy);
     row[2] = _mm256_add_epi32(c, sz);
     row[3] = _mm256_add_epi32(row[1], sz);
-    for (q = 0; q < 4; q++) {
+    WCAST__UNROLL for (q = 0; q < 4; q++) {
         k[2 * q] = _mm256_i32gather_ps(v, row[q], 4);
         k[2 * q + 1] = _mm256_i32gather_ps(v, _mm256_add_epi32(row[q], one), 4);
     }
@@ -1058,7 +1068,7 @@ WCAST__AVX2_ATTR static inline void packet_corners_wide_u8(const uint8_t *v, __m
     row[1] = _mm256_add_epi32(row[0], sy);
     row[2] = _mm256_add_epi32(row[0], sz);
     row[3] = _mm256_add_epi32(row[1], sz);
-    for (q = 0; q < 4; q++) {
+    WCAST__UNROLL for (q = 0; q < 4; q++) {
         __m256i w = _mm256_i32gather_epi32(base, row[q], 1);
         words[q] = w;
         k[2 * q] = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(w, 8), low));
@@ -1192,7 +1202,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
     {
         __m256 dx[4];
         const __m256i rows[4] = {zero, sy, sz, _mm256_add_epi32(sy, sz)};
-        for (q = 0; q < 4; q++) {
+        WCAST__UNROLL for (q = 0; q < 4; q++) {
             /* the corners' words, when they were read from c - 1 */
             w = xwords ? xwords[q] : GATHER_AT(_mm256_sub_epi32(rows[q], one));
             dx[q] = LERP_DIFF(ux, fx, k[2 * q + 1], BYTE0(w), BYTE3(w), k[2 * q]);
@@ -1233,7 +1243,7 @@ WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
     /* clampf: NaN becomes 0, as max/min give their second operand then */
     diffuse = _mm256_min_ps(_mm256_max_ps(diffuse, _mm256_setzero_ps()), fone);
     specular = diffuse;
-    for (q = 0; q < SPECULAR_SQUARINGS; q++) specular = _mm256_mul_ps(specular, specular);
+    WCAST__UNROLL for (q = 0; q < SPECULAR_SQUARINGS; q++) specular = _mm256_mul_ps(specular, specular);
     diffuse = _mm256_blendv_ps(fone, diffuse, lit_g);
     specular = _mm256_blendv_ps(_mm256_setzero_ps(), specular, lit_g);
     *scale = _mm256_add_ps(_mm256_set1_ps(SHADE_AMBIENT), _mm256_mul_ps(_mm256_set1_ps(SHADE_DIFFUSE), diffuse));
@@ -1440,7 +1450,7 @@ typedef struct packet_shade_state {
                         __m256i fm;                                                        \
                         for (l = 0; l < WCAST__LANES; l++) fm_[l] = (fill >> l & 1u) ? -1 : 0; \
                         fm = _mm256_loadu_si256((const __m256i *)(const void *)fm_);       \
-                        for (a = 0; a < 3; a++) {                                          \
+                        WCAST__UNROLL for (a = 0; a < 3; a++) {                                          \
                             base_lo[a] = _mm256_loadu_si256((const __m256i *)(const void *)lane_base[a]); \
                             base_hi[a] = _mm256_loadu_si256((const __m256i *)(const void *)(lane_base[a] + 4)); \
                             step_lo[a] = _mm256_loadu_si256((const __m256i *)(const void *)lane_step[a]); \
@@ -1480,7 +1490,7 @@ typedef struct packet_shade_state {
                 /* Positions of the lanes' points from i: base + i * step, exact. */       \
                 __m256i i_lo = _mm256_cvtepu32_epi64(_mm256_castsi256_si128(i));           \
                 __m256i i_hi = _mm256_cvtepu32_epi64(_mm256_extracti128_si256(i, 1));      \
-                for (a = 0; a < 3; a++) {                                                  \
+                WCAST__UNROLL for (a = 0; a < 3; a++) {                                                  \
                     __m256i p_lo = packet_coord(base_lo[a], step_lo[a], i_lo);             \
                     __m256i p_hi = packet_coord(base_hi[a], step_hi[a], i_hi);             \
                     pos_int[a] = PACKET_HIGH(p_lo, p_hi);                                  \
@@ -1537,7 +1547,7 @@ typedef struct packet_shade_state {
                     const __m256i cc[3] = {cx, cy, cz};                                    \
                     const __m256 ff[3] = {fx, fy, fz};                                     \
                     __m256 most = _mm256_cvtepi32_ps(_mm256_sub_epi32(count, i));          \
-                    for (a = 0; a < 3; a++) {                                              \
+                    WCAST__UNROLL for (a = 0; a < 3; a++) {                                              \
                         /* block start (cells) of the lane's block */                        \
                         __m256i start = _mm256_slli_epi32(_mm256_srli_epi32(cc[a], WCAST__BLOCK_SHIFT), \
                                                           WCAST__BLOCK_SHIFT);             \
@@ -1628,9 +1638,9 @@ typedef struct packet_shade_state {
                     /* what the shading of this point needs, for stage B next turn */       \
                     packet_shade_state *sa = &shade_state[turn & 1u];                      \
                     int q;                                                                 \
-                    for (q = 0; q < 8; q++) sa->k[q] = k[q];                               \
+                    WCAST__UNROLL for (q = 0; q < 8; q++) sa->k[q] = k[q];                               \
                     if (wide)                                                              \
-                        for (q = 0; q < 4; q++) sa->xwords[q] = xwords[q];                 \
+                        WCAST__UNROLL for (q = 0; q < 4; q++) sa->xwords[q] = xwords[q];                 \
                     sa->wide = wide;                                                       \
                     sa->fx = fx;                                                           \
                     sa->fy = fy;                                                           \
@@ -1773,7 +1783,7 @@ typedef struct packet_shade_state {
                 __m256i not_one = _mm256_xor_si256(advance, one);                          \
                 if (_mm256_testz_si256(not_one, not_one)) {                                \
                     const __m256i sign = _mm256_set1_epi32(INT32_MIN);                     \
-                    for (a = 0; a < 3; a++) {                                              \
+                    WCAST__UNROLL for (a = 0; a < 3; a++) {                                              \
                         __m256i f = _mm256_add_epi32(pos_frac[a], step_frac[a]);           \
                         __m256i carry = _mm256_cmpgt_epi32(_mm256_xor_si256(pos_frac[a], sign), \
                                                            _mm256_xor_si256(f, sign));     \
@@ -2156,7 +2166,7 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
                                                    _mm256_set1_pd((double)view->width)),
                                      _mm256_set1_pd(1.0)),
                        _mm256_set1_pd(view->half_width));
-    for (a = 0; a < 3; a++) {
+    WCAST__UNROLL for (a = 0; a < 3; a++) {
         const double top = (double)(v->dims[a] - 1);
         __m256d origin = _mm256_add_pd(_mm256_add_pd(_mm256_set1_pd(view->plane_centre[a]),
                                                      _mm256_mul_pd(sx, _mm256_set1_pd(view->right[a]))),
@@ -2197,7 +2207,7 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
     count = _mm256_blendv_pd(_mm256_setzero_pd(),
                              _mm256_add_pd(_mm256_sub_pd(k1, k0), _mm256_set1_pd(1.0)),
                              _mm256_cmp_pd(k1, k0, _CMP_GE_OQ));
-    for (a = 0; a < 3; a++) {
+    WCAST__UNROLL for (a = 0; a < 3; a++) {
         __m256d base = _mm256_mul_pd(
             _mm256_add_pd(o[a], _mm256_mul_pd(_mm256_mul_pd(k0, _mm256_set1_pd(d)),
                                               _mm256_set1_pd(rf->dv[a]))),
@@ -2219,7 +2229,7 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
         const __m256i c1 = _mm256_sub_epi64(count_i, _mm256_set1_epi64x(1));
         __m256i fits = _mm256_and_si256(_mm256_cmpgt_epi64(count_i, _mm256_setzero_si256()),
                                         _mm256_cmpgt_epi64(_mm256_set1_epi64x((int64_t)1 << 26), c1));
-        for (a = 0; a < 3; a++) {
+        WCAST__UNROLL for (a = 0; a < 3; a++) {
             const int64_t st = rf->step[a], mag = st < 0 ? -st : st;
             const __m256i top = _mm256_set1_epi64x((int64_t)(v->dims[a] - 1) * FIXED_ONE);
             const __m256i minus1 = _mm256_set1_epi64x(-1);
@@ -2259,7 +2269,7 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
         }
         ray->count = counts[j];
         ray->k0 = k0s[j];
-        for (a = 0; a < 3; a++) {
+        WCAST__UNROLL for (a = 0; a < 3; a++) {
             ray->light[a] = rf->light[a];
             ray->step[a] = rf->step[a];
             ray->inv_step[a] = rf->inv_step[a];
@@ -2287,7 +2297,9 @@ static void ortho_row_span(const wcast_renderer *r, const wcast__view *view, uin
     double sy = (1.0 - 2.0 * ((double)y + 0.5) / view->height) * view->half_height;
     double hw = view->half_width, lo_sx = -HUGE_VAL, hi_sx = HUGE_VAL, x_lo, x_hi;
     /* Per axis: entry t = enter0 + slope sx, exit t = exit0 + slope sx. */
-    double enter0[3], exit0[3], slope[3];
+    /* (set for the moving axes, the only ones read; zeroed so that no
+     * optimiser level warns) */
+    double enter0[3] = {0.0, 0.0, 0.0}, exit0[3] = {0.0, 0.0, 0.0}, slope[3] = {0.0, 0.0, 0.0};
     int a, b, moving[3];
     *first = 0;
     *last = -1;
