@@ -912,6 +912,17 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
 #else
 #define WCAST__AVX2 0
 #endif
+/* The packet loops (below) are compiled a third time for CPUs with
+ * AVX-512 (VL, BW, DQ): still eight lanes of 256 bits and the same
+ * operations, but with 32 vector registers instead of 16 the compiler
+ * keeps the loop's state out of the stack (neghip 512x512: 3-5 % faster).
+ * renderer.isa 2. */
+#if WCAST__AVX2 && !defined(WCAST_NO_AVX512) && (defined(__clang__) || __GNUC__ >= 7)
+#define WCAST__AVX512 1
+#define WCAST__AVX512_ATTR __attribute__((target("avx2,avx512f,avx512vl,avx512bw,avx512dq")))
+#else
+#define WCAST__AVX512 0
+#endif
 
 #define DEFINE_SAMPLE_TYPE(SUFFIX, TYPE)                                                   \
     DEFINE_TRILINEAR(SUFFIX, TYPE)                                                         \
@@ -1271,8 +1282,8 @@ typedef struct packet_shade_state {
 /* The n queued rays, eight lanes at a time: every lane marches its ray
  * (counters and colour in its ray_out, samples per level added to
  * per_level). */
-#define DEFINE_PACKET_MARCH(SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING)          \
-    WCAST__AVX2_ATTR static void packet_##SUFFIX##_##VARIANT(const march_ctx *m,           \
+#define DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING) \
+    ATTR static void packet_##ISA##_##SUFFIX##_##VARIANT(const march_ctx *m,               \
                                                             const ray_in *rays,            \
                                                             ray_out *outs, int n,          \
                                                             uint64_t *per_level)           \
@@ -1798,26 +1809,41 @@ typedef struct packet_shade_state {
         }                                                                                  \
     }
 
-#define DEFINE_PACKET_LOOPS(SUFFIX, TYPE)                                                  \
-    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 0, 0, 0, 0)                                          \
-    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 1, 0, 0, 1)                                          \
-    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 2, 0, 1, 0)                                          \
-    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 3, 0, 1, 1)                                          \
-    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 4, 1, 0, 0)                                          \
-    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 5, 1, 0, 1)                                          \
-    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 6, 1, 1, 0)                                          \
-    DEFINE_PACKET_MARCH(SUFFIX, TYPE, 7, 1, 1, 1)
-DEFINE_PACKET_LOOPS(u8, uint8_t)
-DEFINE_PACKET_LOOPS(i16, int16_t)
-DEFINE_PACKET_LOOPS(u16, uint16_t)
-DEFINE_PACKET_LOOPS(f32, float)
+#define DEFINE_PACKET_LOOPS(ISA, ATTR, SUFFIX, TYPE)                                       \
+    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 0, 0, 0, 0)                                \
+    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 1, 0, 0, 1)                                \
+    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 2, 0, 1, 0)                                \
+    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 3, 0, 1, 1)                                \
+    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 4, 1, 0, 0)                                \
+    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 5, 1, 0, 1)                                \
+    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 6, 1, 1, 0)                                \
+    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 7, 1, 1, 1)
+#define DEFINE_PACKET_ISA(ISA, ATTR)                                                       \
+    DEFINE_PACKET_LOOPS(ISA, ATTR, u8, uint8_t)                                            \
+    DEFINE_PACKET_LOOPS(ISA, ATTR, i16, int16_t)                                           \
+    DEFINE_PACKET_LOOPS(ISA, ATTR, u16, uint16_t)                                          \
+    DEFINE_PACKET_LOOPS(ISA, ATTR, f32, float)
+DEFINE_PACKET_ISA(avx2, WCAST__AVX2_ATTR)
+#if WCAST__AVX512
+/* (the helpers above are AVX2 functions inlined into these, and compiled
+ * there with the caller's registers) */
+DEFINE_PACKET_ISA(avx512, WCAST__AVX512_ATTR)
+#endif
 
 typedef void (*packet_fn)(const march_ctx *, const ray_in *, ray_out *, int, uint64_t *);
-#define PACKET_ROW(SUFFIX)                                                                 \
-    {packet_##SUFFIX##_0, packet_##SUFFIX##_1, packet_##SUFFIX##_2, packet_##SUFFIX##_3,   \
-     packet_##SUFFIX##_4, packet_##SUFFIX##_5, packet_##SUFFIX##_6, packet_##SUFFIX##_7}
-static const packet_fn packet_table[4][8] = {PACKET_ROW(u8), PACKET_ROW(i16), PACKET_ROW(u16),
-                                             PACKET_ROW(f32)};
+#define PACKET_ROW(ISA, SUFFIX)                                                            \
+    {packet_##ISA##_##SUFFIX##_0, packet_##ISA##_##SUFFIX##_1, packet_##ISA##_##SUFFIX##_2, \
+     packet_##ISA##_##SUFFIX##_3, packet_##ISA##_##SUFFIX##_4, packet_##ISA##_##SUFFIX##_5, \
+     packet_##ISA##_##SUFFIX##_6, packet_##ISA##_##SUFFIX##_7}
+#define PACKET_ISA(ISA)                                                                    \
+    {PACKET_ROW(ISA, u8), PACKET_ROW(ISA, i16), PACKET_ROW(ISA, u16), PACKET_ROW(ISA, f32)}
+/* [renderer.isa - 1][sample type - 1][adaptive * 4 + skip_empty * 2 + shading] */
+static const packet_fn packet_table[1 + WCAST__AVX512][4][8] = {
+    PACKET_ISA(avx2),
+#if WCAST__AVX512
+    PACKET_ISA(avx512),
+#endif
+};
 #endif
 
 typedef void (*march_fn)(const march_ctx *, const ray_in *, ray_out *, uint64_t *);
@@ -1837,6 +1863,12 @@ static const march_fn march_table[1 + WCAST__AVX2][4][8] = {
 
 uint32_t wcast__caster_best_isa(void)
 {
+#if WCAST__AVX512
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+        __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") &&
+        __builtin_cpu_supports("avx2"))
+        return 2u;
+#endif
 #if WCAST__AVX2
     return __builtin_cpu_supports("avx2") ? 1u : 0u;
 #else
@@ -2421,7 +2453,8 @@ static int packet_ok(const wcast_renderer *r)
 {
     const wcast_volume *v = r->volume;
     size_t voxels = (size_t)v->dims[0] * v->dims[1] * v->dims[2];
-    return WCAST__AVX2 && r->isa == 1 && v->dims[0] >= 2 && v->dims[1] >= 2 && v->dims[2] >= 2 &&
+    return WCAST__AVX2 && (r->isa == 1 || (r->isa == 2 && WCAST__AVX512)) && v->dims[0] >= 2 &&
+           v->dims[1] >= 2 && v->dims[2] >= 2 &&
            voxels <= (size_t)INT32_MAX - 16 && voxels >= 16;
 }
 
@@ -2466,7 +2499,7 @@ uint64_t wcast__ray_setup4_mismatches(const wcast_renderer *renderer, const wcas
     uint64_t bad = 0;
     *compared = 0;
 #if WCAST__AVX2
-    if (wcast__caster_best_isa() == 1 && camera->projection == WCAST_PROJECTION_ORTHOGRAPHIC &&
+    if (wcast__caster_best_isa() >= 1 && camera->projection == WCAST_PROJECTION_ORTHOGRAPHIC &&
         width >= 4) {
         wcast__view view;
         ray_frame rays;
@@ -2512,8 +2545,8 @@ static void run_packet(const wcast_renderer *r, const march_ctx *m, const ray_in
                        ray_out *rays_out, int n, uint64_t *per_level)
 {
 #if WCAST__AVX2
-    packet_table[r->volume->sample_type - 1][(r->adaptive_loop != 0) * 4 +
-                                             (r->skip_empty != 0) * 2 + (r->shading != 0)](
+    packet_table[r->isa == 2 ? WCAST__AVX512 : 0][r->volume->sample_type - 1]
+                [(r->adaptive_loop != 0) * 4 + (r->skip_empty != 0) * 2 + (r->shading != 0)](
         m, rays_in, rays_out, n, per_level);
 #else
     (void)r;
@@ -2616,7 +2649,8 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                            "tile %ux%u at (%u, %u) is empty or not inside the %ux%u frame",
                            (unsigned)tile_width, (unsigned)tile_height, (unsigned)tile_x,
                            (unsigned)tile_y, (unsigned)frame->width, (unsigned)frame->height);
-    march = march_table[renderer->isa <= (uint32_t)WCAST__AVX2 ? renderer->isa : 0]
+    /* (isa 2 differs only in the packet loops) */
+    march = march_table[renderer->isa >= 1 && WCAST__AVX2 ? 1 : 0]
                        [renderer->volume->sample_type - 1]
                        [(renderer->adaptive_loop != 0) * 4 +
                         (renderer->skip_empty != 0) * 2 + (renderer->shading != 0)];

@@ -341,7 +341,7 @@ WCAST_HIDDEN void wcast__occupancy_free(const wcast__alloc *alloc, wcast__occupa
  * most WCAST__BOUNDS_TILE), row-major: the depths t (world units from the
  * image plane, as ray_setup's) between which every ray point in an occupied
  * block lies, widened by a margin; t_in = +inf, t_out = -inf if none.
- * isa 1: AVX2 (the caller's renderer.isa). */
+ * isa 1 or 2: AVX2 (the caller's renderer.isa). */
 WCAST_HIDDEN void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast_volume *volume,
                                           const wcast__view *view, uint32_t isa, uint32_t x0,
                                           uint32_t y0, uint32_t w, uint32_t h, double *t_in,
@@ -354,8 +354,9 @@ struct wcast_renderer {
     uint32_t mode, shading, skip_empty;
     uint32_t adaptive_loop;    /* 1: rays read the index; 0 for UNIFORM, and for ADAPTIVE with
                                   skipping when no occupied block can step (see caster.c) */
-    uint32_t isa;              /* ray loops: 0 baseline, 1 AVX2 (x86, when the CPU has it);
-                                  the same pixels either way (tests switch it) */
+    uint32_t isa;              /* ray loops: 0 baseline, 1 AVX2 (x86, when the CPU has it),
+                                  2 AVX2 with the packet loops built for AVX-512 registers;
+                                  the same pixels every way (tests switch it) */
     uint32_t max_level;        /* largest step level a ray may use */
     float step_voxels;
     double base_step;          /* d in world units: step_voxels * min(spacing) */
@@ -386,7 +387,7 @@ struct wcast_renderer {
  * occupancy bounds), 1 restores the default. */
 WCAST_HIDDEN void wcast__renderer_use_bounds(wcast_renderer *renderer, uint32_t on);
 
-/* The best ray-loop variant this CPU runs (renderer.isa): 0 or 1. */
+/* The best ray-loop variant this CPU runs (renderer.isa): 0, 1 or 2. */
 WCAST_HIDDEN uint32_t wcast__caster_best_isa(void);
 
 /* Test hook: sets up every orthographic ray of a width x height frame both

@@ -412,7 +412,7 @@ void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast_volume *volu
     b.h = h;
     b.t_in = t_in;
     b.t_out = t_out;
-    b.avx2 = OCC_AVX2 && isa == 1;
+    b.avx2 = OCC_AVX2 && isa >= 1; /* (isa 2: AVX2 here too) */
     b.x_scale = 0.5 * view->width / view->half_width;
     b.x_offset = 0.5 * view->width - 0.5;
     b.y_scale = 0.5 * view->height / view->half_height;

@@ -869,10 +869,10 @@ static int same_render(const image *a, const image *b)
            memcmp(a->mean_level, b->mean_level, sizeof *a->mean_level * n) == 0;
 }
 
-/* Renders the frame with *knob = 0 and with *knob = 1 (then -1 again: the
- * renderer's default); same_render of the two, with the difference told
- * on stderr when they differ. */
-static int same_either_way(int *knob, const char *what, const wcast_volume *vol,
+/* Renders the frame with *knob = 0 and with *knob = on (then -1 again:
+ * the renderer's default); same_render of the two, with the difference
+ * told on stderr when they differ. */
+static int same_either_way(int *knob, int on, const char *what, const wcast_volume *vol,
                            const wcast_index *ix, const wcast_render_options *ro,
                            const wcast_camera *cam, uint32_t w, uint32_t h)
 {
@@ -880,13 +880,13 @@ static int same_either_way(int *knob, const char *what, const wcast_volume *vol,
     int same;
     *knob = 0;
     a = render(vol, ix, ro, cam, w, h);
-    *knob = 1;
+    *knob = on;
     b = render(vol, ix, ro, cam, w, h);
     *knob = -1;
     same = same_render(&a, &b);
     if (!same && a.status == WCAST_OK && b.status == WCAST_OK)
-        fprintf(stderr, "  %s 0/1: max channel diff %d, samples %llu/%llu, empty %llu/%llu\n",
-                what, max_channel_diff(&a, &b), (unsigned long long)a.counters.samples,
+        fprintf(stderr, "  %s 0/%d: max channel diff %d, samples %llu/%llu, empty %llu/%llu\n",
+                what, on, max_channel_diff(&a, &b), (unsigned long long)a.counters.samples,
                 (unsigned long long)b.counters.samples,
                 (unsigned long long)a.counters.skipped_empty,
                 (unsigned long long)b.counters.skipped_empty);
@@ -895,12 +895,16 @@ static int same_either_way(int *knob, const char *what, const wcast_volume *vol,
     return same;
 }
 
-/* The same frame with the baseline loops and with the AVX2 ones (eight-ray
- * packets where the volume allows). */
+/* The same frame with the baseline loops and with each faster variant this
+ * CPU runs: AVX2 (eight-ray packets where the volume allows) and, with
+ * AVX-512, the packets built for its registers. */
 static int isa_same(const wcast_volume *vol, const wcast_index *ix, const wcast_render_options *ro,
                     const wcast_camera *cam, uint32_t w, uint32_t h)
 {
-    return same_either_way(&force_isa, "AVX2 loops", vol, ix, ro, cam, w, h);
+    int isa, same = 1;
+    for (isa = 1; isa <= (int)wcast__caster_best_isa(); isa++)
+        same &= same_either_way(&force_isa, isa, "AVX2 loops", vol, ix, ro, cam, w, h);
+    return same;
 }
 
 /* Levels 0..3 in patches, so packet lanes step by different 2^L. */
@@ -1015,7 +1019,7 @@ static int bounds_same(const wcast_volume *vol, const wcast_index *ix,
                        const wcast_render_options *ro, const wcast_camera *cam, uint32_t w,
                        uint32_t h)
 {
-    return same_either_way(&force_bounds, "occupancy bounds", vol, ix, ro, cam, w, h);
+    return same_either_way(&force_bounds, 1, "occupancy bounds", vol, ix, ro, cam, w, h);
 }
 
 /* Whether the point at voxel coordinates p lies in an occupied block, by
