@@ -358,13 +358,12 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_rect_avx2(const bounds_walk
         }                                                                                  \
     }                                                                                      \
                                                                                            \
+    /* node n of the level, whose flag is set */                                          \
     ATTR static void walk_##SUFFIX(bounds_walk *b, uint32_t level, const uint32_t n[3])     \
     {                                                                                      \
         const wcast__occupancy *o = b->o;                                                  \
-        const uint32_t *d = o->dims[level];                                                \
         double lo[3], hi[3];                                                               \
-        uint32_t px0, px1, py0, py1, c[3], k;                                              \
-        if (!o->flags[level][cell_index(d, n[0], n[1], n[2])]) return;                     \
+        uint32_t px0, px1, py0, py1, c[3], end[3];                                         \
         if (!node_pixels(b, level, n, &px0, &px1, &py0, &py1)) return;                     \
         if (level == 0 || (px1 - px0 < o->small_node && py1 - py0 < o->small_node)) {     \
             /* (a node this small on screen is bounded as one box: it holds */           \
@@ -373,13 +372,17 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_rect_avx2(const bounds_walk
             add_leaf_##SUFFIX(b, lo, hi, px0, px1, py0, py1);                              \
             return;                                                                        \
         }                                                                                  \
-        for (k = 0; k < 8; k++) {                                                          \
-            c[0] = 2 * n[0] + (k & 1u);                                                    \
-            c[1] = 2 * n[1] + (k >> 1 & 1u);                                               \
-            c[2] = 2 * n[2] + (k >> 2 & 1u);                                               \
-            if (c[0] < o->dims[level - 1][0] && c[1] < o->dims[level - 1][1] &&            \
-                c[2] < o->dims[level - 1][2])                                              \
-                walk_##SUFFIX(b, level - 1, c);                                            \
+        {                                                                                  \
+            /* the children inside the grid; only flagged ones are visited */              \
+            const uint32_t *d = o->dims[level - 1];                                        \
+            const uint8_t *flags = o->flags[level - 1];                                    \
+            int a;                                                                         \
+            for (a = 0; a < 3; a++) end[a] = 2 * n[a] + 2 > d[a] ? d[a] : 2 * n[a] + 2;    \
+            for (c[2] = 2 * n[2]; c[2] < end[2]; c[2]++)                                   \
+                for (c[1] = 2 * n[1]; c[1] < end[1]; c[1]++)                               \
+                    for (c[0] = 2 * n[0]; c[0] < end[0]; c[0]++)                           \
+                        if (flags[cell_index(d, c[0], c[1], c[2])])                        \
+                            walk_##SUFFIX(b, level - 1, c);                                \
         }                                                                                  \
     }
 
@@ -463,6 +466,7 @@ void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast_volume *volu
         for (n[2] = 0; n[2] < o->dims[top][2]; n[2]++)
             for (n[1] = 0; n[1] < o->dims[top][1]; n[1]++)
                 for (n[0] = 0; n[0] < o->dims[top][0]; n[0]++) {
+                    if (!o->flags[top][cell_index(o->dims[top], n[0], n[1], n[2])]) continue;
 #if OCC_AVX2
                     if (b.avx2) {
                         walk_avx2(&b, top, n);
