@@ -977,12 +977,19 @@ DEFINE_LOOPS(avx2, WCAST__AVX2_ATTR, f32, float)
 
 /* (float)u of unsigned 32-bit lanes, rounded like the scalar conversion:
  * both halves convert exactly and their sum rounds once. */
-WCAST__AVX2_ATTR static inline __m256 packet_u32_to_float(__m256i u)
+WCAST__AVX2_ATTR static inline __m256 packet_u32_to_float_avx2(__m256i u)
 {
     __m256 hi = _mm256_cvtepi32_ps(_mm256_srli_epi32(u, 16));
     __m256 lo = _mm256_cvtepi32_ps(_mm256_and_si256(u, _mm256_set1_epi32(0xffff)));
     return _mm256_add_ps(_mm256_mul_ps(hi, _mm256_set1_ps(65536.0f)), lo);
 }
+#if WCAST__AVX512
+/* The same correctly rounded conversion in one instruction. */
+WCAST__AVX512_ATTR static inline __m256 packet_u32_to_float_avx512(__m256i u)
+{
+    return _mm256_cvtepu32_ps(u);
+}
+#endif
 
 /* base + i * step for 64-bit lanes (i: the low 32 bits of each lane, >= 0),
  * exact modulo 2^64 like grid_coord. */
@@ -1523,11 +1530,11 @@ typedef struct packet_shade_state {
                                                          _mm256_mullo_epi32(cz, vsz)));    \
             cell = _mm256_blendv_epi8(safe_cell, cell, inrange);                           \
             /* Fractions; on a top face the clamped cell adds exactly 1. */               \
-            fx = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_x), fraction_scale),   \
+            fx = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float_##ISA(lo_x), fraction_scale),   \
                                _mm256_cvtepi32_ps(_mm256_sub_epi32(vx, cx)));              \
-            fy = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_y), fraction_scale),   \
+            fy = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float_##ISA(lo_y), fraction_scale),   \
                                _mm256_cvtepi32_ps(_mm256_sub_epi32(vy, cy)));              \
-            fz = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float(lo_z), fraction_scale),   \
+            fz = _mm256_add_ps(_mm256_mul_ps(packet_u32_to_float_##ISA(lo_z), fraction_scale),   \
                                _mm256_cvtepi32_ps(_mm256_sub_epi32(vz, cz)));              \
             work_r = inrange;                                                              \
             advance = one;                                                                 \
