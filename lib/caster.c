@@ -2566,11 +2566,14 @@ static void run_packet(const wcast_renderer *r, const march_ctx *m, const ray_in
 }
 
 /* Cuts a ray to the points between depths t_in and t_out (the occupancy
- * bounds: every point outside lies in an empty block). Returns 0 if no
- * point is left; *lead and *trail are the points dropped in front and
- * behind. The cut keeps a point of slack at both ends, and behind the
- * longest step of an adaptive ray, so that the march visits the same
- * points and counts them the same way as over the whole ray. */
+ * bounds: every point outside lies in an empty block, by the bounds'
+ * margin, far more than the 1e-9 relative slack here for the rounding of
+ * t / d). Returns 0 if no point is left; *lead and *trail are the points
+ * dropped in front and behind. An adaptive ray keeps its longest step
+ * behind t_out, so that the march visits the same points and counts them
+ * the same way as over the whole ray. (One point more cut at either end
+ * changes frames in test_caster; one point of slack at each end, as
+ * before, cost neghip 512x512 8 %: a lane jumping once at each end.) */
 static int ray_trim(const wcast_renderer *r, ray_in *ray, double t_in, double t_out,
                     int64_t *lead, int64_t *trail)
 {
@@ -2586,8 +2589,8 @@ static int ray_trim(const wcast_renderer *r, ray_in *ray, double t_in, double t_
     zl = t_out / d - (double)ray->k0;
     zf = zf < -4.0 ? -4.0 : zf > n + 4.0 ? n + 4.0 : zf;
     zl = zl < -4.0 ? -4.0 : zl > n + 4.0 ? n + 4.0 : zl;
-    first = floor_int(zf) - 1;
-    last = ceil_int(zl) + 1 + (r->adaptive_loop ? (int64_t)1 << r->max_level : 0);
+    first = ceil_int(zf - 1e-9 * (fabs(zf) + 1.0));
+    last = floor_int(zl + 1e-9 * (fabs(zl) + 1.0)) + (r->adaptive_loop ? (int64_t)1 << r->max_level : 0);
     if (first < 0) first = 0;
     if (last > ray->count - 1) last = ray->count - 1;
     if (first > last) return 0;
