@@ -445,6 +445,8 @@ typedef struct ray_out {
     float rgb[3];               /* associated colour */
     float transmittance;        /* 1 - accumulated opacity */
     int64_t samples, skipped_empty, skipped_adaptive;
+    int64_t beyond;             /* a ray that ran to its end: how many points past its
+                                   last one its last step (2^L from a sample) went */
     uint64_t level_sum;
     int terminated;
 } ray_out;
@@ -879,6 +881,7 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         out->skipped_adaptive = (terminated ? i + 1 : n) - samples - skip_e;               \
         out->level_sum = level_sum;                                                        \
         out->terminated = terminated;                                                      \
+        out->beyond = terminated ? 0 : i - n;                                              \
     }
 
 /* Sample to float in the loop: bytes through a 256-entry table (a load is
@@ -1328,6 +1331,7 @@ typedef struct packet_shade_state {
         __m256 inv_step[3], light[3];                                                      \
         __m256i step_down[3];                                                              \
         __m256i alive, stopped_any = zero, level0 = zero, steps = zero;                    \
+        __m256i i_end = zero; /* ADAPTIVE: i after each lane's last step on its ray */      \
         uint32_t lane_levels[WCAST_LEVEL_COUNT][WCAST__LANES];                             \
         int a, l;                                                                          \
         (void)byte_value;                                                                  \
@@ -1401,7 +1405,7 @@ typedef struct packet_shade_state {
                         float rs[WCAST__LANES], gs[WCAST__LANES], bs[WCAST__LANES];        \
                         float ts[WCAST__LANES];                                            \
                         int32_t ss[WCAST__LANES], ks[WCAST__LANES], ls[WCAST__LANES];      \
-                        int32_t ds[WCAST__LANES], zs[WCAST__LANES];                        \
+                        int32_t ds[WCAST__LANES], zs[WCAST__LANES], es[WCAST__LANES];      \
                         unsigned stopped_bits, e_ = ended;                                 \
                         _mm256_storeu_ps(rs, cr);                                          \
                         _mm256_storeu_ps(gs, cg);                                          \
@@ -1412,6 +1416,7 @@ typedef struct packet_shade_state {
                         _mm256_storeu_si256((__m256i *)(void *)ls, level_sum);             \
                         _mm256_storeu_si256((__m256i *)(void *)ds, done_at);               \
                         _mm256_storeu_si256((__m256i *)(void *)zs, level0);                \
+                        _mm256_storeu_si256((__m256i *)(void *)es, i_end);                 \
                         stopped_bits =                                                     \
                             (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(stopped_any)); \
                         while (e_) {                                                       \
@@ -1430,6 +1435,8 @@ typedef struct packet_shade_state {
                             o->skipped_adaptive = consumed - ss[l] - ks[l];                \
                             o->level_sum = (uint64_t)(uint32_t)ls[l];                      \
                             o->terminated = (int)(stopped_bits >> l & 1u);                 \
+                            o->beyond = ADAPTIVE && !o->terminated && es[l] > lane_count[l] \
+                                            ? es[l] - lane_count[l] : 0;                   \
                             if (ADAPTIVE) {                                                \
                                 uint32_t lv_;                                              \
                                 per_level[0] += (uint64_t)(uint32_t)zs[l];                 \
@@ -1491,6 +1498,7 @@ typedef struct packet_shade_state {
                         skipped = _mm256_andnot_si256(fm, skipped);                        \
                         level_sum = _mm256_andnot_si256(fm, level_sum);                    \
                         done_at = _mm256_andnot_si256(fm, done_at);                        \
+                        i_end = _mm256_andnot_si256(fm, i_end);                            \
                         stopped_any = _mm256_andnot_si256(fm, stopped_any);                \
                         level0 = _mm256_andnot_si256(fm, level0);                          \
                         i = _mm256_andnot_si256(fm, i);                                    \
@@ -1795,6 +1803,7 @@ typedef struct packet_shade_state {
             p_range = inrange;                                                             \
             turn++;                                                                        \
             i = _mm256_add_epi32(i, advance);                                              \
+            if (ADAPTIVE) i_end = _mm256_blendv_epi8(i_end, i, inrange);                   \
             {                                                                              \
                 /* One point on in every lane (the common case): add the step as  */      \
                 /* 32.32 halves with the carry, exactly; otherwise recompute.     */      \
@@ -2569,11 +2578,11 @@ static void run_packet(const wcast_renderer *r, const march_ctx *m, const ray_in
  * bounds: every point outside lies in an empty block, by the bounds'
  * margin, far more than the 1e-9 relative slack here for the rounding of
  * t / d). Returns 0 if no point is left; *lead and *trail are the points
- * dropped in front and behind. An adaptive ray keeps its longest step
- * behind t_out, so that the march visits the same points and counts them
- * the same way as over the whole ray. (One point more cut at either end
- * changes frames in test_caster; one point of slack at each end, as
- * before, cost neghip 512x512 8 %: a lane jumping once at each end.) */
+ * dropped in front and behind. The march visits the same points as over
+ * the whole ray, and ray_untrim counts them the same way. (One point more
+ * cut at either end changes frames in test_caster; one point of slack at
+ * each end, as before, cost neghip 512x512 8 %: a lane jumping once at each
+ * end; keeping an adaptive ray's longest step behind t_out cost 5-8 %.) */
 static int ray_trim(const wcast_renderer *r, ray_in *ray, double t_in, double t_out,
                     int64_t *lead, int64_t *trail)
 {
@@ -2590,7 +2599,7 @@ static int ray_trim(const wcast_renderer *r, ray_in *ray, double t_in, double t_
     zf = zf < -4.0 ? -4.0 : zf > n + 4.0 ? n + 4.0 : zf;
     zl = zl < -4.0 ? -4.0 : zl > n + 4.0 ? n + 4.0 : zl;
     first = ceil_int(zf - 1e-9 * (fabs(zf) + 1.0));
-    last = floor_int(zl + 1e-9 * (fabs(zl) + 1.0)) + (r->adaptive_loop ? (int64_t)1 << r->max_level : 0);
+    last = floor_int(zl + 1e-9 * (fabs(zl) + 1.0));
     if (first < 0) first = 0;
     if (last > ray->count - 1) last = ray->count - 1;
     if (first > last) return 0;
@@ -2607,10 +2616,21 @@ static int ray_trim(const wcast_renderer *r, ray_in *ray, double t_in, double t_
 }
 
 /* The counts of a cut ray as the whole ray's: the dropped points are
- * empty-skipped (those behind only if the ray ran to its end). */
+ * empty-skipped (those behind only if the ray ran to its end), except
+ * those behind that the ray's last step passed over: on the whole ray the
+ * step from its last sample, at level L, skips 2^L - 1 points whatever
+ * lies there, and the march then jumps the empty rest. */
 static void ray_untrim(ray_out *res, int64_t lead, int64_t trail)
 {
-    res->skipped_empty += lead + (res->terminated ? 0 : trail);
+    /* the points behind the cut that the ray's last (adaptive) step went
+     * over are skipped by that step on the whole ray too */
+    int64_t over = res->beyond < trail ? res->beyond : trail;
+    if (res->terminated) {
+        res->skipped_empty += lead;
+        return;
+    }
+    res->skipped_adaptive += over;
+    res->skipped_empty += lead + trail - over;
 }
 
 /* Marches the n queued rays and writes their pixels and counts. */
