@@ -1390,6 +1390,11 @@ typedef struct packet_shade_state {
             __m256 fx, fy, fz;                                                             \
             unsigned todo;                                                                 \
             __m256i e_now = zero, level_now = zero, skip_now = zero;                       \
+            /* ADAPTIVE: the lanes' 2^L steps this turn as L, when no lane jumps */         \
+            __m256i step_shift = zero;                                                     \
+            int jumped = 0;                                                                \
+            (void)step_shift;                                                              \
+            (void)jumped;                                                                  \
             {                                                                              \
                 /* busy: lanes with a point to read or composite */                        \
                 const unsigned busy = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(    \
@@ -1588,6 +1593,7 @@ typedef struct packet_shade_state {
                     jump = _mm256_add_epi32(_mm256_max_epi32(_mm256_cvttps_epi32(most), zero), one); \
                     jump = _mm256_min_epi32(jump, _mm256_sub_epi32(count, i));             \
                     advance = _mm256_blendv_epi8(one, jump, empty);                        \
+                    jumped = 1;                                                            \
                     skip_now = _mm256_and_si256(advance, empty);                           \
                 }                                                                          \
             }                                                                              \
@@ -1655,8 +1661,10 @@ typedef struct packet_shade_state {
                     level = _mm256_and_si256(_mm256_min_epi32(level, level_max), work_r);  \
                     e = _mm256_add_epi32(e, _mm256_mullo_epi32(level, level_stride));      \
                     /* A point at level L steps 2^L grid points. */                        \
-                    if (!_mm256_testz_si256(level, level))                                 \
+                    if (!_mm256_testz_si256(level, level)) {                               \
                         advance = _mm256_blendv_epi8(advance, _mm256_sllv_epi32(one, level), work_r); \
+                        step_shift = level; /* (0 on the lanes without work) */           \
+                    }                                                                      \
                 }                                                                          \
                 e_now = e;                                                                 \
                 level_now = level;                                                         \
@@ -1815,6 +1823,22 @@ typedef struct packet_shade_state {
                         __m256i carry = _mm256_cmpgt_epi32(_mm256_xor_si256(pos_frac[a], sign), \
                                                            _mm256_xor_si256(f, sign));     \
                         pos_int[a] = _mm256_sub_epi32(_mm256_add_epi32(pos_int[a], step_int[a]), carry); \
+                        pos_frac[a] = f;                                                   \
+                    }                                                                      \
+                } else if (ADAPTIVE && !jumped) {                                          \
+                    /* Steps of 2^L points: the same add with the step shifted left by */ \
+                    /* L as a 64-bit number (its high word takes the low word's top L  */ \
+                    /* bits; a shift by 32 gives 0), exact like base + i * step.        */ \
+                    const __m256i sign = _mm256_set1_epi32(INT32_MIN);                     \
+                    const __m256i back = _mm256_sub_epi32(_mm256_set1_epi32(32), step_shift); \
+                    WCAST__UNROLL for (a = 0; a < 3; a++) {                                \
+                        __m256i sf = _mm256_sllv_epi32(step_frac[a], step_shift);          \
+                        __m256i si = _mm256_or_si256(_mm256_sllv_epi32(step_int[a], step_shift), \
+                                                     _mm256_srlv_epi32(step_frac[a], back)); \
+                        __m256i f = _mm256_add_epi32(pos_frac[a], sf);                     \
+                        __m256i carry = _mm256_cmpgt_epi32(_mm256_xor_si256(pos_frac[a], sign), \
+                                                           _mm256_xor_si256(f, sign));     \
+                        pos_int[a] = _mm256_sub_epi32(_mm256_add_epi32(pos_int[a], si), carry); \
                         pos_frac[a] = f;                                                   \
                     }                                                                      \
                 } else {                                                                   \
