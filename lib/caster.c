@@ -2219,18 +2219,24 @@ WCAST__AVX2_ATTR static inline __m256i setup_to_int64(__m256d x)
  * for select), so the same rays bit for bit. hit[j] as ray_setup's result;
  * a lane whose numbers leave the exact range of the conversions is set up
  * by ray_setup itself. */
-WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wcast__view *view,
-                                              const ray_frame *rf, double sy, uint32_t x0,
-                                              uint32_t y, ray_in rays[4], int hit[4])
+/* What ray_setup4_core finds for four rays, lane j each: */
+typedef struct setup4_lanes {
+    int64_t bases[3][4], counts[4], k0s[4], lasts[3][4];
+    int64_t fit[4];   /* nonzero: ray_fit_box would change nothing */
+    uint64_t ok[4];   /* nonzero: the ray meets the box (when not bad) */
+    uint64_t bad[4];  /* nonzero: leave this ray to ray_setup */
+} setup4_lanes;
+
+WCAST__AVX2_ATTR static void ray_setup4_core(const wcast_renderer *r, const wcast__view *view,
+                                             const ray_frame *rf, double sy, uint32_t x0,
+                                             setup4_lanes *res)
 {
     const wcast_volume *v = r->volume;
     const double d = r->base_step;
     __m256d sx, o[3], t_enter = _mm256_set1_pd(-HUGE_VAL), t_exit = _mm256_set1_pd(HUGE_VAL);
     __m256d enter_steps, exit_steps, k0, k1, count, ok, fail;
     __m256i base_i[3], count_i;
-    int64_t bases[3][4], counts[4], k0s[4], lasts[3][4], fit_lanes[4];
-    double ok_lanes[4], bad[4];
-    int a, j;
+    int a;
     ok = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
     sx = _mm256_add_pd(_mm256_setr_pd((double)x0, (double)x0 + 1.0, (double)x0 + 2.0, (double)x0 + 3.0),
                        _mm256_set1_pd(0.5));
@@ -2290,10 +2296,10 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
         /* round_int: floor(base + 0.5) */
         base_i[a] = setup_to_int64(_mm256_round_pd(_mm256_add_pd(base, _mm256_set1_pd(0.5)),
                                                    _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
-        _mm256_storeu_si256((__m256i *)(void *)bases[a], base_i[a]);
+        _mm256_storeu_si256((__m256i *)(void *)res->bases[a], base_i[a]);
     }
     count_i = setup_to_int64(_mm256_andnot_pd(fail, count));
-    _mm256_storeu_si256((__m256i *)(void *)counts, count_i);
+    _mm256_storeu_si256((__m256i *)(void *)res->counts, count_i);
     {
         /* ray_fit_box's common case, four at a time: both ends (so every
          * point) already inside the box, nothing to nudge; last = base +
@@ -2318,38 +2324,67 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
             fits = _mm256_andnot_si256(_mm256_cmpgt_epi64(hi, top), fits);
             fits = _mm256_and_si256(fits, _mm256_cmpgt_epi64(_mm256_set1_epi64x((int64_t)1 << 37),
                                                               _mm256_set1_epi64x(mag)));
-            _mm256_storeu_si256((__m256i *)(void *)lasts[a], last);
+            _mm256_storeu_si256((__m256i *)(void *)res->lasts[a], last);
         }
-        _mm256_storeu_si256((__m256i *)(void *)fit_lanes, fits);
+        _mm256_storeu_si256((__m256i *)(void *)res->fit, fits);
     }
     /* k0 below 2^50 in magnitude where it is used (not failed) */
-    _mm256_storeu_si256((__m256i *)(void *)k0s, setup_to_int64(_mm256_andnot_pd(fail, k0)));
-    _mm256_storeu_pd(ok_lanes, ok);
-    _mm256_storeu_pd(bad, fail);
+    _mm256_storeu_si256((__m256i *)(void *)res->k0s, setup_to_int64(_mm256_andnot_pd(fail, k0)));
+    _mm256_storeu_si256((__m256i *)(void *)res->ok, _mm256_castpd_si256(ok));
+    _mm256_storeu_si256((__m256i *)(void *)res->bad, _mm256_castpd_si256(fail));
+}
+
+WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wcast__view *view,
+                                              const ray_frame *rf, double sy, uint32_t x0,
+                                              uint32_t y, ray_in rays[4], int hit[4])
+{
+    setup4_lanes s4;
+    int a, j;
+    ray_setup4_core(r, view, rf, sy, x0, &s4);
     for (j = 0; j < 4; j++) {
-        uint64_t okbits, badbits;
         ray_in *ray = &rays[j];
-        memcpy(&okbits, &ok_lanes[j], sizeof okbits);
-        memcpy(&badbits, &bad[j], sizeof badbits);
-        if (badbits) {
+        if (s4.bad[j]) {
             hit[j] = ray_setup(r, view, rf, sy, x0 + (uint32_t)j, y, ray);
             continue;
         }
-        if (!okbits) {
+        if (!s4.ok[j]) {
             hit[j] = 0;
             continue;
         }
-        ray->count = counts[j];
-        ray->k0 = k0s[j];
+        ray->count = s4.counts[j];
+        ray->k0 = s4.k0s[j];
         WCAST__UNROLL for (a = 0; a < 3; a++) {
             ray->light[a] = rf->light[a];
             ray->step[a] = rf->step[a];
             ray->inv_step[a] = rf->inv_step[a];
             ray->jump_inv[a] = rf->jump_inv[a];
-            ray->base[a] = bases[a][j];
-            ray->last[a] = lasts[a][j];
+            ray->base[a] = s4.bases[a][j];
+            ray->last[a] = s4.lasts[a][j];
         }
-        hit[j] = fit_lanes[j] ? 1 : ray_fit_box(v, ray);
+        hit[j] = s4.fit[j] ? 1 : ray_fit_box(r->volume, ray);
+    }
+}
+
+/* For four orthographic rays whose occupancy bounds are empty, only what
+ * the counters need: hit[j] and the point count of ray_setup's ray. */
+WCAST__AVX2_ATTR static void ray_count4_ortho(const wcast_renderer *r, const wcast__view *view,
+                                              const ray_frame *rf, double sy, uint32_t x0,
+                                              uint32_t y, int64_t counts[4], int hit[4])
+{
+    setup4_lanes s4;
+    int j;
+    ray_setup4_core(r, view, rf, sy, x0, &s4);
+    for (j = 0; j < 4; j++) {
+        counts[j] = 0;
+        if (s4.bad[j] || (s4.ok[j] && !s4.fit[j])) {
+            /* the rare rays ray_setup decides, or whose ends move */
+            ray_in ray;
+            hit[j] = ray_setup(r, view, rf, sy, x0 + (uint32_t)j, y, &ray);
+            if (hit[j]) counts[j] = ray.count;
+            continue;
+        }
+        hit[j] = s4.ok[j] != 0;
+        if (hit[j]) counts[j] = s4.counts[j];
     }
 }
 #endif
@@ -2762,6 +2797,32 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
             memset(&res, 0, sizeof res);
             res.transmittance = 1.0f;
 #if WCAST__AVX2
+            if (setup4 && bounds && x + 3 < end_x && (int64_t)x >= span_first &&
+                (int64_t)x + 3 <= span_last && !(row_in[x - chunk_x] <= row_out[x - chunk_x]) &&
+                !(row_in[x + 1 - chunk_x] <= row_out[x + 1 - chunk_x]) &&
+                !(row_in[x + 2 - chunk_x] <= row_out[x + 2 - chunk_x]) &&
+                !(row_in[x + 3 - chunk_x] <= row_out[x + 3 - chunk_x])) {
+                /* Four rays that meet no occupied block (about half of a
+                 * typical frame's): every point is empty-skipped and the
+                 * pixel is the background, so only their point counts are
+                 * needed, not the rays (what finish_ray would write). */
+                int64_t counts[4];
+                int hit[4], j;
+                ray_count4_ortho(renderer, &view, &rays, row_sy, x, y, counts, hit);
+                for (j = 0; j < 4; j++) {
+                    const uint32_t xj = x + (uint32_t)j;
+                    const size_t pixel = (size_t)y * frame->width + xj;
+                    c.rays++;
+                    c.rays_hit += (uint64_t)hit[j];
+                    c.skipped_empty += (uint64_t)counts[j];
+                    c.grid_points += (uint64_t)counts[j];
+                    memcpy(row + 4 * (size_t)xj, miss, 4);
+                    if (frame->samples) frame->samples[pixel] = 0;
+                    if (frame->mean_level) frame->mean_level[pixel] = 0.0f;
+                }
+                x += 3;
+                continue;
+            }
             if (setup4 && x + 3 < end_x && (int64_t)x >= span_first &&
                 (int64_t)x + 3 <= span_last) {
                 /* Four orthographic rays set up at once (the same rays), in place
