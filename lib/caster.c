@@ -1186,7 +1186,9 @@ WCAST__AVX2_ATTR static inline void packet_pair_diffs(const int *base, __m256i c
  * along x the word at row - 1 holds (c - 1, c, c + 1, c + 2); along y and z
  * the word at the -1 neighbour starts with its pair, the one ending 2 before
  * the +2 neighbour ends with its pair, so no word reaches outside the volume. */
-WCAST__AVX2_ATTR static inline __m256i packet_shade_u8(
+/* (always inlined: in the AVX-512 packets it then shares their 32
+ * registers; neghip shaded 150x150 and 512x512: 2 % faster) */
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_shade_u8(
     const uint8_t *v, const march_ctx *m, const __m256 light[3], __m256i cell, __m256i cx,
     __m256i cy, __m256i cz, __m256 fx, __m256 fy, __m256 fz, const __m256 k[8],
     const __m256i *xwords, __m256 alpha, __m256i lit, __m256 *scale, __m256 *add)
@@ -1704,7 +1706,8 @@ typedef struct packet_shade_state {
                         _mm256_castps_si256(_mm256_cmp_ps(alpha, _mm256_setzero_ps(), _CMP_GT_OQ)), work); \
                     unsigned lit = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(lit_v)); \
                     if (lit) {                                                             \
-                        __m256 sh_scale, sh_add;                                           \
+                        /* (zeroed: inlined, the lanes' use is not seen to be set) */      \
+                        __m256 sh_scale = _mm256_setzero_ps(), sh_add = sh_scale;          \
                         __m256i done_v = PACKET_SHADE_##SUFFIX(                            \
                             vox, m, light, sh->cell, sh->cx, sh->cy, sh->cz, sh->fx, sh->fy, sh->fz, sh->k, sh->wide ? sh->xwords : NULL, alpha, lit_v, \
                             &sh_scale, &sh_add);                                           \
