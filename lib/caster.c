@@ -894,16 +894,20 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
 /* Per type, one loop per mode (adaptive, skip_empty, shading), so a loop
  * carries no mode tests, and the unshaded ones no function call (which
  * would force the loop's floats out of registers). */
+/* DEF(..., variant, adaptive, skip_empty, shading) for the eight variants,
+ * numbered adaptive * 4 + skip_empty * 2 + shading (the tables' order). */
+#define DEFINE_VARIANTS(DEF, ISA, ATTR, SUFFIX, TYPE)                                      \
+    DEF(ISA, ATTR, SUFFIX, TYPE, 0, 0, 0, 0)                                               \
+    DEF(ISA, ATTR, SUFFIX, TYPE, 1, 0, 0, 1)                                               \
+    DEF(ISA, ATTR, SUFFIX, TYPE, 2, 0, 1, 0)                                               \
+    DEF(ISA, ATTR, SUFFIX, TYPE, 3, 0, 1, 1)                                               \
+    DEF(ISA, ATTR, SUFFIX, TYPE, 4, 1, 0, 0)                                               \
+    DEF(ISA, ATTR, SUFFIX, TYPE, 5, 1, 0, 1)                                               \
+    DEF(ISA, ATTR, SUFFIX, TYPE, 6, 1, 1, 0)                                               \
+    DEF(ISA, ATTR, SUFFIX, TYPE, 7, 1, 1, 1)
 #define DEFINE_LOOPS(ISA, ATTR, SUFFIX, TYPE)                                              \
     DEFINE_SHADE(ISA, ATTR, SUFFIX, TYPE)                                                  \
-    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 0, 0, 0, 0)                                      \
-    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 1, 0, 0, 1)                                      \
-    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 2, 0, 1, 0)                                      \
-    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 3, 0, 1, 1)                                      \
-    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 4, 1, 0, 0)                                      \
-    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 5, 1, 0, 1)                                      \
-    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 6, 1, 1, 0)                                      \
-    DEFINE_MARCH(ISA, ATTR, SUFFIX, TYPE, 7, 1, 1, 1)
+    DEFINE_VARIANTS(DEFINE_MARCH, ISA, ATTR, SUFFIX, TYPE)
 
 /* On x86 with GCC or Clang the loops are compiled twice: for the baseline
  * and for AVX2 (VEX encoding: three-operand forms, fewer register copies;
@@ -1853,14 +1857,7 @@ typedef struct packet_shade_state {
     }
 
 #define DEFINE_PACKET_LOOPS(ISA, ATTR, SUFFIX, TYPE)                                       \
-    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 0, 0, 0, 0)                                \
-    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 1, 0, 0, 1)                                \
-    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 2, 0, 1, 0)                                \
-    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 3, 0, 1, 1)                                \
-    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 4, 1, 0, 0)                                \
-    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 5, 1, 0, 1)                                \
-    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 6, 1, 1, 0)                                \
-    DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, 7, 1, 1, 1)
+    DEFINE_VARIANTS(DEFINE_PACKET_MARCH, ISA, ATTR, SUFFIX, TYPE)
 #define DEFINE_PACKET_ISA(ISA, ATTR)                                                       \
     DEFINE_PACKET_LOOPS(ISA, ATTR, u8, uint8_t)                                            \
     DEFINE_PACKET_LOOPS(ISA, ATTR, i16, int16_t)                                           \
