@@ -1183,6 +1183,31 @@ WCAST__AVX2_ATTR static inline void packet_pair_diffs(const int *base, __m256i c
                         _mm256_mul_ps(f, _mm256_sub_ps(plus1, k_far1)));
 }
 
+
+/* headlight() for eight lanes, from the world gradient (gx, gy, gz). */
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_headlight(
+    const __m256 light[3], __m256 gx, __m256 gy, __m256 gz, __m256 alpha, __m256 *scale,
+    __m256 *add)
+{
+    const __m256 fone = _mm256_set1_ps(1.0f);
+    __m256 g2, dot, diffuse, specular, lit_g;
+    int q;
+    g2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(gx, gx), _mm256_mul_ps(gy, gy)), _mm256_mul_ps(gz, gz));
+    lit_g = _mm256_cmp_ps(g2, _mm256_setzero_ps(), _CMP_GT_OQ);
+    dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(gx, light[0]), _mm256_mul_ps(gy, light[1])),
+                        _mm256_mul_ps(gz, light[2]));
+    diffuse = _mm256_div_ps(dot, _mm256_sqrt_ps(g2));
+    diffuse = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), diffuse);
+    /* clampf: NaN becomes 0, as max/min give their second operand then */
+    diffuse = _mm256_min_ps(_mm256_max_ps(diffuse, _mm256_setzero_ps()), fone);
+    specular = diffuse;
+    WCAST__UNROLL for (q = 0; q < SPECULAR_SQUARINGS; q++) specular = _mm256_mul_ps(specular, specular);
+    diffuse = _mm256_blendv_ps(fone, diffuse, lit_g);
+    specular = _mm256_blendv_ps(_mm256_setzero_ps(), specular, lit_g);
+    *scale = _mm256_add_ps(_mm256_set1_ps(SHADE_AMBIENT), _mm256_mul_ps(_mm256_set1_ps(SHADE_DIFFUSE), diffuse));
+    *add = _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(SHADE_SPECULAR), specular), alpha);
+}
+
 /* Headlight shading of eight byte samples at once: the scalar shade_* and
  * headlight, operation for operation, for the lit lanes whose cell has a
  * voxel of neighbours on every side (returned as a lane mask; the others go
@@ -1204,7 +1229,7 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
     const __m256i sz = _mm256_set1_epi32((int32_t)m->stride_z);
     const __m256 fone = _mm256_set1_ps(1.0f);
     __m256i inner = lit, w;
-    __m256 ux, uy, uz, d0, d1, d2, d3, gx, gy, gz, g2, dot, diffuse, specular, lit_g;
+    __m256 ux, uy, uz, d0, d1, d2, d3, gx, gy, gz;
     int q;
     inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cx, zero));
     inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(_mm256_set1_epi32((int32_t)m->inner_cells[0]),
@@ -1257,31 +1282,82 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
 #undef BYTE0
 #undef BYTE3
 #undef LERP_DIFF
-    /* headlight() */
-    gx = _mm256_mul_ps(gx, _mm256_set1_ps(m->gradient_scale[0]));
-    gy = _mm256_mul_ps(gy, _mm256_set1_ps(m->gradient_scale[1]));
-    gz = _mm256_mul_ps(gz, _mm256_set1_ps(m->gradient_scale[2]));
-    g2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(gx, gx), _mm256_mul_ps(gy, gy)), _mm256_mul_ps(gz, gz));
-    lit_g = _mm256_cmp_ps(g2, _mm256_setzero_ps(), _CMP_GT_OQ);
-    dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(gx, light[0]), _mm256_mul_ps(gy, light[1])),
-                        _mm256_mul_ps(gz, light[2]));
-    diffuse = _mm256_div_ps(dot, _mm256_sqrt_ps(g2));
-    diffuse = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), diffuse);
-    /* clampf: NaN becomes 0, as max/min give their second operand then */
-    diffuse = _mm256_min_ps(_mm256_max_ps(diffuse, _mm256_setzero_ps()), fone);
-    specular = diffuse;
-    WCAST__UNROLL for (q = 0; q < SPECULAR_SQUARINGS; q++) specular = _mm256_mul_ps(specular, specular);
-    diffuse = _mm256_blendv_ps(fone, diffuse, lit_g);
-    specular = _mm256_blendv_ps(_mm256_setzero_ps(), specular, lit_g);
-    *scale = _mm256_add_ps(_mm256_set1_ps(SHADE_AMBIENT), _mm256_mul_ps(_mm256_set1_ps(SHADE_DIFFUSE), diffuse));
-    *add = _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(SHADE_SPECULAR), specular), alpha);
+    packet_headlight(light, _mm256_mul_ps(gx, _mm256_set1_ps(m->gradient_scale[0])),
+                     _mm256_mul_ps(gy, _mm256_set1_ps(m->gradient_scale[1])),
+                     _mm256_mul_ps(gz, _mm256_set1_ps(m->gradient_scale[2])), alpha, scale, add);
     return inner;
+}
+
+/* value_at_u8 for eight lanes: the point clamped into the box, its cell
+ * and fractions as cell_of forms them, the trilinear value. *ok: the lanes
+ * of `want` it computed (packet_corners_u8 needs cells >= 2). */
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256 packet_value_at_u8(
+    const uint8_t *v, const march_ctx *m, __m256 px, __m256 py, __m256 pz, __m256i want,
+    __m256i *ok)
+{
+    const __m256i sy = _mm256_set1_epi32((int32_t)m->stride_y);
+    const __m256i sz = _mm256_set1_epi32((int32_t)m->stride_z);
+    const __m256i two = _mm256_set1_epi32(2);
+    __m256 k[8];
+    __m256i cx, cy, cz, cell;
+    /* clampf: max and min give their second operand unless the first is larger/smaller */
+    px = _mm256_min_ps(_mm256_max_ps(px, _mm256_setzero_ps()), _mm256_set1_ps(m->pmax[0]));
+    py = _mm256_min_ps(_mm256_max_ps(py, _mm256_setzero_ps()), _mm256_set1_ps(m->pmax[1]));
+    pz = _mm256_min_ps(_mm256_max_ps(pz, _mm256_setzero_ps()), _mm256_set1_ps(m->pmax[2]));
+    cx = _mm256_min_epi32(_mm256_cvttps_epi32(px), _mm256_set1_epi32(m->cell_max[0]));
+    cy = _mm256_min_epi32(_mm256_cvttps_epi32(py), _mm256_set1_epi32(m->cell_max[1]));
+    cz = _mm256_min_epi32(_mm256_cvttps_epi32(pz), _mm256_set1_epi32(m->cell_max[2]));
+    cell = _mm256_add_epi32(cx, _mm256_add_epi32(_mm256_mullo_epi32(cy, sy), _mm256_mullo_epi32(cz, sz)));
+    *ok = _mm256_and_si256(want, _mm256_cmpgt_epi32(cell, _mm256_set1_epi32(1)));
+    packet_corners_u8(v, _mm256_blendv_epi8(two, cell, *ok), sy, sz, k);
+    return packet_trilinear(k, _mm256_sub_ps(px, _mm256_cvtepi32_ps(cx)),
+                            _mm256_sub_ps(py, _mm256_cvtepi32_ps(cy)),
+                            _mm256_sub_ps(pz, _mm256_cvtepi32_ps(cz)));
+}
+
+/* shade_clamped for eight lanes (cells next to the volume's faces): the
+ * central differences of six clamped interpolations. Returns the lanes of
+ * `want` it shaded (the others, rare, go to the scalar function). */
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_shade_clamped_u8(
+    const uint8_t *v, const march_ctx *m, const __m256 light[3], __m256i cx, __m256i cy,
+    __m256i cz, __m256 fx, __m256 fy, __m256 fz, __m256 alpha, __m256i want, __m256 *scale,
+    __m256 *add)
+{
+    const __m256 fone = _mm256_set1_ps(1.0f);
+    const __m256 px = _mm256_add_ps(_mm256_cvtepi32_ps(cx), fx);
+    const __m256 py = _mm256_add_ps(_mm256_cvtepi32_ps(cy), fy);
+    const __m256 pz = _mm256_add_ps(_mm256_cvtepi32_ps(cz), fz);
+    __m256i ok = want, one_ok;
+    __m256 a, b, gx, gy, gz;
+    a = packet_value_at_u8(v, m, _mm256_add_ps(px, fone), py, pz, ok, &one_ok);
+    ok = _mm256_and_si256(ok, one_ok);
+    b = packet_value_at_u8(v, m, _mm256_sub_ps(px, fone), py, pz, ok, &one_ok);
+    ok = _mm256_and_si256(ok, one_ok);
+    gx = _mm256_mul_ps(_mm256_sub_ps(a, b), _mm256_set1_ps(m->gradient_scale[0]));
+    a = packet_value_at_u8(v, m, px, _mm256_add_ps(py, fone), pz, ok, &one_ok);
+    ok = _mm256_and_si256(ok, one_ok);
+    b = packet_value_at_u8(v, m, px, _mm256_sub_ps(py, fone), pz, ok, &one_ok);
+    ok = _mm256_and_si256(ok, one_ok);
+    gy = _mm256_mul_ps(_mm256_sub_ps(a, b), _mm256_set1_ps(m->gradient_scale[1]));
+    a = packet_value_at_u8(v, m, px, py, _mm256_add_ps(pz, fone), ok, &one_ok);
+    ok = _mm256_and_si256(ok, one_ok);
+    b = packet_value_at_u8(v, m, px, py, _mm256_sub_ps(pz, fone), ok, &one_ok);
+    ok = _mm256_and_si256(ok, one_ok);
+    gz = _mm256_mul_ps(_mm256_sub_ps(a, b), _mm256_set1_ps(m->gradient_scale[2]));
+    packet_headlight(light, gx, gy, gz, alpha, scale, add);
+    return ok;
 }
 
 /* Other sample types shade lane by lane. */
 #define PACKET_SHADE_u8 packet_shade_u8
+#define PACKET_SHADE_CLAMPED_u8 packet_shade_clamped_u8
 #define PACKET_SHADE_OTHER(v, m, light, cell, cx, cy, cz, fx, fy, fz, k, xw, alpha, lit, scale, add) \
     ((void)(v), (void)(scale), (void)(add), _mm256_setzero_si256())
+#define PACKET_SHADE_CLAMPED_OTHER(v, m, light, cx, cy, cz, fx, fy, fz, alpha, lit, scale, add) \
+    ((void)(v), (void)(scale), (void)(add), _mm256_setzero_si256())
+#define PACKET_SHADE_CLAMPED_i16 PACKET_SHADE_CLAMPED_OTHER
+#define PACKET_SHADE_CLAMPED_u16 PACKET_SHADE_CLAMPED_OTHER
+#define PACKET_SHADE_CLAMPED_f32 PACKET_SHADE_CLAMPED_OTHER
 #define PACKET_SHADE_i16 PACKET_SHADE_OTHER
 #define PACKET_SHADE_u16 PACKET_SHADE_OTHER
 #define PACKET_SHADE_f32 PACKET_SHADE_OTHER
@@ -1723,6 +1799,20 @@ typedef struct packet_shade_state {
                             g = _mm256_blendv_ps(g, _mm256_add_ps(_mm256_mul_ps(g, sh_scale), sh_add), sel); \
                             b = _mm256_blendv_ps(b, _mm256_add_ps(_mm256_mul_ps(b, sh_scale), sh_add), sel); \
                             lit &= ~done_lanes;                                            \
+                        }                                                                  \
+                        if (lit) {                                                         \
+                            /* cells next to the volume's faces: clamped, still 8 at once */ \
+                            done_v = PACKET_SHADE_CLAMPED_##SUFFIX(                        \
+                                vox, m, light, sh->cx, sh->cy, sh->cz, sh->fx, sh->fy, sh->fz, alpha, \
+                                _mm256_andnot_si256(done_v, lit_v), &sh_scale, &sh_add);   \
+                            done_lanes = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(done_v)); \
+                            if (done_lanes) {                                              \
+                                const __m256 sel = _mm256_castsi256_ps(done_v);            \
+                                r = _mm256_blendv_ps(r, _mm256_add_ps(_mm256_mul_ps(r, sh_scale), sh_add), sel); \
+                                g = _mm256_blendv_ps(g, _mm256_add_ps(_mm256_mul_ps(g, sh_scale), sh_add), sel); \
+                                b = _mm256_blendv_ps(b, _mm256_add_ps(_mm256_mul_ps(b, sh_scale), sh_add), sel); \
+                                lit &= ~done_lanes;                                        \
+                            }                                                              \
                         }                                                                  \
                     }                                                                      \
                     if (lit) {                                                             \
