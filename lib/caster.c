@@ -1348,6 +1348,16 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
     return ok;
 }
 
+/* The shaded colour (colour * scale + add) on the given lanes. */
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_apply_shade(
+    __m256 *r, __m256 *g, __m256 *b, __m256 scale, __m256 add, __m256i lanes)
+{
+    const __m256 sel = _mm256_castsi256_ps(lanes);
+    *r = _mm256_blendv_ps(*r, _mm256_add_ps(_mm256_mul_ps(*r, scale), add), sel);
+    *g = _mm256_blendv_ps(*g, _mm256_add_ps(_mm256_mul_ps(*g, scale), add), sel);
+    *b = _mm256_blendv_ps(*b, _mm256_add_ps(_mm256_mul_ps(*b, scale), add), sel);
+}
+
 /* Other sample types shade lane by lane. */
 #define PACKET_SHADE_u8 packet_shade_u8
 #define PACKET_SHADE_CLAMPED_u8 packet_shade_clamped_u8
@@ -1794,10 +1804,7 @@ typedef struct packet_shade_state {
                         unsigned done_lanes =                                              \
                             (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(done_v));     \
                         if (done_lanes) {                                                  \
-                            const __m256 sel = _mm256_castsi256_ps(done_v);                \
-                            r = _mm256_blendv_ps(r, _mm256_add_ps(_mm256_mul_ps(r, sh_scale), sh_add), sel); \
-                            g = _mm256_blendv_ps(g, _mm256_add_ps(_mm256_mul_ps(g, sh_scale), sh_add), sel); \
-                            b = _mm256_blendv_ps(b, _mm256_add_ps(_mm256_mul_ps(b, sh_scale), sh_add), sel); \
+                            packet_apply_shade(&r, &g, &b, sh_scale, sh_add, done_v);      \
                             lit &= ~done_lanes;                                            \
                         }                                                                  \
                         if (lit) {                                                         \
@@ -1807,10 +1814,7 @@ typedef struct packet_shade_state {
                                 _mm256_andnot_si256(done_v, lit_v), &sh_scale, &sh_add);   \
                             done_lanes = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(done_v)); \
                             if (done_lanes) {                                              \
-                                const __m256 sel = _mm256_castsi256_ps(done_v);            \
-                                r = _mm256_blendv_ps(r, _mm256_add_ps(_mm256_mul_ps(r, sh_scale), sh_add), sel); \
-                                g = _mm256_blendv_ps(g, _mm256_add_ps(_mm256_mul_ps(g, sh_scale), sh_add), sel); \
-                                b = _mm256_blendv_ps(b, _mm256_add_ps(_mm256_mul_ps(b, sh_scale), sh_add), sel); \
+                                packet_apply_shade(&r, &g, &b, sh_scale, sh_add, done_v);  \
                                 lit &= ~done_lanes;                                        \
                             }                                                              \
                         }                                                                  \
