@@ -998,6 +998,18 @@ WCAST__AVX512_ATTR static inline __m256 packet_u32_to_float_avx512(__m256i u)
 }
 #endif
 
+/* (int, frac) += (step_int, step_frac) as 32.32 halves, with the carry:
+ * exact modulo 2^64, like base + i * step. */
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_step_add(
+    __m256i *pos_int, __m256i *pos_frac, __m256i step_int, __m256i step_frac)
+{
+    const __m256i sign = _mm256_set1_epi32(INT32_MIN);
+    __m256i f = _mm256_add_epi32(*pos_frac, step_frac);
+    __m256i carry = _mm256_cmpgt_epi32(_mm256_xor_si256(*pos_frac, sign), _mm256_xor_si256(f, sign));
+    *pos_int = _mm256_sub_epi32(_mm256_add_epi32(*pos_int, step_int), carry);
+    *pos_frac = f;
+}
+
 /* base + i * step for 64-bit lanes (i: the low 32 bits of each lane, >= 0),
  * exact modulo 2^64 like grid_coord. */
 WCAST__AVX2_ATTR static inline __m256i packet_coord(__m256i base, __m256i step, __m256i i)
@@ -1042,7 +1054,7 @@ WCAST__AVX2_ATTR static inline void packet_corners_u8(const uint8_t *v, __m256i 
         row[1] = _mm256_add_epi32(c, sy);                                                  \
         row[2] = _mm256_add_epi32(c, sz);                                                  \
         row[3] = _mm256_add_epi32(row[1], sz);                                             \
-        WCAST__UNROLL for (q = 0; q < 4; q++) {                                                          \
+        WCAST__UNROLL for (q = 0; q < 4; q++) {                                            \
             __m256i w = _mm256_i32gather_epi32(base, row[q], 2);                           \
             k[2 * q] = _mm256_cvtepi32_ps(LOW(w));                                         \
             k[2 * q + 1] = _mm256_cvtepi32_ps(HIGH(w));                                    \
@@ -1244,8 +1256,8 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
 #define GATHER_AT(OFFSET) _mm256_mask_i32gather_epi32(zero, base, _mm256_add_epi32(cell, (OFFSET)), inner, 1)
 #define BYTE0(x) _mm256_cvtepi32_ps(_mm256_and_si256((x), low))
 #define BYTE3(x) _mm256_cvtepi32_ps(_mm256_srli_epi32((x), 24))
-#define LERP_DIFF(U, F, KNEAR, MINUS, PLUS, KFAR)                                           \
-    _mm256_add_ps(_mm256_mul_ps((U), _mm256_sub_ps((KNEAR), (MINUS))),                       \
+#define LERP_DIFF(U, F, KNEAR, MINUS, PLUS, KFAR)                                          \
+    _mm256_add_ps(_mm256_mul_ps((U), _mm256_sub_ps((KNEAR), (MINUS))),                     \
                   _mm256_mul_ps((F), _mm256_sub_ps((PLUS), (KFAR))))
     ux = _mm256_sub_ps(fone, fx);
     uy = _mm256_sub_ps(fone, fy);
@@ -1400,7 +1412,7 @@ typedef struct packet_shade_state {
         const __m256i cell_max_z = _mm256_set1_epi32(m->cell_max[2]);                      \
         /* Where lanes without work read: one below the last cell, so that even */       \
         /* the words reaching c + 2 (shading) stay inside the volume.            */       \
-        const int32_t last_cell = m->cell_max[0] + (int32_t)m->stride_y * m->cell_max[1] +  \
+        const int32_t last_cell = m->cell_max[0] + (int32_t)m->stride_y * m->cell_max[1] + \
                                   (int32_t)m->stride_z * m->cell_max[2];                   \
         const __m256i safe_cell = _mm256_set1_epi32(last_cell - 1);                        \
         const __m256 fraction_scale = _mm256_set1_ps(1.0f / (float)FIXED_ONE);             \
@@ -1411,7 +1423,7 @@ typedef struct packet_shade_state {
         const __m256i level_max = _mm256_set1_epi32((int32_t)m->level_max);                \
         const __m256 stop = _mm256_set1_ps(m->stop_transmittance);                         \
         const __m256i block_dx = _mm256_set1_epi32((int32_t)m->block_dx);                  \
-        const __m256i block_dxy = _mm256_set1_epi32((int32_t)(m->block_dx * m->block_dy));  \
+        const __m256i block_dxy = _mm256_set1_epi32((int32_t)(m->block_dx * m->block_dy)); \
         const float *tables = m->tables;                                                   \
         __m256i base_lo[3], base_hi[3], step_lo[3], step_hi[3];                            \
         /* the lanes' current points and steps as 32.32 halves, in ray order */         \
@@ -1423,7 +1435,7 @@ typedef struct packet_shade_state {
         __m256 inv_step[3], light[3];                                                      \
         __m256i step_down[3];                                                              \
         __m256i alive, stopped_any = zero, level0 = zero, steps = zero;                    \
-        __m256i i_end = zero; /* ADAPTIVE: i after each lane's last step on its ray */      \
+        __m256i i_end = zero; /* ADAPTIVE: i after each lane's last step on its ray */     \
         uint32_t lane_levels[WCAST_LEVEL_COUNT][WCAST__LANES];                             \
         int a, l;                                                                          \
         (void)byte_value;                                                                  \
@@ -1482,7 +1494,7 @@ typedef struct packet_shade_state {
             __m256 fx, fy, fz;                                                             \
             unsigned todo;                                                                 \
             __m256i e_now = zero, level_now = zero, skip_now = zero;                       \
-            /* ADAPTIVE: the lanes' 2^L steps this turn as L, when no lane jumps */         \
+            /* ADAPTIVE: the lanes' 2^L steps this turn as L, when no lane jumps */        \
             __m256i step_shift = zero;                                                     \
             int jumped = 0;                                                                \
             (void)step_shift;                                                              \
@@ -1572,7 +1584,7 @@ typedef struct packet_shade_state {
                         __m256i fm;                                                        \
                         for (l = 0; l < WCAST__LANES; l++) fm_[l] = (fill >> l & 1u) ? -1 : 0; \
                         fm = _mm256_loadu_si256((const __m256i *)(const void *)fm_);       \
-                        WCAST__UNROLL for (a = 0; a < 3; a++) {                                          \
+                        WCAST__UNROLL for (a = 0; a < 3; a++) {                            \
                             base_lo[a] = _mm256_loadu_si256((const __m256i *)(const void *)lane_base[a]); \
                             base_hi[a] = _mm256_loadu_si256((const __m256i *)(const void *)(lane_base[a] + 4)); \
                             step_lo[a] = _mm256_loadu_si256((const __m256i *)(const void *)lane_step[a]); \
@@ -1613,7 +1625,7 @@ typedef struct packet_shade_state {
                 /* Positions of the lanes' points from i: base + i * step, exact. */       \
                 __m256i i_lo = _mm256_cvtepu32_epi64(_mm256_castsi256_si128(i));           \
                 __m256i i_hi = _mm256_cvtepu32_epi64(_mm256_extracti128_si256(i, 1));      \
-                WCAST__UNROLL for (a = 0; a < 3; a++) {                                                  \
+                WCAST__UNROLL for (a = 0; a < 3; a++) {                                    \
                     __m256i p_lo = packet_coord(base_lo[a], step_lo[a], i_lo);             \
                     __m256i p_hi = packet_coord(base_hi[a], step_hi[a], i_hi);             \
                     pos_int[a] = PACKET_HIGH(p_lo, p_hi);                                  \
@@ -1670,8 +1682,8 @@ typedef struct packet_shade_state {
                     const __m256i cc[3] = {cx, cy, cz};                                    \
                     const __m256 ff[3] = {fx, fy, fz};                                     \
                     __m256 most = _mm256_cvtepi32_ps(_mm256_sub_epi32(count, i));          \
-                    WCAST__UNROLL for (a = 0; a < 3; a++) {                                              \
-                        /* block start (cells) of the lane's block */                        \
+                    WCAST__UNROLL for (a = 0; a < 3; a++) {                                \
+                        /* block start (cells) of the lane's block */                      \
                         __m256i start = _mm256_slli_epi32(_mm256_srli_epi32(cc[a], WCAST__BLOCK_SHIFT), \
                                                           WCAST__BLOCK_SHIFT);             \
                         __m256i top = _mm256_add_epi32(start, d2);                         \
@@ -1693,7 +1705,7 @@ typedef struct packet_shade_state {
             if (todo) {                                                                    \
                 __m256 k[8], value;                                                        \
                 __m256i e, level = zero;                                                   \
-                int wide = 0; /* xwords hold c - 1 .. c + 2 of each row (bytes) */          \
+                int wide = 0; /* xwords hold c - 1 .. c + 2 of each row (bytes) */         \
                 __m256i xwords[4];                                                         \
                 (void)xwords;                                                              \
                 (void)wide;                                                                \
@@ -1761,12 +1773,12 @@ typedef struct packet_shade_state {
                 e_now = e;                                                                 \
                 level_now = level;                                                         \
                 if (SHADING) {                                                             \
-                    /* what the shading of this point needs, for stage B next turn */       \
+                    /* what the shading of this point needs, for stage B next turn */      \
                     packet_shade_state *sa = &shade_state[turn & 1u];                      \
                     int q;                                                                 \
-                    WCAST__UNROLL for (q = 0; q < 8; q++) sa->k[q] = k[q];                               \
+                    WCAST__UNROLL for (q = 0; q < 8; q++) sa->k[q] = k[q];                 \
                     if (wide)                                                              \
-                        WCAST__UNROLL for (q = 0; q < 4; q++) sa->xwords[q] = xwords[q];                 \
+                        WCAST__UNROLL for (q = 0; q < 4; q++) sa->xwords[q] = xwords[q];   \
                     sa->wide = wide;                                                       \
                     sa->fx = fx;                                                           \
                     sa->fy = fy;                                                           \
@@ -1826,18 +1838,18 @@ typedef struct packet_shade_state {
                         int32_t cells[WCAST__LANES], lx[WCAST__LANES], ly[WCAST__LANES];   \
                         int32_t lz[WCAST__LANES];                                          \
                         int q;                                                             \
-                        for (q = 0; q < 8; q++) _mm256_storeu_ps(corner[q], sh->k[q]);         \
-                        _mm256_storeu_ps(fxs, sh->fx);                                         \
-                        _mm256_storeu_ps(fys, sh->fy);                                         \
-                        _mm256_storeu_ps(fzs, sh->fz);                                         \
+                        for (q = 0; q < 8; q++) _mm256_storeu_ps(corner[q], sh->k[q]);     \
+                        _mm256_storeu_ps(fxs, sh->fx);                                     \
+                        _mm256_storeu_ps(fys, sh->fy);                                     \
+                        _mm256_storeu_ps(fzs, sh->fz);                                     \
                         _mm256_storeu_ps(al, alpha);                                       \
                         _mm256_storeu_ps(rs, r);                                           \
                         _mm256_storeu_ps(gs, g);                                           \
                         _mm256_storeu_ps(bs, b);                                           \
-                        _mm256_storeu_si256((__m256i *)(void *)cells, sh->cell);               \
-                        _mm256_storeu_si256((__m256i *)(void *)lx, sh->cx);                    \
-                        _mm256_storeu_si256((__m256i *)(void *)ly, sh->cy);                    \
-                        _mm256_storeu_si256((__m256i *)(void *)lz, sh->cz);                    \
+                        _mm256_storeu_si256((__m256i *)(void *)cells, sh->cell);           \
+                        _mm256_storeu_si256((__m256i *)(void *)lx, sh->cx);                \
+                        _mm256_storeu_si256((__m256i *)(void *)ly, sh->cy);                \
+                        _mm256_storeu_si256((__m256i *)(void *)lz, sh->cz);                \
                         while (lit) {                                                      \
                             float kc[8];                                                   \
                             shade_terms t;                                                 \
@@ -1881,7 +1893,7 @@ typedef struct packet_shade_state {
                             memset(lane_levels, 0, sizeof lane_levels);                    \
                             levels_seen = 1;                                               \
                         }                                                                  \
-                        unsigned sampled = todo_b;                                           \
+                        unsigned sampled = todo_b;                                         \
                         level_sum = _mm256_add_epi32(level_sum, level);                    \
                         _mm256_storeu_si256((__m256i *)(void *)lv, level);                 \
                         /* per lane, so the increments do not wait on each other */        \
@@ -1918,30 +1930,18 @@ typedef struct packet_shade_state {
                 /* 32.32 halves with the carry, exactly; otherwise recompute.     */      \
                 __m256i not_one = _mm256_xor_si256(advance, one);                          \
                 if (_mm256_testz_si256(not_one, not_one)) {                                \
-                    const __m256i sign = _mm256_set1_epi32(INT32_MIN);                     \
-                    WCAST__UNROLL for (a = 0; a < 3; a++) {                                              \
-                        __m256i f = _mm256_add_epi32(pos_frac[a], step_frac[a]);           \
-                        __m256i carry = _mm256_cmpgt_epi32(_mm256_xor_si256(pos_frac[a], sign), \
-                                                           _mm256_xor_si256(f, sign));     \
-                        pos_int[a] = _mm256_sub_epi32(_mm256_add_epi32(pos_int[a], step_int[a]), carry); \
-                        pos_frac[a] = f;                                                   \
-                    }                                                                      \
+                    WCAST__UNROLL for (a = 0; a < 3; a++)                                  \
+                        packet_step_add(&pos_int[a], &pos_frac[a], step_int[a], step_frac[a]); \
                 } else if (ADAPTIVE && !jumped) {                                          \
                     /* Steps of 2^L points: the same add with the step shifted left by */ \
                     /* L as a 64-bit number (its high word takes the low word's top L  */ \
                     /* bits; a shift by 32 gives 0), exact like base + i * step.        */ \
-                    const __m256i sign = _mm256_set1_epi32(INT32_MIN);                     \
                     const __m256i back = _mm256_sub_epi32(_mm256_set1_epi32(32), step_shift); \
-                    WCAST__UNROLL for (a = 0; a < 3; a++) {                                \
-                        __m256i sf = _mm256_sllv_epi32(step_frac[a], step_shift);          \
-                        __m256i si = _mm256_or_si256(_mm256_sllv_epi32(step_int[a], step_shift), \
-                                                     _mm256_srlv_epi32(step_frac[a], back)); \
-                        __m256i f = _mm256_add_epi32(pos_frac[a], sf);                     \
-                        __m256i carry = _mm256_cmpgt_epi32(_mm256_xor_si256(pos_frac[a], sign), \
-                                                           _mm256_xor_si256(f, sign));     \
-                        pos_int[a] = _mm256_sub_epi32(_mm256_add_epi32(pos_int[a], si), carry); \
-                        pos_frac[a] = f;                                                   \
-                    }                                                                      \
+                    WCAST__UNROLL for (a = 0; a < 3; a++)                                  \
+                        packet_step_add(&pos_int[a], &pos_frac[a],                         \
+                                        _mm256_or_si256(_mm256_sllv_epi32(step_int[a], step_shift), \
+                                                        _mm256_srlv_epi32(step_frac[a], back)), \
+                                        _mm256_sllv_epi32(step_frac[a], step_shift));      \
                 } else {                                                                   \
                     fresh = 1;                                                             \
                 }                                                                          \
@@ -2627,6 +2627,17 @@ static int packet_ok(const wcast_renderer *r)
            voxels <= (size_t)INT32_MAX - 16 && voxels >= 16;
 }
 
+/* The pixel of a ray that takes no sample (and meets no occupied block):
+ * the background over nothing, as finish_ray would write it. */
+static void background_pixel(const wcast_frame *frame, uint8_t *row, uint32_t x, uint32_t y,
+                             const uint8_t miss[4])
+{
+    size_t pixel = (size_t)y * frame->width + x;
+    memcpy(row + 4 * (size_t)x, miss, 4);
+    if (frame->samples) frame->samples[pixel] = 0;
+    if (frame->mean_level) frame->mean_level[pixel] = 0.0f;
+}
+
 /* A ray's pixel (over the background) and its counters. */
 static void finish_ray(const wcast_frame *frame, uint32_t x, uint32_t y, const float bg[4],
                        const ray_out *res, wcast_counters *c)
@@ -2775,8 +2786,6 @@ static int ray_trim(const wcast_renderer *r, ray_in *ray, double t_in, double t_
  * lies there, and the march then jumps the empty rest. */
 static void ray_untrim(ray_out *res, int64_t lead, int64_t trail)
 {
-    /* the points behind the cut that the ray's last (adaptive) step went
-     * over are skipped by that step on the whole ray too */
     int64_t over = res->beyond < trail ? res->beyond : trail;
     if (res->terminated) {
         res->skipped_empty += lead;
@@ -2891,38 +2900,31 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
             memset(&res, 0, sizeof res);
             res.transmittance = 1.0f;
 #if WCAST__AVX2
-            if (setup4 && bounds && x + 3 < end_x && (int64_t)x >= span_first &&
-                (int64_t)x + 3 <= span_last && !(row_in[x - chunk_x] <= row_out[x - chunk_x]) &&
-                !(row_in[x + 1 - chunk_x] <= row_out[x + 1 - chunk_x]) &&
-                !(row_in[x + 2 - chunk_x] <= row_out[x + 2 - chunk_x]) &&
-                !(row_in[x + 3 - chunk_x] <= row_out[x + 3 - chunk_x])) {
-                /* Four rays that meet no occupied block (about half of a
-                 * typical frame's): every point is empty-skipped and the
-                 * pixel is the background, so only their point counts are
-                 * needed, not the rays (what finish_ray would write). */
-                int64_t counts[4];
-                int hit[4], j;
-                ray_count4_ortho(renderer, &view, &rays, row_sy, x, y, counts, hit);
-                for (j = 0; j < 4; j++) {
-                    const uint32_t xj = x + (uint32_t)j;
-                    const size_t pixel = (size_t)y * frame->width + xj;
-                    c.rays++;
-                    c.rays_hit += (uint64_t)hit[j];
-                    c.skipped_empty += (uint64_t)counts[j];
-                    c.grid_points += (uint64_t)counts[j];
-                    memcpy(row + 4 * (size_t)xj, miss, 4);
-                    if (frame->samples) frame->samples[pixel] = 0;
-                    if (frame->mean_level) frame->mean_level[pixel] = 0.0f;
-                }
-                x += 3;
-                continue;
-            }
             if (setup4 && x + 3 < end_x && (int64_t)x >= span_first &&
                 (int64_t)x + 3 <= span_last) {
                 /* Four orthographic rays set up at once (the same rays), in place
                  * at the end of the queue, which the hits are then packed into. */
                 ray_in *four;
                 int hit[4], j;
+                const double *in4 = row_in + (x - chunk_x), *out4 = row_out + (x - chunk_x);
+                if (bounds && !(in4[0] <= out4[0]) && !(in4[1] <= out4[1]) &&
+                    !(in4[2] <= out4[2]) && !(in4[3] <= out4[3])) {
+                    /* Four rays that meet no occupied block (about half of a
+                     * typical frame's): every point is empty-skipped and the
+                     * pixel is the background, so only their point counts are
+                     * needed, not the rays. */
+                    int64_t counts[4];
+                    ray_count4_ortho(renderer, &view, &rays, row_sy, x, y, counts, hit);
+                    for (j = 0; j < 4; j++) {
+                        c.rays++;
+                        c.rays_hit += (uint64_t)hit[j];
+                        c.skipped_empty += (uint64_t)counts[j];
+                        c.grid_points += (uint64_t)counts[j];
+                        background_pixel(frame, row, x + (uint32_t)j, y, miss);
+                    }
+                    x += 3;
+                    continue;
+                }
                 if (queued + 4 > WCAST__PACKET) {
                     run_queue(renderer, &m, frame, bg, rays_in, rays_out, rays_x, rays_y, lead,
                               trail, queued, &c);
@@ -2961,11 +2963,8 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
 #endif
             if ((int64_t)x < span_first || (int64_t)x > span_last) {
                 /* Certain to miss: what ray_setup's miss would write. */
-                size_t pixel = (size_t)y * frame->width + x;
                 c.rays++;
-                memcpy(row + 4 * (size_t)x, miss, 4);
-                if (frame->samples) frame->samples[pixel] = 0;
-                if (frame->mean_level) frame->mean_level[pixel] = 0.0f;
+                background_pixel(frame, row, x, y, miss);
                 continue;
             }
             if (!ray_setup(renderer, &view, &rays, row_sy, x, y, &rays_in[queued])) {
