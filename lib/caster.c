@@ -1436,13 +1436,14 @@ typedef struct packet_shade_state {
         __m256i step_down[3];                                                              \
         __m256i alive, stopped_any = zero, level0 = zero, steps = zero;                    \
         __m256i i_end = zero; /* ADAPTIVE: i after each lane's last step on its ray */     \
-        uint32_t lane_levels[WCAST_LEVEL_COUNT][WCAST__LANES];                             \
+        /* ADAPTIVE: samples per level 1 .. level_max, per lane, over all n rays */      \
+        __m256i level_count[WCAST_LEVEL_COUNT];                                            \
         int a, l;                                                                          \
         (void)byte_value;                                                                  \
         (void)inv_step;                                                                    \
         (void)steps;                                                                       \
         (void)level0;                                                                      \
-        int levels_seen = 0; /* lane_levels is set up at the first level > 0 */            \
+        const int count_levels = ADAPTIVE ? (int)m->level_max : 0;                         \
         (void)light;                                                                       \
         (void)step_down;                                                                   \
         (void)level_max;                                                                   \
@@ -1473,6 +1474,7 @@ typedef struct packet_shade_state {
             inv_step[a] = light[a] = _mm256_setzero_ps();                                  \
             step_down[a] = zero;                                                           \
         }                                                                                  \
+        for (l = 0; l <= count_levels; l++) level_count[l] = zero;                         \
         {                                                                                  \
         /* Software pipelined: each turn reads the cells and table offsets of the          \
          * lanes' next points (stage A) and composites the points read the turn            \
@@ -1547,13 +1549,7 @@ typedef struct packet_shade_state {
                             o->beyond = ADAPTIVE && !o->terminated && es[l] > lane_count[l] \
                                             ? es[l] - lane_count[l] : 0;                   \
                             if (ADAPTIVE) {                                                \
-                                uint32_t lv_;                                              \
                                 per_level[0] += (uint64_t)(uint32_t)zs[l];                 \
-                                if (levels_seen)                                           \
-                                    for (lv_ = 0; lv_ < WCAST_LEVEL_COUNT; lv_++) {        \
-                                        per_level[lv_] += lane_levels[lv_][l];             \
-                                        lane_levels[lv_][l] = 0;                           \
-                                    }                                                      \
                             } else {                                                       \
                                 per_level[0] += (uint64_t)ss[l];                           \
                             }                                                              \
@@ -1764,11 +1760,10 @@ typedef struct packet_shade_state {
                     }                                                                      \
                     level = _mm256_and_si256(_mm256_min_epi32(level, level_max), work_r);  \
                     e = _mm256_add_epi32(e, _mm256_mullo_epi32(level, level_stride));      \
-                    /* A point at level L steps 2^L grid points. */                        \
-                    if (!_mm256_testz_si256(level, level)) {                               \
-                        advance = _mm256_blendv_epi8(advance, _mm256_sllv_epi32(one, level), work_r); \
-                        step_shift = level; /* (0 on the lanes without work) */           \
-                    }                                                                      \
+                    /* A point at level L steps 2^L grid points (no branch on whether */  \
+                    /* any lane is above level 0: mixed levels made it mispredicted).  */  \
+                    advance = _mm256_blendv_epi8(advance, _mm256_sllv_epi32(one, level), work_r); \
+                    step_shift = level; /* (0 on the lanes without work) */               \
                 }                                                                          \
                 e_now = e;                                                                 \
                 level_now = level;                                                         \
@@ -1797,7 +1792,6 @@ typedef struct packet_shade_state {
                     __m256 r, g, b, alpha;                                                 \
                     const __m256i e = p_e, work = work_b, i_b = p_i;                       \
                     __m256i level = p_level;                                               \
-                    unsigned todo_b = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(work_b));\
                 packet_rgba(tables, e, &r, &g, &b, &alpha);                                \
                 if (SHADING) {                                                             \
                     const packet_shade_state *sh = &shade_state[(turn & 1u) ^ 1u];         \
@@ -1883,26 +1877,13 @@ typedef struct packet_shade_state {
                 tr = _mm256_sub_ps(tr, _mm256_mul_ps(tr, alpha));                          \
                 samples = _mm256_sub_epi32(samples, work);                                 \
                 if (ADAPTIVE) {                                                            \
+                    /* Per level, counted in vectors without branches. */                 \
                     level = _mm256_and_si256(level, work);                                 \
-                    if (_mm256_testz_si256(level, level)) {                                \
-                        /* All at level 0 (a predicted branch: no wait on the index). */   \
-                        level0 = _mm256_sub_epi32(level0, work);                           \
-                    } else {                                                               \
-                        int32_t lv[WCAST__LANES];                                          \
-                        if (!levels_seen) {                                                \
-                            memset(lane_levels, 0, sizeof lane_levels);                    \
-                            levels_seen = 1;                                               \
-                        }                                                                  \
-                        unsigned sampled = todo_b;                                         \
-                        level_sum = _mm256_add_epi32(level_sum, level);                    \
-                        _mm256_storeu_si256((__m256i *)(void *)lv, level);                 \
-                        /* per lane, so the increments do not wait on each other */        \
-                        while (sampled) {                                                  \
-                            l = __builtin_ctz(sampled);                                    \
-                            sampled &= sampled - 1u;                                       \
-                            lane_levels[lv[l]][l]++;                                       \
-                        }                                                                  \
-                    }                                                                      \
+                    level0 = _mm256_sub_epi32(level0, _mm256_and_si256(_mm256_cmpeq_epi32(level, zero), work)); \
+                    level_sum = _mm256_add_epi32(level_sum, level);                        \
+                    for (l = 1; l <= count_levels; l++)                                    \
+                        level_count[l] = _mm256_sub_epi32(                                 \
+                            level_count[l], _mm256_cmpeq_epi32(level, _mm256_set1_epi32(l))); \
                 }                                                                          \
                 {                                                                          \
                     /* Early termination, lane by lane: the lane ends at this point. */   \
@@ -1929,7 +1910,7 @@ typedef struct packet_shade_state {
                 /* One point on in every lane (the common case): add the step as  */      \
                 /* 32.32 halves with the carry, exactly; otherwise recompute.     */      \
                 __m256i not_one = _mm256_xor_si256(advance, one);                          \
-                if (_mm256_testz_si256(not_one, not_one)) {                                \
+                if (!ADAPTIVE && _mm256_testz_si256(not_one, not_one)) {                   \
                     WCAST__UNROLL for (a = 0; a < 3; a++)                                  \
                         packet_step_add(&pos_int[a], &pos_frac[a], step_int[a], step_frac[a]); \
                 } else if (ADAPTIVE && !jumped) {                                          \
@@ -1947,6 +1928,11 @@ typedef struct packet_shade_state {
                 }                                                                          \
             }                                                                              \
         }                                                                                  \
+        }                                                                                  \
+        for (l = 1; l <= count_levels; l++) {                                              \
+            uint32_t c_[WCAST__LANES];                                                     \
+            _mm256_storeu_si256((__m256i *)(void *)c_, level_count[l]);                    \
+            for (a = 0; a < WCAST__LANES; a++) per_level[l] += c_[a];                      \
         }                                                                                  \
     }
 
