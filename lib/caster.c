@@ -2706,6 +2706,9 @@ uint64_t wcast__ray_setup4_mismatches(const wcast_renderer *renderer, const wcas
     return bad;
 }
 
+/* Rows per band of wcast_render_tile's pixel order. */
+#define WCAST__BAND 4u
+
 /* Marches n queued rays (n >= 1) through the eight lanes. */
 static void run_packet(const wcast_renderer *r, const march_ctx *m, const ray_in *rays_in,
                        ray_out *rays_out, int n, uint64_t *per_level)
@@ -2870,23 +2873,47 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     uint32_t rays_x[WCAST__PACKET], rays_y[WCAST__PACKET];
     int64_t lead[WCAST__PACKET], trail[WCAST__PACKET];
     int queued = 0;
-    for (y = chunk_y; y < chunk_y + chunk_h; y++) {
-        uint8_t *row = frame->rgba + frame->rgba_stride * y;
-        /* (indexed by x - chunk_x) */
-        const double *row_in = t_in + (size_t)(y - chunk_y) * chunk_w;
-        const double *row_out = t_out + (size_t)(y - chunk_y) * chunk_w;
-        int64_t span_first = 0, span_last = (int64_t)frame->width;
-        double row_sy = (1.0 - 2.0 * ((double)y + 0.5) / view.height) * view.half_height;
+    /* Pixels in bands of WCAST__BAND rows, four columns of the band's rows
+     * at a time: the queue then holds 4 x 2 pixel blocks, and so does each
+     * packet of eight lanes. Its rays are closer on screen than eight of
+     * one row, so their lengths differ less and fewer lanes idle until
+     * the longest ends (neghip skipping 1 thread, against rows of eight:
+     * 150x150 2.80 -> 2.67 ms, 512x512 shaded 48.6 -> 45.1 ms; bands of 4
+     * rows 1-2 % faster than of 2; 2 x 4 blocks were slower). */
+    uint32_t band_y, group_x, band_row;
+    for (band_y = chunk_y; band_y < chunk_y + chunk_h; band_y += WCAST__BAND) {
+    const uint32_t band_rows = chunk_y + chunk_h - band_y < WCAST__BAND ? chunk_y + chunk_h - band_y
+                                                                       : WCAST__BAND;
+    int64_t spans[WCAST__BAND][2];
+    double band_sy[WCAST__BAND];
+    for (band_row = 0; band_row < band_rows; band_row++) {
+        y = band_y + band_row;
+        spans[band_row][0] = 0;
+        spans[band_row][1] = (int64_t)frame->width;
+        band_sy[band_row] = (1.0 - 2.0 * ((double)y + 0.5) / view.height) * view.half_height;
         if (view.projection == WCAST_PROJECTION_ORTHOGRAPHIC)
-            ortho_row_span(renderer, &view, y, &span_first, &span_last);
+            ortho_row_span(renderer, &view, y, &spans[band_row][0], &spans[band_row][1]);
         else
-            persp_row_span(&rays, &view, row_sy, &span_first, &span_last);
-        for (x = chunk_x; x < end_x; x++) {
+            persp_row_span(&rays, &view, band_sy[band_row], &spans[band_row][0], &spans[band_row][1]);
+    }
+    for (group_x = chunk_x; group_x < end_x; group_x += 4)
+    for (band_row = 0; band_row < band_rows; band_row++) {
+        const uint32_t group_end = end_x - group_x < 4 ? end_x : group_x + 4;
+        const int64_t span_first = spans[band_row][0], span_last = spans[band_row][1];
+        const double row_sy = band_sy[band_row];
+        uint8_t *row;
+        const double *row_in, *row_out;
+        y = band_y + band_row;
+        row = frame->rgba + frame->rgba_stride * y;
+        /* (indexed by x - chunk_x) */
+        row_in = t_in + (size_t)(y - chunk_y) * chunk_w;
+        row_out = t_out + (size_t)(y - chunk_y) * chunk_w;
+        for (x = group_x; x < group_end; x++) {
             ray_out res;
             memset(&res, 0, sizeof res);
             res.transmittance = 1.0f;
 #if WCAST__AVX2
-            if (setup4 && x + 3 < end_x && (int64_t)x >= span_first &&
+            if (setup4 && x + 3 < group_end && (int64_t)x >= span_first &&
                 (int64_t)x + 3 <= span_last) {
                 /* Four orthographic rays set up at once (the same rays), in place
                  * at the end of the queue, which the hits are then packed into. */
@@ -2979,6 +3006,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                 queued = 0;
             }
         }
+    }
     }
     if (queued)
         run_queue(renderer, &m, frame, bg, rays_in, rays_out, rays_x, rays_y, lead, trail, queued,
