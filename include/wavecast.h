@@ -469,7 +469,11 @@ WCAST_API void wcast_image_options_init(wcast_image_options *opts);
 /* Renders the whole frame with `threads` POSIX threads taking tiles from a
  * shared counter. `opts` may be NULL (defaults). The image is bit-identical
  * for any thread count and tile size. On cancel, pixels already rendered are
- * written and the rest are left as they were. */
+ * written and the rest are left as they were. The renderer keeps the
+ * threads it started for its next images: between frames they spin for up
+ * to a millisecond (when there are no more threads than processors), then
+ * sleep; wcast_renderer_destroy ends them. Another call on the same
+ * renderer while one runs starts threads of its own. */
 WCAST_API wcast_status wcast_render_image(const wcast_renderer *renderer,
                                           const wcast_camera *camera,
                                           const wcast_frame *frame,

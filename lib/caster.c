@@ -307,6 +307,7 @@ void wcast_renderer_destroy(wcast_renderer *renderer)
     wcast__alloc alloc;
     if (!renderer) return;
     alloc = renderer->alloc;
+    wcast__pool_destroy(&alloc, renderer->pool);
     wcast__tf_tables_free(&alloc, &renderer->tf);
     wcast__free(&alloc, renderer->block_empty);
     wcast__occupancy_free(&alloc, &renderer->occupancy);
@@ -364,6 +365,11 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
         return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for the transfer function");
     }
     memcpy(r->tf_points, opts->tf_points, tf_bytes);
+    r->pool = wcast__pool_create(&alloc);
+    if (!r->pool) {
+        wcast_renderer_destroy(r);
+        return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for the render threads' pool");
+    }
 
     levels = r->max_level + 1;
     st = wcast__tf_tables_build(r->tf_points, r->tf_point_count, volume->min_value,

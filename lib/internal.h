@@ -347,6 +347,13 @@ WCAST_HIDDEN void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast
                                           uint32_t y0, uint32_t w, uint32_t h, double *t_in,
                                           double *t_out);
 
+/* Worker threads a renderer keeps for wcast_render_image (render.c). */
+typedef struct wcast__pool wcast__pool;
+/* NULL when out of memory (or a mutex or condition variable fails). */
+WCAST_HIDDEN wcast__pool *wcast__pool_create(const wcast__alloc *alloc);
+/* Ends the threads and frees the pool; NULL is a no-op. */
+WCAST_HIDDEN void wcast__pool_destroy(const wcast__alloc *alloc, wcast__pool *pool);
+
 struct wcast_renderer {
     wcast__alloc alloc;
     const wcast_volume *volume;
@@ -381,6 +388,8 @@ struct wcast_renderer {
      * through wcast__renderer_use_bounds; the pixels and counters are the same) */
     wcast__occupancy occupancy;
     uint32_t use_bounds;
+    /* the threads wcast_render_image keeps between calls (render.c) */
+    wcast__pool *pool;
 };
 
 /* Test hook: 0 makes the renderer march whole rays (as without the

@@ -4,11 +4,21 @@
  * mutex-protected counter and call wcast_render_tile; the caller's thread
  * works too and reports progress. Every pixel depends only on its own ray,
  * so the image and the (integer) counters do not depend on the threading.
+ *
+ * The threads are the renderer's: started by the first image that needs
+ * them and kept for the next ones (wcast__pool below), because starting a
+ * thread and waiting for its end cost more than the whole frame of a
+ * small image is worth: on the project's 2-core VM the second thread of a
+ * neghip 150x150 frame began 0.19 ms after the frame did and the join took
+ * another 0.07 ms, of a 1.57 ms frame.
  */
 #include "internal.h"
 
 #include <pthread.h>
+#include <sched.h>
 #include <string.h>
+#include <time.h>
+#include <unistd.h>
 
 #define MAX_THREADS 256u
 #define MAX_TILE_SIZE 1024u
@@ -74,6 +84,204 @@ typedef struct worker {
     pthread_t thread;
 } worker;
 
+/* ---- the renderer's threads ------------------------------------------------ */
+
+/* Idle workers and a caller waiting for them first spin this long (when
+ * no more threads than processors work), then sleep on a condition
+ * variable: a frame that follows within it starts at once, where waking
+ * a sleeping thread took about as long as starting one. */
+#define SPIN_NS 1000000L
+
+typedef struct pool_slot {
+    struct wcast__pool *pool;
+    uint32_t index;            /* worker `index` renders as the call's worker index + 1 */
+    unsigned seen;             /* the last job generation it saw */
+} pool_slot;
+
+/* One image at a time: a second concurrent call starts its own threads. */
+struct wcast__pool {
+    pthread_mutex_t lock;
+    pthread_cond_t work_cv, done_cv;
+    uint32_t count;            /* threads started */
+    pthread_t threads[MAX_THREADS - 1];
+    pool_slot slots[MAX_THREADS - 1];
+    /* the job, set under the lock; generation and finished are also read
+     * without it (atomically) while spinning */
+    unsigned generation;
+    unsigned finished;         /* workers of this job that are done with it */
+    uint32_t wanted;           /* workers 0 .. wanted - 1 take part */
+    tile_queue *queue;
+    worker *workers;
+    int in_use, shutdown, spin;
+    pid_t pid;                 /* after fork() the threads are gone: not used then */
+};
+
+#if defined(__GNUC__)
+#define POOL_LOAD(p) __atomic_load_n((p), __ATOMIC_ACQUIRE)
+#define POOL_STORE(p, v) __atomic_store_n((p), (v), __ATOMIC_RELEASE)
+#define POOL_CAN_SPIN 1
+#else
+#define POOL_LOAD(p) (*(p))
+#define POOL_STORE(p, v) (*(p) = (v))
+#define POOL_CAN_SPIN 0
+#endif
+
+static long elapsed_ns(const struct timespec *t0)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (long)(t.tv_sec - t0->tv_sec) * 1000000000L + (t.tv_nsec - t0->tv_nsec);
+}
+
+/* Spins until *word != value (1) or SPIN_NS pass (0). */
+static int spin_until_changed(const unsigned *word, unsigned value)
+{
+    struct timespec t0;
+    unsigned k = 0;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (;;) {
+        if (POOL_LOAD(word) != value) return 1;
+        if (++k % 64 == 0 && elapsed_ns(&t0) > SPIN_NS) return 0;
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+        __builtin_ia32_pause();
+#endif
+    }
+}
+
+static int64_t take_tile(tile_queue *q);
+static uint32_t run_tile(tile_queue *q, uint32_t t, wcast_counters *sum);
+
+static void *pool_main(void *arg)
+{
+    pool_slot *slot = (pool_slot *)arg;
+    struct wcast__pool *p = slot->pool;
+    int spin = 0; /* the last job's p->spin */
+    for (;;) {
+        tile_queue *q;
+        worker *w = NULL;
+        int64_t t;
+        if (POOL_CAN_SPIN && spin) (void)spin_until_changed(&p->generation, slot->seen);
+        pthread_mutex_lock(&p->lock);
+        while (p->generation == slot->seen && !p->shutdown) pthread_cond_wait(&p->work_cv, &p->lock);
+        if (p->shutdown) {
+            pthread_mutex_unlock(&p->lock);
+            return NULL;
+        }
+        slot->seen = p->generation;
+        spin = p->spin;
+        q = p->queue;
+        if (slot->index < p->wanted) w = &p->workers[slot->index + 1];
+        pthread_mutex_unlock(&p->lock);
+        /* (a job cannot end before its wanted workers are done, so none of
+         * them misses one; the others may skip generations) */
+        if (!w) continue;
+        while ((t = take_tile(q)) >= 0) run_tile(q, (uint32_t)t, &w->sum);
+        pthread_mutex_lock(&p->lock);
+        POOL_STORE(&p->finished, p->finished + 1);
+        if (p->finished == p->wanted) pthread_cond_signal(&p->done_cv);
+        pthread_mutex_unlock(&p->lock);
+    }
+}
+
+wcast__pool *wcast__pool_create(const wcast__alloc *alloc)
+{
+    wcast__pool *p = (wcast__pool *)wcast__calloc(alloc, 1, sizeof *p);
+    if (!p) return NULL;
+    if (pthread_mutex_init(&p->lock, NULL) != 0) {
+        wcast__free(alloc, p);
+        return NULL;
+    }
+    if (pthread_cond_init(&p->work_cv, NULL) != 0) {
+        pthread_mutex_destroy(&p->lock);
+        wcast__free(alloc, p);
+        return NULL;
+    }
+    if (pthread_cond_init(&p->done_cv, NULL) != 0) {
+        pthread_cond_destroy(&p->work_cv);
+        pthread_mutex_destroy(&p->lock);
+        wcast__free(alloc, p);
+        return NULL;
+    }
+    p->pid = getpid();
+    return p;
+}
+
+void wcast__pool_destroy(const wcast__alloc *alloc, wcast__pool *p)
+{
+    uint32_t i;
+    if (!p) return;
+    pthread_mutex_lock(&p->lock);
+    p->shutdown = 1;
+    POOL_STORE(&p->generation, p->generation + 1); /* (ends the spinning too) */
+    pthread_cond_broadcast(&p->work_cv);
+    pthread_mutex_unlock(&p->lock);
+    if (getpid() == p->pid)
+        for (i = 0; i < p->count; i++) pthread_join(p->threads[i], NULL);
+    pthread_cond_destroy(&p->done_cv);
+    pthread_cond_destroy(&p->work_cv);
+    pthread_mutex_destroy(&p->lock);
+    wcast__free(alloc, p);
+}
+
+/* Hands the queue to up to `helpers` pool threads (starting those still
+ * missing); returns how many take part, or -1 if the pool is busy with
+ * another call (or unusable: then the caller starts its own threads). */
+static int64_t pool_start(wcast__pool *p, tile_queue *q, worker *workers, uint32_t helpers)
+{
+    uint32_t cpus = wcast__cpu_count();
+    if (!p || getpid() != p->pid) return -1;
+    pthread_mutex_lock(&p->lock);
+    if (p->in_use) {
+        pthread_mutex_unlock(&p->lock);
+        return -1;
+    }
+    p->in_use = 1;
+    while (p->count < helpers) {
+        pool_slot *slot = &p->slots[p->count];
+        slot->pool = p;
+        slot->index = p->count;
+        slot->seen = p->generation;
+        if (pthread_create(&p->threads[p->count], NULL, pool_main, slot) != 0) break;
+        p->count++;
+    }
+    p->spin = POOL_CAN_SPIN && p->count + 1 <= cpus;
+    p->wanted = helpers < p->count ? helpers : p->count;
+    p->queue = q;
+    p->workers = workers;
+    POOL_STORE(&p->finished, 0u);
+    POOL_STORE(&p->generation, p->generation + 1);
+    pthread_cond_broadcast(&p->work_cv);
+    pthread_mutex_unlock(&p->lock);
+    return p->wanted;
+}
+
+/* Waits until the job's workers are done with it and frees the pool. */
+static void pool_finish(wcast__pool *p)
+{
+    unsigned wanted;
+    int spin;
+    pthread_mutex_lock(&p->lock);
+    wanted = p->wanted;
+    spin = p->spin;
+    pthread_mutex_unlock(&p->lock);
+    if (POOL_CAN_SPIN && spin) {
+        struct timespec t0;
+        unsigned k = 0;
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        while (POOL_LOAD(&p->finished) < wanted && (++k % 64 || elapsed_ns(&t0) <= SPIN_NS)) {
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+            __builtin_ia32_pause();
+#endif
+        }
+    }
+    pthread_mutex_lock(&p->lock);
+    while (p->finished < p->wanted) pthread_cond_wait(&p->done_cv, &p->lock);
+    p->queue = NULL;
+    p->workers = NULL;
+    p->in_use = 0;
+    pthread_mutex_unlock(&p->lock);
+}
+
 /* The next tile number, or -1 when there is none or the work stopped. */
 static int64_t take_tile(tile_queue *q)
 {
@@ -126,7 +334,7 @@ wcast_status wcast_render_image(const wcast_renderer *renderer, const wcast_came
     tile_queue q;
     wcast_status st;
     uint32_t threads, started, i, tiles_y;
-    int64_t t;
+    int64_t t, pooled;
     int cancelled = 0;
 
     if ((st = wcast__render_check(renderer, camera, frame, err)) != WCAST_OK) return st;
@@ -176,10 +384,15 @@ wcast_status wcast_render_image(const wcast_renderer *renderer, const wcast_came
         wcast_counters_init(&workers[i].sum);
     }
     started = 1;
-    for (i = 1; i < threads; i++) {
-        if (pthread_create(&workers[started].thread, NULL, worker_main, &workers[started]) != 0)
-            break;
-        started++;
+    pooled = threads > 1 ? pool_start(renderer->pool, &q, workers, threads - 1) : -1;
+    if (pooled >= 0) {
+        started += (uint32_t)pooled;
+    } else {
+        for (i = 1; i < threads; i++) {
+            if (pthread_create(&workers[started].thread, NULL, worker_main, &workers[started]) != 0)
+                break;
+            started++;
+        }
     }
 
     while ((t = take_tile(&q)) >= 0) {
@@ -193,7 +406,10 @@ wcast_status wcast_render_image(const wcast_renderer *renderer, const wcast_came
             break;
         }
     }
-    for (i = 1; i < started; i++) pthread_join(workers[i].thread, NULL);
+    if (pooled >= 0)
+        pool_finish(renderer->pool);
+    else
+        for (i = 1; i < started; i++) pthread_join(workers[i].thread, NULL);
     pthread_mutex_destroy(&q.lock);
 
     if (q.status != WCAST_OK || cancelled) {

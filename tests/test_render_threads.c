@@ -104,6 +104,29 @@ static void *tile_thread(void *arg)
     return NULL;
 }
 
+/* A whole image with its own threads, from a thread of ours. */
+typedef struct image_job {
+    const wcast_renderer *r;
+    const wcast_camera *cam;
+    wcast_frame fr;
+    uint32_t threads;
+    wcast_counters c;
+    wcast_status st;
+} image_job;
+
+static void *image_thread(void *arg)
+{
+    image_job *j = (image_job *)arg;
+    wcast_image_options io;
+    wcast_error err;
+    wcast_error_init(&err);
+    wcast_image_options_init(&io);
+    io.threads = j->threads;
+    io.tile_size = 8;
+    j->st = wcast_render_image(j->r, j->cam, &j->fr, &io, &j->c, &err);
+    return NULL;
+}
+
 static void run_scene(const char *what, const wcast_renderer *r, const wcast_camera *cam)
 {
     static const uint32_t threads[4] = {1, 2, 3, 8}, tiles[4] = {1, 7, 16, 64};
@@ -175,6 +198,37 @@ static void run_scene(const char *what, const wcast_renderer *r, const wcast_cam
     }
     CHECK(same(&ref, &got), "%s: concurrent tiles differ", what);
     CHECK(memcmp(&sum, &cref, sizeof sum) == 0, "%s: concurrent tile counters differ", what);
+
+    /* Whole images at once on one renderer: one call has the renderer's
+     * threads, the others start their own; then the kept threads again,
+     * fewer than before. */
+    {
+        static buffers bufs[3];
+        image_job ij[3];
+        for (i = 0; i < 3; i++) {
+            ij[i].r = r;
+            ij[i].cam = cam;
+            frame_for(&ij[i].fr, &bufs[i]);
+            ij[i].threads = (uint32_t)(2 + i);
+            ij[i].st = -1;
+            CHECK(pthread_create(&th[i], NULL, image_thread, &ij[i]) == 0, "pthread_create");
+        }
+        for (i = 0; i < 3; i++) {
+            pthread_join(th[i], NULL);
+            CHECK(ij[i].st == WCAST_OK, "%s: concurrent image %d failed", what, i);
+            CHECK(same(&ref, &bufs[i]), "%s: concurrent image %d differs", what, i);
+            CHECK(memcmp(&ij[i].c, &cref, sizeof cref) == 0,
+                  "%s: concurrent image %d counters differ", what, i);
+        }
+        for (i = 0; i < 2; i++) {
+            ij[0].threads = (uint32_t)(2 + i);
+            frame_for(&ij[0].fr, &bufs[0]);
+            image_thread(&ij[0]);
+            CHECK(ij[0].st == WCAST_OK && same(&ref, &bufs[0]) &&
+                      memcmp(&ij[0].c, &cref, sizeof cref) == 0,
+                  "%s: image on %u kept threads differs", what, (unsigned)ij[0].threads);
+        }
+    }
 }
 
 static void test_progress_and_cancel(const wcast_renderer *r, const wcast_camera *cam)
