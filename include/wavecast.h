@@ -459,7 +459,9 @@ WCAST_API wcast_status wcast_render_tile(const wcast_renderer *renderer,
 typedef struct wcast_image_options {
     uint32_t struct_size;      /* sizeof(wcast_image_options) */
     uint32_t threads;          /* 0 (default): the online processor count; at most 256 */
-    uint32_t tile_size;        /* square tile edge in pixels, 1..1024; default 32 */
+    uint32_t tile_size;        /* square tile edge in pixels, 1..1024, or 0 (default):
+                                  64 when the frame has at least 6 such tiles per
+                                  thread, else 32 */
     wcast_progress_fn progress; /* called from the calling thread */
     void *progress_user;
 } wcast_image_options;

@@ -318,7 +318,7 @@ WCAST_HIDDEN void wcast__view_ray(const wcast__view *view, uint32_t x, uint32_t 
 /* ---- occupancy.c: per-pixel depth bounds of the occupied blocks --------- */
 
 /* Pixels per side of the rectangles wcast__occupancy_bounds fills. */
-#define WCAST__BOUNDS_TILE 32u
+#define WCAST__BOUNDS_TILE 64u
 #define WCAST__OCCUPANCY_LEVELS 16u
 
 /* A pyramid over the empty-space blocks: level 0 has one byte per leaf (a

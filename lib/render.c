@@ -29,9 +29,7 @@ void wcast_image_options_init(wcast_image_options *opts)
     memset(opts, 0, sizeof *opts);
     opts->struct_size = (uint32_t)sizeof *opts;
     opts->threads = 0;
-    /* 32: the per-tile set-up (view, clipping of each row) stays small, and
-     * a 512x512 frame still has 256 tiles to share between threads */
-    opts->tile_size = 32;
+    opts->tile_size = 0; /* automatic: see auto_tile_size */
 }
 
 void wcast_frame_init(wcast_frame *frame, uint32_t width, uint32_t height, uint8_t *rgba)
@@ -83,6 +81,17 @@ typedef struct worker {
     wcast_counters sum;
     pthread_t thread;
 } worker;
+
+/* The tile edge for tile_size 0: 64 when the frame has at least six such
+ * tiles per thread, else 32. Each tile walks the occupancy pyramid once
+ * (occupancy.c), so larger tiles cost less per pixel (neghip 150x150, 1
+ * thread: 2.66 -> 2.51 ms), but the threads then wait longer for the last
+ * tile of a frame (150x150 on 2 threads: 9 tiles of 64, 1.35 -> 1.49 ms). */
+static uint32_t auto_tile_size(uint32_t width, uint32_t height, uint32_t threads)
+{
+    uint64_t tiles64 = (uint64_t)((width + 63) / 64) * ((height + 63) / 64);
+    return tiles64 >= 6u * (uint64_t)threads ? 64u : 32u;
+}
 
 /* ---- the renderer's threads ------------------------------------------------ */
 
@@ -350,20 +359,21 @@ wcast_status wcast_render_image(const wcast_renderer *renderer, const wcast_came
     if (opts->threads > MAX_THREADS)
         return wcast__fail(err, WCAST_ERR_INVALID, "threads %u exceeds the limit %u",
                            (unsigned)opts->threads, MAX_THREADS);
-    if (opts->tile_size < 1 || opts->tile_size > MAX_TILE_SIZE)
-        return wcast__fail(err, WCAST_ERR_INVALID, "tile_size %u is outside 1..%u",
+    if (opts->tile_size > MAX_TILE_SIZE)
+        return wcast__fail(err, WCAST_ERR_INVALID, "tile_size %u is outside 0..%u",
                            (unsigned)opts->tile_size, MAX_TILE_SIZE);
 
     memset(&q, 0, sizeof q);
     q.renderer = renderer;
     q.camera = camera;
     q.frame = frame;
-    q.tile_size = opts->tile_size;
-    q.tiles_x = (frame->width + opts->tile_size - 1) / opts->tile_size;
-    tiles_y = (frame->height + opts->tile_size - 1) / opts->tile_size;
+    threads = opts->threads ? opts->threads : wcast__cpu_count();
+    q.tile_size = opts->tile_size ? opts->tile_size
+                                  : auto_tile_size(frame->width, frame->height, threads);
+    q.tiles_x = (frame->width + q.tile_size - 1) / q.tile_size;
+    tiles_y = (frame->height + q.tile_size - 1) / q.tile_size;
     q.tile_count = q.tiles_x * tiles_y; /* <= 16384^2: fits */
     q.status = WCAST_OK;
-    threads = opts->threads ? opts->threads : wcast__cpu_count();
     if (threads > q.tile_count) threads = q.tile_count;
 
     if (wcast__progress(opts->progress, opts->progress_user, 0.0f))

@@ -109,7 +109,7 @@ typedef struct image_job {
     const wcast_renderer *r;
     const wcast_camera *cam;
     wcast_frame fr;
-    uint32_t threads;
+    uint32_t threads, tile_size;
     wcast_counters c;
     wcast_status st;
 } image_job;
@@ -122,7 +122,7 @@ static void *image_thread(void *arg)
     wcast_error_init(&err);
     wcast_image_options_init(&io);
     io.threads = j->threads;
-    io.tile_size = 8;
+    io.tile_size = j->tile_size;
     j->st = wcast_render_image(j->r, j->cam, &j->fr, &io, &j->c, &err);
     return NULL;
 }
@@ -210,6 +210,7 @@ static void run_scene(const char *what, const wcast_renderer *r, const wcast_cam
             ij[i].cam = cam;
             frame_for(&ij[i].fr, &bufs[i]);
             ij[i].threads = (uint32_t)(2 + i);
+            ij[i].tile_size = 8;
             ij[i].st = -1;
             CHECK(pthread_create(&th[i], NULL, image_thread, &ij[i]) == 0, "pthread_create");
         }
@@ -222,6 +223,7 @@ static void run_scene(const char *what, const wcast_renderer *r, const wcast_cam
         }
         for (i = 0; i < 2; i++) {
             ij[0].threads = (uint32_t)(2 + i);
+            ij[0].tile_size = i ? 0 : 64; /* (0: automatic) */
             frame_for(&ij[0].fr, &bufs[0]);
             image_thread(&ij[0]);
             CHECK(ij[0].st == WCAST_OK && same(&ref, &bufs[0]) &&
@@ -311,7 +313,7 @@ static void test_bad_options(const wcast_renderer *r, const wcast_camera *cam)
           err.message);
     CHECK(wcast_render_image(r, cam, &fr, NULL, NULL, &err) == WCAST_OK, "NULL counters");
     wcast_image_options_init(&io);
-    CHECK(io.threads == 0 && io.tile_size == 32, "image option defaults");
+    CHECK(io.threads == 0 && io.tile_size == 0, "image option defaults");
     io.threads = 257;
     CHECK(wcast_render_image(r, cam, &fr, &io, &c, &err) == WCAST_ERR_INVALID && err.message[0],
           "257 threads");
@@ -320,7 +322,7 @@ static void test_bad_options(const wcast_renderer *r, const wcast_camera *cam)
           err.message);
     io.threads = 2;
     io.tile_size = 0;
-    CHECK(wcast_render_image(r, cam, &fr, &io, &c, &err) == WCAST_ERR_INVALID, "tile 0");
+    CHECK(wcast_render_image(r, cam, &fr, &io, &c, &err) == WCAST_OK, "tile 0 (automatic)");
     io.tile_size = 1025;
     CHECK(wcast_render_image(r, cam, &fr, &io, &c, &err) == WCAST_ERR_INVALID, "tile 1025");
     io.tile_size = 1024;
