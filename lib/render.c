@@ -15,7 +15,6 @@
 #include "internal.h"
 
 #include <pthread.h>
-#include <sched.h>
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
@@ -122,6 +121,7 @@ struct wcast__pool {
     tile_queue *queue;
     worker *workers;
     int in_use, shutdown, spin;
+    uint32_t cpus;             /* online processors when the pool was made */
     pid_t pid;                 /* after fork() the threads are gone: not used then */
 };
 
@@ -211,6 +211,7 @@ wcast__pool *wcast__pool_create(const wcast__alloc *alloc)
         wcast__free(alloc, p);
         return NULL;
     }
+    p->cpus = wcast__cpu_count(); /* (a file read: not every frame) */
     p->pid = getpid();
     return p;
 }
@@ -237,7 +238,6 @@ void wcast__pool_destroy(const wcast__alloc *alloc, wcast__pool *p)
  * another call (or unusable: then the caller starts its own threads). */
 static int64_t pool_start(wcast__pool *p, tile_queue *q, worker *workers, uint32_t helpers)
 {
-    uint32_t cpus = wcast__cpu_count();
     if (!p || getpid() != p->pid) return -1;
     pthread_mutex_lock(&p->lock);
     if (p->in_use) {
@@ -253,7 +253,7 @@ static int64_t pool_start(wcast__pool *p, tile_queue *q, worker *workers, uint32
         if (pthread_create(&p->threads[p->count], NULL, pool_main, slot) != 0) break;
         p->count++;
     }
-    p->spin = POOL_CAN_SPIN && p->count + 1 <= cpus;
+    p->spin = POOL_CAN_SPIN && p->count + 1 <= p->cpus;
     p->wanted = helpers < p->count ? helpers : p->count;
     p->queue = q;
     p->workers = workers;
@@ -264,7 +264,8 @@ static int64_t pool_start(wcast__pool *p, tile_queue *q, worker *workers, uint32
     return p->wanted;
 }
 
-/* Waits until the job's workers are done with it and frees the pool. */
+/* Waits until the job's workers are done with it, then releases the pool
+ * for the next call. */
 static void pool_finish(wcast__pool *p)
 {
     unsigned wanted;
