@@ -368,7 +368,8 @@ wcast_status wcast_render_image(const wcast_renderer *renderer, const wcast_came
     q.renderer = renderer;
     q.camera = camera;
     q.frame = frame;
-    threads = opts->threads ? opts->threads : wcast__cpu_count();
+    threads = opts->threads ? opts->threads
+                            : renderer->pool ? renderer->pool->cpus : wcast__cpu_count();
     q.tile_size = opts->tile_size ? opts->tile_size
                                   : auto_tile_size(frame->width, frame->height, threads);
     q.tiles_x = (frame->width + q.tile_size - 1) / q.tile_size;
