@@ -323,7 +323,9 @@ WCAST_HIDDEN void wcast__view_ray(const wcast__view *view, uint32_t x, uint32_t 
 
 /* A pyramid over the empty-space blocks: level 0 has one byte per leaf (a
  * block), 1 if the leaf is occupied and a face neighbour is not (a
- * "surface" leaf); each higher level halves the grid and ORs its children. */
+ * "surface" leaf); each higher level halves the grid, and a node's byte
+ * has bit x + 2y + 4z set for each child (2n + (x, y, z)) that is nonzero:
+ * nonzero where the node holds a surface leaf. */
 typedef struct wcast__occupancy {
     uint32_t levels;
     uint32_t small_node;        /* nodes narrower than this on screen (pixels, both

@@ -17,7 +17,8 @@
  * grown by a margin); likewise the last. So the entry and exit depths over
  * the surface leaves bound every occupied point of the ray.
  *
- * A pyramid of "has a surface leaf" flags (each level halves the grid) lets
+ * A pyramid of "has a surface leaf" flags (each level halves the grid; a
+ * node's byte is the mask of its children that have one) lets
  * a tile visit only the leaves whose screen rectangle meets it; a node
  * small on screen is bounded as one box (it contains its leaves' boxes). The depth
  * of a leaf's box along a pixel's ray is the slab test of ray_setup, in
@@ -54,6 +55,18 @@ void wcast__occupancy_free(const wcast__alloc *alloc, wcast__occupancy *o)
     uint32_t k;
     for (k = 0; k < o->levels; k++) wcast__free(alloc, o->flags[k]);
     memset(o, 0, sizeof *o);
+}
+
+/* The index of the lowest set bit of m (m != 0). */
+OCC_INLINE unsigned lowest_bit(unsigned m)
+{
+#if defined(__GNUC__)
+    return (unsigned)__builtin_ctz(m);
+#else
+    unsigned k = 0;
+    while (!(m >> k & 1u)) k++;
+    return k;
+#endif
 }
 
 OCC_INLINE size_t cell_index(const uint32_t dims[3], uint32_t x, uint32_t y, uint32_t z)
@@ -124,7 +137,9 @@ wcast_status wcast__occupancy_build(wcast__occupancy *o, const uint8_t *block_co
         for (z = 0; z < fine[2]; z++)
             for (y = 0; y < fine[1]; y++)
                 for (x = 0; x < fine[0]; x++)
-                    c[cell_index(coarse, x / 2, y / 2, z / 2)] |= f[cell_index(fine, x, y, z)];
+                    if (f[cell_index(fine, x, y, z)])
+                        c[cell_index(coarse, x / 2, y / 2, z / 2)] |=
+                            (uint8_t)(1u << ((x & 1u) | (y & 1u) << 1 | (z & 1u) << 2));
         o->flags[o->levels++] = c;
     }
     return WCAST_OK;
@@ -363,7 +378,7 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_rect_avx2(const bounds_walk
     {                                                                                      \
         const wcast__occupancy *o = b->o;                                                  \
         double lo[3], hi[3];                                                               \
-        uint32_t px0, px1, py0, py1, c[3], end[3];                                         \
+        uint32_t px0, px1, py0, py1, c[3];                                                 \
         if (!node_pixels(b, level, n, &px0, &px1, &py0, &py1)) return;                     \
         if (level == 0 || (px1 - px0 < o->small_node && py1 - py0 < o->small_node)) {     \
             /* (a node this small on screen is bounded as one box: it holds */           \
@@ -373,16 +388,16 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_rect_avx2(const bounds_walk
             return;                                                                        \
         }                                                                                  \
         {                                                                                  \
-            /* the children inside the grid; only flagged ones are visited */              \
-            const uint32_t *d = o->dims[level - 1];                                        \
-            const uint8_t *flags = o->flags[level - 1];                                    \
-            int a;                                                                         \
-            for (a = 0; a < 3; a++) end[a] = 2 * n[a] + 2 > d[a] ? d[a] : 2 * n[a] + 2;    \
-            for (c[2] = 2 * n[2]; c[2] < end[2]; c[2]++)                                   \
-                for (c[1] = 2 * n[1]; c[1] < end[1]; c[1]++)                               \
-                    for (c[0] = 2 * n[0]; c[0] < end[0]; c[0]++)                           \
-                        if (flags[cell_index(d, c[0], c[1], c[2])])                        \
-                            walk_##SUFFIX(b, level - 1, c);                                \
+            /* the flagged children, from this node's child mask */                        \
+            unsigned mask = o->flags[level][cell_index(o->dims[level], n[0], n[1], n[2])]; \
+            while (mask) {                                                                 \
+                const unsigned k = lowest_bit(mask);                                       \
+                mask &= mask - 1u;                                                         \
+                c[0] = 2 * n[0] + (k & 1u);                                                \
+                c[1] = 2 * n[1] + (k >> 1 & 1u);                                           \
+                c[2] = 2 * n[2] + (k >> 2);                                                \
+                walk_##SUFFIX(b, level - 1, c);                                            \
+            }                                                                              \
         }                                                                                  \
     }
 
