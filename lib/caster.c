@@ -2657,8 +2657,9 @@ static void finish_ray(const wcast_frame *frame, uint32_t x, uint32_t y, const f
             res->samples ? (float)((double)res->level_sum / (double)res->samples) : 0.0f;
 }
 
-/* Rays queued for the lanes at a time: a lane whose ray ends takes the
- * next queued one, so a longer queue leaves lanes idle less often. */
+/* Rays queued before one packet call marches them, eight at a time (the
+ * next eight enter when all lanes are done; see DEFINE_PACKET_MARCH).
+ * Queues of 16 or 64 rays ran as fast as 32 (neghip 150x150 and 512x512). */
 #if WCAST__AVX2
 #define WCAST__PACKET 32
 #else
