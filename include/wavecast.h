@@ -448,7 +448,9 @@ WCAST_API void wcast_counters_init(wcast_counters *counters);
  * of the frame, writing only those pixels. Reentrant: threads may render
  * disjoint tiles of one frame with one renderer concurrently. Each pixel
  * depends only on its own ray, so any tiling gives a bit-identical image.
- * `counters` (may be NULL) is overwritten with this tile's counts. */
+ * `counters` (may be NULL) is overwritten with this tile's counts. It uses
+ * about 90 KB of the calling thread's stack (per-pixel depth bounds of up
+ * to 64 x 64 pixels at a time). */
 WCAST_API wcast_status wcast_render_tile(const wcast_renderer *renderer,
                                          const wcast_camera *camera,
                                          const wcast_frame *frame, uint32_t tile_x,
