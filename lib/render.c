@@ -275,14 +275,10 @@ static void pool_finish(wcast__pool *p)
     spin = p->spin;
     pthread_mutex_unlock(&p->lock);
     if (POOL_CAN_SPIN && spin) {
-        struct timespec t0;
-        unsigned k = 0;
-        clock_gettime(CLOCK_MONOTONIC, &t0);
-        while (POOL_LOAD(&p->finished) < wanted && (++k % 64 || elapsed_ns(&t0) <= SPIN_NS)) {
-#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
-            __builtin_ia32_pause();
-#endif
-        }
+        /* (up to SPIN_NS for each worker that finishes) */
+        unsigned seen = POOL_LOAD(&p->finished);
+        while (seen < wanted && spin_until_changed(&p->finished, seen))
+            seen = POOL_LOAD(&p->finished);
     }
     pthread_mutex_lock(&p->lock);
     while (p->finished < p->wanted) pthread_cond_wait(&p->done_cv, &p->lock);

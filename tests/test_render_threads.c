@@ -86,44 +86,37 @@ static int32_t on_progress(void *user, float fraction)
 
 /* ---- concurrent tiles from the caller's threads ----------------------- */
 
-typedef struct tile_job {
+/* A job for a thread of ours: a band of rows (tile_thread) or a whole
+ * image with its own threads (image_thread). */
+typedef struct render_job {
     const wcast_renderer *r;
     const wcast_camera *cam;
     const wcast_frame *fr;
-    uint32_t y0, y1;
+    uint32_t y0, y1;             /* tile_thread */
+    uint32_t threads, tile_size; /* image_thread */
     wcast_counters c;
     wcast_status st;
-} tile_job;
+} render_job;
 
 static void *tile_thread(void *arg)
 {
-    tile_job *j = (tile_job *)arg;
+    render_job *j = (render_job *)arg;
     wcast_error err;
     wcast_error_init(&err);
     j->st = wcast_render_tile(j->r, j->cam, j->fr, 0, j->y0, W, j->y1 - j->y0, &j->c, &err);
     return NULL;
 }
 
-/* A whole image with its own threads, from a thread of ours. */
-typedef struct image_job {
-    const wcast_renderer *r;
-    const wcast_camera *cam;
-    wcast_frame fr;
-    uint32_t threads, tile_size;
-    wcast_counters c;
-    wcast_status st;
-} image_job;
-
 static void *image_thread(void *arg)
 {
-    image_job *j = (image_job *)arg;
+    render_job *j = (render_job *)arg;
     wcast_image_options io;
     wcast_error err;
     wcast_error_init(&err);
     wcast_image_options_init(&io);
     io.threads = j->threads;
     io.tile_size = j->tile_size;
-    j->st = wcast_render_image(j->r, j->cam, &j->fr, &io, &j->c, &err);
+    j->st = wcast_render_image(j->r, j->cam, j->fr, &io, &j->c, &err);
     return NULL;
 }
 
@@ -137,7 +130,7 @@ static void run_scene(const char *what, const wcast_renderer *r, const wcast_cam
     wcast_error err;
     wcast_image_options io;
     int t, s, i, j;
-    tile_job jobs[4];
+    render_job jobs[4];
     pthread_t th[4];
 
     wcast_error_init(&err);
@@ -204,11 +197,13 @@ static void run_scene(const char *what, const wcast_renderer *r, const wcast_cam
      * fewer than before. */
     {
         static buffers bufs[3];
-        image_job ij[3];
+        wcast_frame frs[3];
+        render_job ij[3];
         for (i = 0; i < 3; i++) {
             ij[i].r = r;
             ij[i].cam = cam;
-            frame_for(&ij[i].fr, &bufs[i]);
+            frame_for(&frs[i], &bufs[i]);
+            ij[i].fr = &frs[i];
             ij[i].threads = (uint32_t)(2 + i);
             ij[i].tile_size = 8;
             ij[i].st = -1;
@@ -224,7 +219,7 @@ static void run_scene(const char *what, const wcast_renderer *r, const wcast_cam
         for (i = 0; i < 2; i++) {
             ij[0].threads = (uint32_t)(2 + i);
             ij[0].tile_size = i ? 0 : 64; /* (0: automatic) */
-            frame_for(&ij[0].fr, &bufs[0]);
+            frame_for(&frs[0], &bufs[0]);
             image_thread(&ij[0]);
             CHECK(ij[0].st == WCAST_OK && same(&ref, &bufs[0]) &&
                       memcmp(&ij[0].c, &cref, sizeof cref) == 0,
