@@ -1016,6 +1016,18 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_step_a
     *pos_frac = f;
 }
 
+/* packet_step_add of 2^L steps: the step shifted left by L (per lane) as
+ * a 64-bit number (its high word takes the low word's top L bits; a shift
+ * by 32 gives 0), exact like base + i * step. */
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_step_add_shifted(
+    __m256i *pos_int, __m256i *pos_frac, __m256i step_int, __m256i step_frac, __m256i shift)
+{
+    const __m256i back = _mm256_sub_epi32(_mm256_set1_epi32(32), shift);
+    packet_step_add(pos_int, pos_frac,
+                    _mm256_or_si256(_mm256_sllv_epi32(step_int, shift), _mm256_srlv_epi32(step_frac, back)),
+                    _mm256_sllv_epi32(step_frac, shift));
+}
+
 /* base + i * step for 64-bit lanes (i: the low 32 bits of each lane, >= 0),
  * exact modulo 2^64 like grid_coord. */
 WCAST__AVX2_ATTR static inline __m256i packet_coord(__m256i base, __m256i step, __m256i i)
@@ -1920,15 +1932,11 @@ typedef struct packet_shade_state {
                     WCAST__UNROLL for (a = 0; a < 3; a++)                                  \
                         packet_step_add(&pos_int[a], &pos_frac[a], step_int[a], step_frac[a]); \
                 } else if (ADAPTIVE && !jumped) {                                          \
-                    /* Steps of 2^L points: the same add with the step shifted left by */ \
-                    /* L as a 64-bit number (its high word takes the low word's top L  */ \
-                    /* bits; a shift by 32 gives 0), exact like base + i * step.        */ \
-                    const __m256i back = _mm256_sub_epi32(_mm256_set1_epi32(32), step_shift); \
-                    WCAST__UNROLL for (a = 0; a < 3; a++)                                  \
-                        packet_step_add(&pos_int[a], &pos_frac[a],                         \
-                                        _mm256_or_si256(_mm256_sllv_epi32(step_int[a], step_shift), \
-                                                        _mm256_srlv_epi32(step_frac[a], back)), \
-                                        _mm256_sllv_epi32(step_frac[a], step_shift));      \
+                    /* Steps of 2^L points (axis by axis, not a loop: clang 14 would */   \
+                    /* not unroll one here in the adaptive shaded loop, and warned). */   \
+                    packet_step_add_shifted(&pos_int[0], &pos_frac[0], step_int[0], step_frac[0], step_shift); \
+                    packet_step_add_shifted(&pos_int[1], &pos_frac[1], step_int[1], step_frac[1], step_shift); \
+                    packet_step_add_shifted(&pos_int[2], &pos_frac[2], step_int[2], step_frac[2], step_shift); \
                 } else {                                                                   \
                     fresh = 1;                                                             \
                 }                                                                          \
