@@ -2144,6 +2144,12 @@ typedef struct ray_frame {
     int corners_ok;
     double corner[8][2];
     double dv[3];               /* orthographic: direction / spacing */
+    /* orthographic: 1 / dv (0 where dv is 0). The slab test multiplies by
+     * it: a ray's face parameters may then differ from a division's in the
+     * last bit, which only moves its first or last point across a face, and
+     * ray_fit_box settles those. Six divisions per ray were a tenth of a
+     * skipping frame. */
+    double inv_dv[3];
     int64_t step[3];            /* orthographic: the grid step in fixed point */
     float light[3];             /* orthographic: -direction */
 } ray_frame;
@@ -2200,6 +2206,7 @@ static void ray_frame_setup(const wcast_renderer *r, const wcast__view *view, ra
     }
     for (a = 0; a < 3; a++) {
         rf->dv[a] = view->forward[a] / r->volume->spacing[a];
+        rf->inv_dv[a] = rf->dv[a] != 0.0 ? 1.0 / rf->dv[a] : 0.0;
         rf->step[a] = round_int(r->base_step * rf->dv[a] * (double)FIXED_ONE);
         rf->light[a] = (float)-view->forward[a];
         rf->inv_step[a] = rf->step[a] ? 1.0 / fabs((double)rf->step[a]) : 0.0;
@@ -2233,7 +2240,8 @@ static int ray_setup(const wcast_renderer *r, const wcast__view *view, const ray
         dv[a] = rf->ortho ? rf->dv[a] : dir[a] / v->spacing[a];
         if (dv[a] != 0.0) {
             /* Selects, not branches: which face is entered is data. */
-            double t1 = (0.0 - o[a]) / dv[a], t2 = (top - o[a]) / dv[a];
+            double t1 = rf->ortho ? (0.0 - o[a]) * rf->inv_dv[a] : (0.0 - o[a]) / dv[a];
+            double t2 = rf->ortho ? (top - o[a]) * rf->inv_dv[a] : (top - o[a]) / dv[a];
             double lo = t1 < t2 ? t1 : t2, hi = t1 < t2 ? t2 : t1;
             t_enter = lo > t_enter ? lo : t_enter;
             t_exit = hi < t_exit ? hi : t_exit;
@@ -2346,9 +2354,9 @@ WCAST__AVX2_ATTR static void ray_setup4_core(const wcast_renderer *r, const wcas
         o[a] = rf->spacing_pow2[a] ? _mm256_mul_pd(origin, _mm256_set1_pd(rf->inv_spacing[a]))
                                    : _mm256_div_pd(origin, _mm256_set1_pd(v->spacing[a]));
         if (rf->dv[a] != 0.0) {
-            const __m256d dv = _mm256_set1_pd(rf->dv[a]);
-            __m256d t1 = _mm256_div_pd(_mm256_sub_pd(_mm256_setzero_pd(), o[a]), dv);
-            __m256d t2 = _mm256_div_pd(_mm256_sub_pd(_mm256_set1_pd(top), o[a]), dv);
+            const __m256d inv_dv = _mm256_set1_pd(rf->inv_dv[a]);
+            __m256d t1 = _mm256_mul_pd(_mm256_sub_pd(_mm256_setzero_pd(), o[a]), inv_dv);
+            __m256d t2 = _mm256_mul_pd(_mm256_sub_pd(_mm256_set1_pd(top), o[a]), inv_dv);
             __m256d less = _mm256_cmp_pd(t1, t2, _CMP_LT_OQ);
             __m256d lo = _mm256_blendv_pd(t2, t1, less), hi = _mm256_blendv_pd(t1, t2, less);
             t_enter = _mm256_blendv_pd(t_enter, lo, _mm256_cmp_pd(lo, t_enter, _CMP_GT_OQ));
