@@ -428,6 +428,10 @@ typedef struct march_ctx {
     int shading;                /* the mode (adaptive, skip_empty) picks the loop */
     const float *byte_value;    /* byte_value[b] == (float)b */
     uint32_t level_max;         /* the renderer's cap on step levels */
+    /* Every ray handed to the packet loops has the same step, jump_inv and
+     * light (orthographic): they are loaded once per call, and rays entering
+     * lanes bring only their base and count. */
+    int shared_direction;
 } march_ctx;
 
 /* Positions along rays are fixed point: voxel coordinates times 2^32 in
@@ -1471,6 +1475,10 @@ typedef struct packet_shade_state {
         /* done the next eight of the n rays enter. The lanes' ray constants  */           \
         /* are kept here and, as vectors, in the registers.                   */           \
         int lane_ray[WCAST__LANES], next_ray = 0;                                          \
+        /* Shared directions: once the first rays brought them, fills copy and */         \
+        /* load only bases and counts (neghip skipping 1 thread: 2 % faster). */           \
+        const int shared = m->shared_direction;                                            \
+        int directions = 0;                                                                \
         unsigned occupied = 0;                                                             \
         int64_t lane_base[3][WCAST__LANES], lane_step[3][WCAST__LANES];                   \
         int32_t lane_count[WCAST__LANES], lane_down[3][WCAST__LANES];                      \
@@ -1582,13 +1590,14 @@ typedef struct packet_shade_state {
                         lane_ray[l] = next_ray++;                                          \
                         fill |= 1u << l;                                                   \
                         lane_count[l] = (int32_t)r_->count;                                \
-                        for (a = 0; a < 3; a++) {                                          \
-                            lane_inv[a][l] = r_->jump_inv[a];                              \
-                            lane_down[a][l] = r_->step[a] < 0 ? -1 : 0;                    \
-                            lane_base[a][l] = r_->base[a];                                 \
-                            lane_step[a][l] = r_->step[a];                                 \
-                            lane_light[a][l] = r_->light[a];                               \
-                        }                                                                  \
+                        for (a = 0; a < 3; a++) lane_base[a][l] = r_->base[a];             \
+                        if (!directions)                                                   \
+                            for (a = 0; a < 3; a++) {                                      \
+                                lane_inv[a][l] = r_->jump_inv[a];                          \
+                                lane_down[a][l] = r_->step[a] < 0 ? -1 : 0;                \
+                                lane_step[a][l] = r_->step[a];                             \
+                                lane_light[a][l] = r_->light[a];                           \
+                            }                                                              \
                     }                                                                      \
                     occupied = busy | fill;                                                \
                     if (!occupied) break;                                                  \
@@ -1601,6 +1610,9 @@ typedef struct packet_shade_state {
                         WCAST__UNROLL for (a = 0; a < 3; a++) {                            \
                             base_lo[a] = _mm256_loadu_si256((const __m256i *)(const void *)lane_base[a]); \
                             base_hi[a] = _mm256_loadu_si256((const __m256i *)(const void *)(lane_base[a] + 4)); \
+                        }                                                                  \
+                        if (!directions) {                                                 \
+                        WCAST__UNROLL for (a = 0; a < 3; a++) {                            \
                             step_lo[a] = _mm256_loadu_si256((const __m256i *)(const void *)lane_step[a]); \
                             step_hi[a] = _mm256_loadu_si256((const __m256i *)(const void *)(lane_step[a] + 4)); \
                             step_int[a] = PACKET_HIGH(step_lo[a], step_hi[a]);             \
@@ -1609,6 +1621,8 @@ typedef struct packet_shade_state {
                             step_down[a] = _mm256_loadu_si256((const __m256i *)(const void *)lane_down[a]); \
                             light[a] = _mm256_loadu_ps(lane_light[a]);                     \
                         }                                                                  \
+                        }                                                                  \
+                        directions = shared;                                               \
                         count = _mm256_loadu_si256((const __m256i *)(const void *)lane_count); \
                         {                                                                  \
                             const __m256 fmf = _mm256_castsi256_ps(fm);                    \
@@ -2860,6 +2874,8 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                         (renderer->skip_empty != 0) * 2 + (renderer->shading != 0)];
     wcast__view_setup(camera, renderer->volume, frame->width, frame->height, &view);
     march_setup(renderer, &m);
+    /* (every orthographic ray takes ray_frame's step, jump_inv and light) */
+    m.shared_direction = view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
     ray_frame_setup(renderer, &view, &rays);
     wcast_counters_init(&c);
     bg = renderer->background;
