@@ -212,12 +212,14 @@ static void distance_pass(uint8_t *dist, const uint32_t dims[3], int axis, uint3
         }
 }
 
-/* ADAPTIVE: flags the occupied blocks where a ray may step longer than d,
+/* ADAPTIVE: marks the occupied blocks where a ray may step longer than d,
  * i.e. some voxel a point of the block's cells reads its level from has a
  * capped level > 0: the voxel at the point's cell corner, voxels 2b ..
  * 2b + 1 per axis, plus the last voxel for the block holding the last cell
- * (points on the volume's top face). Elsewhere the loop need not read the
- * index. */
+ * (points on the volume's top face). If all those levels are one L <= 3,
+ * the block holds L and the packets step by it without reading the index
+ * (neghip E = 10: a third of the stepping blocks; the built-in 256^3: 99 %);
+ * otherwise WCAST__BLOCK_STEPS. Elsewhere every level is 0. */
 static void mark_stepping_blocks(wcast_renderer *r)
 {
     const wcast_index *ix = r->index;
@@ -227,7 +229,7 @@ static void mark_stepping_blocks(wcast_renderer *r)
             for (b[0] = 0; b[0] < r->block_dims[0]; b[0]++) {
                 uint8_t *code = &r->block_empty[b[0] + (size_t)r->block_dims[0] *
                                                            (b[1] + (size_t)r->block_dims[1] * b[2])];
-                uint32_t lo[3], hi[3], x, y, z, steps = 0;
+                uint32_t lo[3], hi[3], x, y, z, low = 255, high = 0, mixed = 0;
                 if (*code) continue;
                 for (a = 0; a < 3; a++) {
                     uint32_t last_cell = ix->dims[a] > 1 ? ix->dims[a] - 2 : 0;
@@ -236,15 +238,19 @@ static void mark_stepping_blocks(wcast_renderer *r)
                     if (hi[a] >= last_cell) hi[a] = last_cell + 1;
                     if (hi[a] > ix->dims[a] - 1) hi[a] = ix->dims[a] - 1;
                 }
-                for (z = lo[2]; z <= hi[2] && !steps; z++)
-                    for (y = lo[1]; y <= hi[1] && !steps; y++)
-                        for (x = lo[0]; x <= hi[0]; x++)
-                            if (r->level_cap[wcast__index_level_at(
-                                    ix, x + (size_t)ix->dims[0] * (y + (size_t)ix->dims[1] * z))]) {
-                                steps = 1;
-                                break;
-                            }
-                if (steps) *code = (uint8_t)WCAST__BLOCK_STEPS;
+                for (z = lo[2]; z <= hi[2] && !mixed; z++)
+                    for (y = lo[1]; y <= hi[1] && !mixed; y++)
+                        for (x = lo[0]; x <= hi[0] && !mixed; x++) {
+                            uint32_t level = r->level_cap[wcast__index_level_at(
+                                ix, x + (size_t)ix->dims[0] * (y + (size_t)ix->dims[1] * z))];
+                            if (level < low) low = level;
+                            if (level > high) high = level;
+                            mixed = low != high;
+                        }
+                if (mixed || high > WCAST__BLOCK_LEVEL_MASK >> WCAST__BLOCK_LEVEL_SHIFT)
+                    *code = (uint8_t)WCAST__BLOCK_STEPS;
+                else
+                    *code = (uint8_t)(high << WCAST__BLOCK_LEVEL_SHIFT);
             }
 }
 
@@ -388,7 +394,10 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
          * counts without reading the index. Level 0's table entries are the
          * same whatever the number of levels; the loop needs only those. */
         size_t k, blocks = (size_t)r->block_dims[0] * r->block_dims[1] * r->block_dims[2];
-        for (k = 0; k < blocks && r->block_empty[k] != WCAST__BLOCK_STEPS; k++) continue;
+        for (k = 0; k < blocks &&
+                    !(r->block_empty[k] & (WCAST__BLOCK_STEPS | WCAST__BLOCK_LEVEL_MASK));
+             k++)
+            continue;
         if (k == blocks) {
             wcast__tf_tables_free(&alloc, &r->tf);
             st = wcast__tf_tables_build(r->tf_points, r->tf_point_count, volume->min_value,
@@ -714,7 +723,7 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
                                       block_dx * ((size_t)(cy >> WCAST__BLOCK_SHIFT) +     \
                                                   block_dy * (size_t)(cz >> WCAST__BLOCK_SHIFT))]; \
             int32_t dist = (int32_t)(code & WCAST__BLOCK_DIST_MASK);                       \
-            block_steps = code & WCAST__BLOCK_STEPS;                                       \
+            block_steps = code & (WCAST__BLOCK_STEPS | WCAST__BLOCK_LEVEL_MASK);           \
             if (dist == 1) {                                                               \
                 /* Next to an occupied block the empty box is one block: stepping */      \
                 /* its few points costs less than computing where it ends.         */      \
@@ -1457,6 +1466,7 @@ typedef struct packet_shade_state {
         __m256 inv_step[3], light[3];                                                      \
         __m256i step_down[3];                                                              \
         __m256i alive, stopped_any = zero, level0 = zero, steps = zero;                    \
+        __m256i block_bits = zero; /* ADAPTIVE + SKIP_EMPTY: the code's level and STEPS */ \
         __m256i i_end = zero; /* ADAPTIVE: i after each lane's last step on its ray */     \
         /* ADAPTIVE: samples per level 1 .. level_max, per lane, over all n rays */      \
         __m256i level_count[WCAST_LEVEL_COUNT];                                            \
@@ -1464,6 +1474,7 @@ typedef struct packet_shade_state {
         (void)byte_value;                                                                  \
         (void)inv_step;                                                                    \
         (void)steps;                                                                       \
+        (void)block_bits;                                                                  \
         (void)level0;                                                                      \
         const int count_levels = ADAPTIVE ? (int)m->level_max : 0;                         \
         (void)light;                                                                       \
@@ -1695,6 +1706,8 @@ typedef struct packet_shade_state {
                 dist = _mm256_and_si256(code, _mm256_set1_epi32((int32_t)WCAST__BLOCK_DIST_MASK)); \
                 empty = _mm256_and_si256(_mm256_cmpgt_epi32(dist, zero), inrange);         \
                 steps = _mm256_and_si256(code, _mm256_set1_epi32((int32_t)WCAST__BLOCK_STEPS)); \
+                block_bits = _mm256_and_si256(                                             \
+                    code, _mm256_set1_epi32((int32_t)(WCAST__BLOCK_STEPS | WCAST__BLOCK_LEVEL_MASK))); \
                 work_r = _mm256_andnot_si256(empty, inrange);                              \
                 /* A predicted branch: inside occupied space the next point then   */     \
                 /* need not wait for the jumps of lanes that have none.            */     \
@@ -1766,11 +1779,18 @@ typedef struct packet_shade_state {
                 e = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(value, value_scale), value_offset)); \
                 e = _mm256_min_epi32(_mm256_max_epi32(e, zero), entry_last);               \
                 e = _mm256_slli_epi32(e, 2);                                               \
-                if (ADAPTIVE && (!SKIP_EMPTY || !_mm256_testz_si256(steps, work_r))) {     \
-                    /* (With skipping, only blocks flagged as stepping have levels > 0.) */ \
+                if (ADAPTIVE && (!SKIP_EMPTY || !_mm256_testz_si256(block_bits, work_r))) { \
+                    /* (With skipping, only blocks marked in the map have levels > 0, */ \
+                    /* and only the STEPS ones need the index read.)                   */ \
+                    if (SKIP_EMPTY)                                                        \
+                        level = _mm256_srli_epi32(                                         \
+                            _mm256_and_si256(block_bits,                                   \
+                                             _mm256_set1_epi32((int32_t)WCAST__BLOCK_LEVEL_MASK)), \
+                            WCAST__BLOCK_LEVEL_SHIFT);                                     \
+                    if (!SKIP_EMPTY || !_mm256_testz_si256(steps, work_r)) {               \
                     /* The level of voxel (vx, vy, vz): its nibble, read as the top   */  \
                     /* byte of the word 3 bytes before it (never past the index's end). */ \
-                    __m256i voxel = _mm256_add_epi32(                                      \
+                    __m256i index_level, voxel = _mm256_add_epi32(                         \
                         vx, _mm256_add_epi32(_mm256_mullo_epi32(vy, vsy), _mm256_mullo_epi32(vz, vsz))); \
                     __m256i at, w;                                                         \
                     voxel = _mm256_blendv_epi8(safe_cell, voxel, work_r);                  \
@@ -1781,14 +1801,18 @@ typedef struct packet_shade_state {
                         for (l = 0; l < WCAST__LANES; l++)                                 \
                             lv[l] = (m->index->packed[(uint32_t)vs[l] >> 1] >>             \
                                      (((uint32_t)vs[l] & 1u) << 2)) & 15;                  \
-                        level = _mm256_loadu_si256((const __m256i *)(const void *)lv);     \
+                        index_level = _mm256_loadu_si256((const __m256i *)(const void *)lv); \
                     } else {                                                               \
                         w = _mm256_i32gather_epi32(                                        \
                             (const int *)(const void *)m->index->packed, at, 1);           \
-                        level = _mm256_srlv_epi32(                                         \
+                        index_level = _mm256_srlv_epi32(                                   \
                             _mm256_srli_epi32(w, 24),                                      \
                             _mm256_slli_epi32(_mm256_and_si256(voxel, one), 2));           \
-                        level = _mm256_and_si256(level, _mm256_set1_epi32(15));            \
+                        index_level = _mm256_and_si256(index_level, _mm256_set1_epi32(15)); \
+                    }                                                                      \
+                    level = SKIP_EMPTY ? _mm256_blendv_epi8(level, index_level,            \
+                                                            _mm256_cmpgt_epi32(steps, zero)) \
+                                       : index_level;                                      \
                     }                                                                      \
                     level = _mm256_and_si256(_mm256_min_epi32(level, level_max), work_r);  \
                     e = _mm256_add_epi32(e, _mm256_mullo_epi32(level, level_stride));      \

@@ -310,9 +310,13 @@ WCAST_HIDDEN void wcast__view_ray(const wcast__view *view, uint32_t x, uint32_t 
 #define WCAST__BLOCK (1u << WCAST__BLOCK_SHIFT)
 /* Largest stored distance to an occupied block, in blocks; the bits of a
  * block byte that hold it; and, on occupied blocks of an ADAPTIVE renderer,
- * the flag "some level the block's points read is > 0". */
+ * what the levels its points read are: all the same level L in 1..3 (L in
+ * the LEVEL bits), or mixed or higher (the flag STEPS: read the index).
+ * Neither: every level there is 0. */
 #define WCAST__BLOCK_DIST_CAP 16u
 #define WCAST__BLOCK_DIST_MASK 31u
+#define WCAST__BLOCK_LEVEL_SHIFT 5u
+#define WCAST__BLOCK_LEVEL_MASK (3u << WCAST__BLOCK_LEVEL_SHIFT)
 #define WCAST__BLOCK_STEPS 128u
 
 /* ---- occupancy.c: per-pixel depth bounds of the occupied blocks --------- */
@@ -382,7 +386,8 @@ struct wcast_renderer {
      * = every block within chessboard distance k - 1 (k at most
      * WCAST__BLOCK_DIST_CAP) is transparent, so a ray may jump that box.
      * ADAPTIVE: occupied blocks whose points may read a level > 0 hold
-     * WCAST__BLOCK_STEPS instead of 0 (the others need no index read). */
+     * that level (one level 1..3 everywhere there) or WCAST__BLOCK_STEPS
+     * instead of 0; only the STEPS blocks need the index read. */
     uint32_t block_dims[3];
     uint8_t *block_empty;
     /* skip_empty: the occupied blocks' surface pyramid; orthographic rays

@@ -702,7 +702,7 @@ static void test_adaptive_skip_loop(const wcast_volume *vol)
     uint8_t *levels = (uint8_t *)malloc(vol->voxels);
     wcast_index *ix;
     image uni, uni_skip, ada_skip;
-    size_t i, wrong = 0, stepping = 0;
+    size_t i, wrong = 0, stepping = 0, uniform = 0;
     uint32_t b[3];
     if (!levels) return;
     default_options(&ro);
@@ -712,11 +712,13 @@ static void test_adaptive_skip_loop(const wcast_volume *vol)
     uni_skip = render(vol, NULL, &ro, &cam, 64, 64);
     CHECK(wcast_renderer_create(vol, NULL, &ro, &ru, NULL) == WCAST_OK, "uniform skip renderer");
 
-    /* Levels 0..3 by 4^3 voxel blocks, everywhere. */
+    /* Levels 0..3 by 4^3 voxel blocks, everywhere, shifted by a voxel in x:
+     * blocks whose corner voxels lie in one of them get its level, the
+     * others (across an x boundary) the flag. */
     for (i = 0; i < vol->voxels; i++) {
         size_t x = i % vol->dims[0], y = (i / vol->dims[0]) % vol->dims[1];
         size_t z = i / ((size_t)vol->dims[0] * vol->dims[1]);
-        levels[i] = (uint8_t)(((x / 4) * 7 + (y / 4) * 3 + (z / 4) * 5) % 4);
+        levels[i] = (uint8_t)((((x + 1) / 4) * 7 + (y / 4) * 3 + (z / 4) * 5) % 4);
     }
     ix = make_index(vol, levels);
     ro.mode = WCAST_MODE_ADAPTIVE;
@@ -727,7 +729,7 @@ static void test_adaptive_skip_loop(const wcast_volume *vol)
             for (b[1] = 0; b[1] < r->block_dims[1]; b[1]++)
                 for (b[0] = 0; b[0] < r->block_dims[0]; b[0]++) {
                     size_t id = b[0] + r->block_dims[0] * (b[1] + (size_t)r->block_dims[1] * b[2]);
-                    uint32_t x, y, z, steps = 0, expect, hi[3], a;
+                    uint32_t x, y, z, low = 255, high = 0, expect, hi[3], a;
                     /* A point reads the level at its cell's corner: voxels 2b .. 2b + 1
                      * per axis; on the volume's top face the last voxel, in the block
                      * holding the last cell. */
@@ -740,15 +742,24 @@ static void test_adaptive_skip_loop(const wcast_volume *vol)
                         for (y = b[1] * WCAST__BLOCK; y <= hi[1]; y++)
                             for (x = b[0] * WCAST__BLOCK; x <= hi[0]; x++) {
                                 uint32_t l = levels[x + vol->dims[0] * ((size_t)y + vol->dims[1] * (size_t)z)];
-                                if ((l < ro.max_level ? l : ro.max_level) > 0) steps = 1;
+                                l = l < ro.max_level ? l : ro.max_level;
+                                if (l < low) low = l;
+                                if (l > high) high = l;
                             }
-                    /* Empty blocks keep their distance; occupied ones get the flag. */
-                    expect = ru->block_empty[id] ? ru->block_empty[id] : steps ? WCAST__BLOCK_STEPS : 0;
+                    /* Empty blocks keep their distance; occupied ones get their one
+                     * level (1..3) if all the levels read there are the same, else
+                     * the flag (0 if all are 0). */
+                    expect = ru->block_empty[id] ? ru->block_empty[id]
+                             : high == 0          ? 0
+                             : low == high && high <= 3 ? high << WCAST__BLOCK_LEVEL_SHIFT
+                                                  : WCAST__BLOCK_STEPS;
                     if (r->block_empty[id] != expect) wrong++;
                     stepping += r->block_empty[id] == WCAST__BLOCK_STEPS;
+                    uniform += (r->block_empty[id] & WCAST__BLOCK_LEVEL_MASK) != 0;
                 }
-        CHECK(wrong == 0 && stepping > 0, "adaptive block map: %zu blocks wrong, %zu stepping",
-              wrong, stepping);
+        CHECK(wrong == 0 && stepping > 0 && uniform > 0,
+              "adaptive block map: %zu blocks wrong, %zu stepping, %zu of one level > 0", wrong,
+              stepping, uniform);
         CHECK(r->adaptive_loop == 1, "stepping blocks, yet the adaptive loop is off");
         flags_spare_reads("4^3 patches", r, &cam, 64, 64);
     }
