@@ -1520,6 +1520,7 @@ typedef struct packet_shade_state {
          * point: table offsets, whether it has a sample, its empty-skip count,            \
          * level and grid index, and which lanes it is on the ray for. */                  \
         __m256i p_e = zero, p_work = zero, p_skip = zero, p_level = zero, p_i = zero;      \
+        int p_leveled = 0; /* ADAPTIVE: whether the pending point's levels were read */   \
         __m256i p_range = zero;                                                            \
         packet_shade_state shade_state[2]; /* written by stage A, read by B a turn later */ \
         unsigned turn = 0;                                                                 \
@@ -1536,8 +1537,12 @@ typedef struct packet_shade_state {
             /* ADAPTIVE: the lanes' 2^L steps this turn as L, when no lane jumps */        \
             __m256i step_shift = zero;                                                     \
             int jumped = 0;                                                                \
+            /* ADAPTIVE: whether this turn read levels (else all are 0, and the  */     \
+            /* plain step and counts do: a tenth of the loop's time with skipping) */   \
+            int leveled = 0;                                                               \
             (void)step_shift;                                                              \
             (void)jumped;                                                                  \
+            (void)leveled;                                                                 \
             {                                                                              \
                 /* busy: lanes with a point to read or composite */                        \
                 const unsigned busy = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(    \
@@ -1780,6 +1785,7 @@ typedef struct packet_shade_state {
                 e = _mm256_min_epi32(_mm256_max_epi32(e, zero), entry_last);               \
                 e = _mm256_slli_epi32(e, 2);                                               \
                 if (ADAPTIVE && (!SKIP_EMPTY || !_mm256_testz_si256(block_bits, work_r))) { \
+                    leveled = 1;                                                           \
                     /* (With skipping, only blocks marked in the map have levels > 0, */ \
                     /* and only the STEPS ones need the index read.)                   */ \
                     if (SKIP_EMPTY)                                                        \
@@ -1932,7 +1938,7 @@ typedef struct packet_shade_state {
                 cb = _mm256_add_ps(cb, _mm256_mul_ps(tr, b));                              \
                 tr = _mm256_sub_ps(tr, _mm256_mul_ps(tr, alpha));                          \
                 samples = _mm256_sub_epi32(samples, work);                                 \
-                if (ADAPTIVE) {                                                            \
+                if (ADAPTIVE && p_leveled) {                                               \
                     /* Per level, counted in vectors without branches. */                 \
                     level = _mm256_and_si256(level, work);                                 \
                     level0 = _mm256_sub_epi32(level0, _mm256_and_si256(_mm256_cmpeq_epi32(level, zero), work)); \
@@ -1940,6 +1946,8 @@ typedef struct packet_shade_state {
                     for (l = 1; l <= count_levels; l++)                                    \
                         level_count[l] = _mm256_sub_epi32(                                 \
                             level_count[l], _mm256_cmpeq_epi32(level, _mm256_set1_epi32(l))); \
+                } else if (ADAPTIVE) {                                                     \
+                    level0 = _mm256_sub_epi32(level0, work); /* every level 0 */          \
                 }                                                                          \
                 {                                                                          \
                     /* Early termination, lane by lane: the lane ends at this point. */   \
@@ -1957,6 +1965,7 @@ typedef struct packet_shade_state {
             p_work = work_r;                                                               \
             p_skip = skip_now;                                                             \
             p_level = level_now;                                                           \
+            p_leveled = leveled;                                                           \
             p_i = i;                                                                       \
             p_range = inrange;                                                             \
             turn++;                                                                        \
@@ -1969,6 +1978,12 @@ typedef struct packet_shade_state {
                 if (!ADAPTIVE && _mm256_testz_si256(not_one, not_one)) {                   \
                     WCAST__UNROLL for (a = 0; a < 3; a++)                                  \
                         packet_step_add(&pos_int[a], &pos_frac[a], step_int[a], step_frac[a]); \
+                } else if (ADAPTIVE && !jumped && !leveled) {                              \
+                    /* every lane one point on (no jump, no level read; per axis, as */  \
+                    /* below)                                                          */  \
+                    packet_step_add(&pos_int[0], &pos_frac[0], step_int[0], step_frac[0]); \
+                    packet_step_add(&pos_int[1], &pos_frac[1], step_int[1], step_frac[1]); \
+                    packet_step_add(&pos_int[2], &pos_frac[2], step_int[2], step_frac[2]); \
                 } else if (ADAPTIVE && !jumped) {                                          \
                     /* Steps of 2^L points (axis by axis, not a loop: clang 14 would */   \
                     /* not unroll one here in the adaptive shaded loop, and warned). */   \
