@@ -1487,7 +1487,7 @@ typedef struct packet_shade_state {
         /* are kept here and, as vectors, in the registers.                   */           \
         int lane_ray[WCAST__LANES], next_ray = 0;                                          \
         /* Shared directions: once the first rays brought them, fills copy and */         \
-        /* load only bases and counts (neghip skipping 1 thread: 2 % faster). */           \
+        /* load only bases and counts (neghip 512x512 skipping: 1 % faster). */            \
         const int shared = m->shared_direction;                                            \
         int directions = 0;                                                                \
         unsigned occupied = 0;                                                             \
@@ -1537,8 +1537,9 @@ typedef struct packet_shade_state {
             /* ADAPTIVE: the lanes' 2^L steps this turn as L, when no lane jumps */        \
             __m256i step_shift = zero;                                                     \
             int jumped = 0;                                                                \
-            /* ADAPTIVE: whether this turn read levels (else all are 0, and the  */     \
-            /* plain step and counts do: a tenth of the loop's time with skipping) */   \
+            /* ADAPTIVE: whether this turn read levels (else every level is 0,   */     \
+            /* and the plain step and counts do; doing the level arithmetic on   */     \
+            /* every turn cost neghip at E = 10 with skipping 3 % of a frame)    */     \
             int leveled = 0;                                                               \
             (void)step_shift;                                                              \
             (void)jumped;                                                                  \
