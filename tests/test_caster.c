@@ -778,6 +778,31 @@ static void test_adaptive_skip_loop(const wcast_volume *vol)
         r = NULL;
         wcast_index_destroy(fine);
         {
+            /* One level everywhere, but above the 3 a block byte holds: every
+             * occupied block must keep the flag (the index read). */
+            size_t occupied = 0, flagged = 0, k, nb;
+            for (i = 0; i < vol->voxels; i++) levels[i] = 5;
+            fine = make_index(vol, levels);
+            ro.max_level = 6;
+            CHECK(fine && wcast_renderer_create(vol, fine, &ro, &r, NULL) == WCAST_OK,
+                  "level-5 index renderer");
+            if (r) {
+                nb = (size_t)r->block_dims[0] * r->block_dims[1] * r->block_dims[2];
+                for (k = 0; k < nb; k++) {
+                    if (r->block_empty[k] & WCAST__BLOCK_DIST_MASK) continue;
+                    occupied++;
+                    flagged += r->block_empty[k] == WCAST__BLOCK_STEPS;
+                }
+                CHECK(occupied > 0 && flagged == occupied,
+                      "level 5 everywhere: %zu of %zu occupied blocks flagged", flagged, occupied);
+                flags_spare_reads("level 5 everywhere", r, &cam, 64, 64);
+            }
+            wcast_renderer_destroy(r);
+            r = NULL;
+            wcast_index_destroy(fine);
+            ro.max_level = 2;
+        }
+        {
             /* Odd dims: the last block's top-face points read the voxel past
              * its cells; views along the axes put ray ends on that face. */
             static uint8_t odd[33 * 33 * 33], odd_levels[33 * 33 * 33];
@@ -824,7 +849,7 @@ static void test_adaptive_skip_loop(const wcast_volume *vol)
         for (i = 0; i < vol->voxels; i++) {
             size_t x = i % vol->dims[0], y = (i / vol->dims[0]) % vol->dims[1];
             size_t z = i / ((size_t)vol->dims[0] * vol->dims[1]);
-            levels[i] = (uint8_t)(((x / 4) * 7 + (y / 4) * 3 + (z / 4) * 5) % 4);
+            levels[i] = (uint8_t)((((x + 1) / 4) * 7 + (y / 4) * 3 + (z / 4) * 5) % 4);
         }
     }
     ada_skip = render(vol, ix, &ro, &cam, 64, 64);
