@@ -694,6 +694,16 @@ static void flags_spare_reads(const char *what, wcast_renderer *r, const wcast_c
     r->isa = wcast__caster_best_isa();
 }
 
+/* Levels 0..3 by 4^3 voxel blocks, everywhere, shifted by a voxel in x:
+ * empty-space blocks whose corner voxels lie in one patch get its level,
+ * the others (across an x boundary) the flag. */
+static uint8_t patch_level(const wcast_volume *vol, size_t i)
+{
+    size_t x = i % vol->dims[0], y = (i / vol->dims[0]) % vol->dims[1];
+    size_t z = i / ((size_t)vol->dims[0] * vol->dims[1]);
+    return (uint8_t)((((x + 1) / 4) * 7 + (y / 4) * 3 + (z / 4) * 5) % 4);
+}
+
 static void test_adaptive_skip_loop(const wcast_volume *vol)
 {
     wcast_render_options ro;
@@ -712,14 +722,7 @@ static void test_adaptive_skip_loop(const wcast_volume *vol)
     uni_skip = render(vol, NULL, &ro, &cam, 64, 64);
     CHECK(wcast_renderer_create(vol, NULL, &ro, &ru, NULL) == WCAST_OK, "uniform skip renderer");
 
-    /* Levels 0..3 by 4^3 voxel blocks, everywhere, shifted by a voxel in x:
-     * blocks whose corner voxels lie in one of them get its level, the
-     * others (across an x boundary) the flag. */
-    for (i = 0; i < vol->voxels; i++) {
-        size_t x = i % vol->dims[0], y = (i / vol->dims[0]) % vol->dims[1];
-        size_t z = i / ((size_t)vol->dims[0] * vol->dims[1]);
-        levels[i] = (uint8_t)((((x + 1) / 4) * 7 + (y / 4) * 3 + (z / 4) * 5) % 4);
-    }
+    for (i = 0; i < vol->voxels; i++) levels[i] = patch_level(vol, i);
     ix = make_index(vol, levels);
     ro.mode = WCAST_MODE_ADAPTIVE;
     ro.max_level = 2;
@@ -846,11 +849,7 @@ static void test_adaptive_skip_loop(const wcast_volume *vol)
             wcast_index_destroy(oix);
             wcast_volume_destroy(ov);
         }
-        for (i = 0; i < vol->voxels; i++) {
-            size_t x = i % vol->dims[0], y = (i / vol->dims[0]) % vol->dims[1];
-            size_t z = i / ((size_t)vol->dims[0] * vol->dims[1]);
-            levels[i] = (uint8_t)((((x + 1) / 4) * 7 + (y / 4) * 3 + (z / 4) * 5) % 4);
-        }
+        for (i = 0; i < vol->voxels; i++) levels[i] = patch_level(vol, i);
     }
     ada_skip = render(vol, ix, &ro, &cam, 64, 64);
     CHECK(ada_skip.status == WCAST_OK && counters_add_up(&ada_skip.counters) &&
