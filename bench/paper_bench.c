@@ -321,16 +321,16 @@ static double render_cpu(const wcast_renderer *r, const dataset *ds, uint32_t si
     wcast_error err;
     wcast_frame fr;
     wcast_image_options io;
-    wcast_counters local;
     double t0, t1, c0, c1;
     wcast_error_init(&err);
     wcast_frame_init(&fr, size, size, rgba);
     wcast_image_options_init(&io);
     io.threads = threads;
-    wcast_counters_init(counters ? counters : &local);
+    wcast_counters_init(counters);
     c0 = cpu_ms();
     t0 = now_ms();
-    if (wcast_render_image(r, &ds->cam, &fr, &io, counters ? counters : &local, &err) != WCAST_OK)
+    /* (timed renders pass NULL: no counting work, as an application) */
+    if (wcast_render_image(r, &ds->cam, &fr, &io, counters, &err) != WCAST_OK)
         die("%s: render: %s", ds->name, err.message);
     t1 = now_ms();
     c1 = cpu_ms();

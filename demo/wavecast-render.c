@@ -34,7 +34,8 @@ static void usage(FILE *f)
             "  -o OUT.png           the image (RGBA8, linear values), written to a temporary\n"
             "                       file and renamed, so a failure leaves no partial file\n"
             "  --repeat N           render N frames, orbiting 3 degrees per frame (benchmark);\n"
-            "                       OUT.png is the first frame\n"
+            "                       OUT.png and the counters are the first frame's (the\n"
+            "                       others run without counters, as an application's)\n"
             "  --stats              print one JSON object on stdout: settings, rays, samples,\n"
             "                       samples per level, level histogram, analysis/index/render\n"
             "                       milliseconds (render: median and minimum over --repeat)\n"
@@ -183,7 +184,7 @@ int main(int argc, char **argv)
         wcast_counters c;
         wcast_counters_init(&c);
         if (scene_render(&sc, &s, 3.0f * (float)k, s.width, s.height, k ? scratch : rgba,
-                         k ? NULL : samples, k ? NULL : levels, &c, &times[k], msg,
+                         k ? NULL : samples, k ? NULL : levels, k ? NULL : &c, &times[k], msg,
                          sizeof msg)) {
             fprintf(stderr, "wavecast-render: %s\n", msg);
             goto done;

@@ -448,7 +448,9 @@ WCAST_API void wcast_counters_init(wcast_counters *counters);
  * of the frame, writing only those pixels. Reentrant: threads may render
  * disjoint tiles of one frame with one renderer concurrently. Each pixel
  * depends only on its own ray, so any tiling gives a bit-identical image.
- * `counters` (may be NULL) is overwritten with this tile's counts. It uses
+ * `counters` (may be NULL) is overwritten with this tile's counts; NULL
+ * also spares the work that only they need (the points of rays that meet
+ * no occupied block), so timed frames are faster without. It uses
  * about 90 KB of the calling thread's stack (per-pixel depth bounds of up
  * to 64 x 64 pixels at a time). */
 WCAST_API wcast_status wcast_render_tile(const wcast_renderer *renderer,
@@ -477,7 +479,8 @@ WCAST_API void wcast_image_options_init(wcast_image_options *opts);
  * threads it started for its next images: between frames they spin for up
  * to a millisecond (when there are no more threads than processors), then
  * sleep; wcast_renderer_destroy ends them. Another call on the same
- * renderer while one runs starts threads of its own. */
+ * renderer while one runs starts threads of its own. `counters` may be
+ * NULL, which spares the counting work as in wcast_render_tile. */
 WCAST_API wcast_status wcast_render_image(const wcast_renderer *renderer,
                                           const wcast_camera *camera,
                                           const wcast_frame *frame,

@@ -2894,7 +2894,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     uint8_t miss[4];
     ray_frame rays;
     uint32_t x, y, chunk_x, chunk_y;
-    int packets, setup4, bounds;
+    int packets, setup4, bounds, counting;
     /* the occupancy bounds of the current chunk's pixels */
     double t_in[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
     double t_out[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
@@ -2925,6 +2925,10 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     (void)setup4;
     bounds = renderer->use_bounds && renderer->skip_empty && renderer->occupancy.levels &&
              view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
+    /* Without counters, a ray outside the bounds is only its background
+     * pixel: no set-up to count its points (neghip skipping 1 thread:
+     * 512x512 4 %, 150x150 2.5 % of the frame). */
+    counting = counters != NULL;
 
     {
         /* A missing ray's pixel: the background over nothing. */
@@ -3006,6 +3010,11 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                      * pixel is the background, so only their point counts are
                      * needed, not the rays. */
                     int64_t counts[4];
+                    if (!counting) {
+                        for (j = 0; j < 4; j++) background_pixel(frame, row, x + (uint32_t)j, y, miss);
+                        x += 3;
+                        continue;
+                    }
                     ray_count4_ortho(renderer, &view, &rays, row_sy, x, y, counts, hit);
                     for (j = 0; j < 4; j++) {
                         c.rays++;
@@ -3053,8 +3062,10 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                 continue;
             }
 #endif
-            if ((int64_t)x < span_first || (int64_t)x > span_last) {
-                /* Certain to miss: what ray_setup's miss would write. */
+            if ((int64_t)x < span_first || (int64_t)x > span_last ||
+                (bounds && !counting && !(row_in[x - chunk_x] <= row_out[x - chunk_x]))) {
+                /* Certain to miss, or (uncounted) to meet no occupied block:
+                 * what ray_setup's miss, or ray_trim's empty ray, would write. */
                 c.rays++;
                 background_pixel(frame, row, x, y, miss);
                 continue;

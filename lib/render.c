@@ -68,6 +68,7 @@ typedef struct tile_queue {
     const wcast_camera *camera;
     const wcast_frame *frame;
     uint32_t tile_size, tiles_x, tile_count;
+    int counting;              /* the caller wants counters (else tiles skip counting work) */
     pthread_mutex_t lock;
     uint32_t next_tile, done_tiles;
     int stop;                  /* cancelled or failed: take no more tiles */
@@ -310,8 +311,8 @@ static uint32_t run_tile(tile_queue *q, uint32_t t, wcast_counters *sum)
     wcast_status st;
     uint32_t done;
     wcast_error_init(&e);
-    st = wcast_render_tile(q->renderer, q->camera, f, x, y, w, h, &c, &e);
-    if (st == WCAST_OK) counters_add(sum, &c);
+    st = wcast_render_tile(q->renderer, q->camera, f, x, y, w, h, q->counting ? &c : NULL, &e);
+    if (st == WCAST_OK && q->counting) counters_add(sum, &c);
     pthread_mutex_lock(&q->lock);
     if (st != WCAST_OK && q->status == WCAST_OK) {
         q->status = st;
@@ -364,6 +365,7 @@ wcast_status wcast_render_image(const wcast_renderer *renderer, const wcast_came
     q.renderer = renderer;
     q.camera = camera;
     q.frame = frame;
+    q.counting = counters != NULL;
     threads = opts->threads ? opts->threads
                             : renderer->pool ? renderer->pool->cpus : wcast__cpu_count();
     q.tile_size = opts->tile_size ? opts->tile_size

@@ -137,6 +137,8 @@ static int force_isa = -1;
 static int force_bounds = -1;
 /* 1: the bounds walk every node down to its leaves (no small-node boxes). */
 static int force_leaves = 0;
+/* 1: render() asks for no counters (im.counters stays zero). */
+static int force_uncounted = 0;
 
 static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_render_options *ro,
                     const wcast_camera *cam, uint32_t w, uint32_t h)
@@ -163,7 +165,8 @@ static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_
         fr.mean_level = im.mean_level;
         wcast_image_options_init(&io);
         io.threads = 1;
-        im.status = wcast_render_image(r, cam, &fr, &io, &im.counters, &err);
+        im.status = wcast_render_image(r, cam, &fr, &io, force_uncounted ? NULL : &im.counters,
+                                       &err);
     }
     if (im.status != WCAST_OK) fprintf(stderr, "render: %s\n", err.message);
     wcast_renderer_destroy(r);
@@ -1057,6 +1060,28 @@ static int bounds_same(const wcast_volume *vol, const wcast_index *ix,
     return same_either_way(&force_bounds, 1, "occupancy bounds", vol, ix, ro, cam, w, h);
 }
 
+/* Without counters (rays outside the bounds then get no set-up), the same
+ * pixels, samples and mean levels as with them. */
+static int uncounted_same(const wcast_volume *vol, const wcast_index *ix,
+                          const wcast_render_options *ro, const wcast_camera *cam, uint32_t w,
+                          uint32_t h)
+{
+    image a = render(vol, ix, ro, cam, w, h), b;
+    const size_t n = (size_t)w * h;
+    int same;
+    force_uncounted = 1;
+    b = render(vol, ix, ro, cam, w, h);
+    force_uncounted = 0;
+    same = a.status == WCAST_OK && b.status == WCAST_OK && same_pixels(&a, &b) &&
+           memcmp(a.samples, b.samples, sizeof *a.samples * n) == 0 &&
+           memcmp(a.mean_level, b.mean_level, sizeof *a.mean_level * n) == 0;
+    if (!same && a.status == WCAST_OK && b.status == WCAST_OK)
+        fprintf(stderr, "  uncounted: max channel diff %d\n", max_channel_diff(&a, &b));
+    image_free(&a);
+    image_free(&b);
+    return same;
+}
+
 /* Whether the point at voxel coordinates p lies in an occupied block, by
  * the caster's rule (cell = floor, clamped to the last one; block = cell / 2). */
 static int point_occupied(const wcast_renderer *r, const double p[3])
@@ -1180,7 +1205,8 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
                     force_isa = (int)(isa % isas);
                     force_leaves = isa >= isas;
                     cases++;
-                    if (!bounds_same(v, use, &ro, &cam, w, h)) {
+                    if (!bounds_same(v, use, &ro, &cam, w, h) ||
+                        !uncounted_same(v, use, &ro, &cam, w, h)) {
                         differ++;
                         fprintf(stderr, "  (volume %u, mode %u, view %u, isa %u)\n", (unsigned)s,
                                 (unsigned)mode, (unsigned)k, (unsigned)isa);

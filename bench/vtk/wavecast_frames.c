@@ -302,13 +302,20 @@ static int run_mode(const scene *s, const wcast_volume *vol, const wcast_analysi
         if (m->dumped_only && !dumped) continue;
         start = now_ms();
         cpu_start = cpu_ms();
-        if (wcast_render_image(r, &s->cams[f], &fr, &io, &c, &err) != WCAST_OK) {
+        /* Timed without counters, as an application renders (VTK counts
+         * nothing either); the samples come from the same frame again,
+         * untimed. */
+        if (wcast_render_image(r, &s->cams[f], &fr, &io, NULL, &err) != WCAST_OK) {
             rc = mode_failed(m->name, "render", &err);
             goto done;
         }
         times[timed] = now_ms() - start;
         cpu_times[timed] = cpu_ms() - cpu_start;
         timed++;
+        if (wcast_render_image(r, &s->cams[f], &fr, &io, &c, &err) != WCAST_OK) {
+            rc = mode_failed(m->name, "render", &err);
+            goto done;
+        }
         samples += (double)c.samples;
         for (d = 0; d < s->dump_count; d++) {
             char path[LINE_MAX_LEN + 64];
