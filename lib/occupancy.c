@@ -38,10 +38,17 @@
  * the fixed-point grid drifts from the exact ray (below 2^-9 voxel for the
  * longest rays) and the rounding of the slab test here. */
 #define BOX_MARGIN (1.0 / 64.0)
-/* A node whose screen rectangle (with its one-pixel apron) spans fewer
- * pixels than this both ways is bounded whole, not leaf by leaf: its few
- * rays gain little from tighter depths than the walk would cost. */
-#define SMALL_NODE_PIXELS 10u
+/* A node whose screen rectangle (with its apron) spans fewer pixels than
+ * this both ways is bounded whole, not leaf by leaf: its few rays gain
+ * little from tighter depths than the walk would cost. */
+#define SMALL_NODE_PIXELS 6u
+/* Pixels added on every side of a node's projected rectangle, for the
+ * rounding of the rectangle's own arithmetic (about 1e-12 pixel); the
+ * slab test of each pixel in it decides. A whole pixel, as before, made
+ * the walk visit 30-70 % more pixels per leaf. Against it (and 10 pixels
+ * above), neghip skipping, 1 thread: 150x150 2.05 -> 1.82 ms (zoom 1),
+ * 2.30 -> 2.23 (zoom 1.25); 512x512 22.2 -> 22.0 (zoom 1.25). */
+#define RECT_APRON 0.05
 
 /* The walk's helpers are inlined into both compilations of it. */
 #if defined(__GNUC__)
@@ -167,7 +174,7 @@ typedef struct bounds_walk {
      * centre of node n of level k is rect_x0[k] + sum_a n[a] rect_dx[k][a]
      * (linear in n), and its box (grown by the margin, not cut to the
      * volume: that only widens the rectangle) spans rect_hx[k] either side,
-     * the one-pixel apron included; rows likewise. */
+     * the apron included; rows likewise. */
     double rect_x0[WCAST__OCCUPANCY_LEVELS], rect_dx[WCAST__OCCUPANCY_LEVELS][3];
     double rect_y0[WCAST__OCCUPANCY_LEVELS], rect_dy[WCAST__OCCUPANCY_LEVELS][3];
     double rect_hx[WCAST__OCCUPANCY_LEVELS], rect_hy[WCAST__OCCUPANCY_LEVELS];
@@ -191,7 +198,7 @@ OCC_INLINE void node_box(const bounds_walk *b, uint32_t level, const uint32_t n[
 }
 
 /* Pixels [*px0, *px1] x [*py0, *py1] of the walk's rectangle whose rays may
- * meet node n of the level (its box's projection widened by a pixel); 0 if
+ * meet node n of the level (its box's projection widened by the apron); 0 if
  * none. */
 OCC_INLINE int node_pixels(const bounds_walk *b, uint32_t level, const uint32_t n[3],
                            uint32_t *px0, uint32_t *px1, uint32_t *py0, uint32_t *py1)
@@ -450,7 +457,7 @@ void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast_volume *volu
         b.centre_y += view->plane_centre[a] * view->up[a];
     }
     for (i = 0; i < o->levels; i++) {
-        double hx = 1.0, hy = 1.0; /* the apron */
+        double hx = RECT_APRON, hy = RECT_APRON;
         b.rect_x0[i] = b.x_offset - b.centre_x * b.x_scale;
         b.rect_y0[i] = b.y_offset + b.centre_y * b.y_scale;
         for (a = 0; a < 3; a++) {
