@@ -2490,34 +2490,135 @@ WCAST__AVX2_ATTR static void ray_setup4_core(const wcast_renderer *r, const wcas
     _mm256_storeu_si256((__m256i *)(void *)res->bad, _mm256_castpd_si256(fail));
 }
 
+static int ray_trim(const wcast_renderer *r, ray_in *ray, double t_in, double t_out,
+                    int64_t *lead, int64_t *trail);
+
+/* lane * step for int64 lanes with 0 <= lane < 2^26 and |step| < 2^37
+ * (ray_setup4_core's fit condition), exactly. */
+WCAST__AVX2_ATTR static inline __m256i setup_times_step(__m256i lane, int64_t st)
+{
+    const int64_t mag = st < 0 ? -st : st;
+    __m256i prod = _mm256_add_epi64(
+        _mm256_mul_epu32(lane, _mm256_set1_epi64x(mag & 0xffffffff)),
+        _mm256_slli_epi64(_mm256_mul_epu32(lane, _mm256_set1_epi64x(mag >> 32)), 32));
+    return st < 0 ? _mm256_sub_epi64(_mm256_setzero_si256(), prod) : prod;
+}
+
+/* ray_setup (then, with bounds t_in4 / t_out4, ray_trim) for the
+ * orthographic rays of pixels x0 .. x0 + 3 of a row. hit[j]: 0 the ray
+ * misses, 1 it is set up (and cut) in rays[j], 2 it hits but no point is
+ * left between its bounds; lead[j] and trail[j] as ray_trim's (0 without
+ * bounds). The rays whose ends ray_fit_box settles take the scalar
+ * functions; the others are cut four at a time by ray_trim's arithmetic,
+ * operation for operation, so the same rays. */
 WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wcast__view *view,
                                               const ray_frame *rf, double sy, uint32_t x0,
-                                              uint32_t y, ray_in rays[4], int hit[4])
+                                              uint32_t y, const double *t_in4,
+                                              const double *t_out4, ray_in rays[4], int hit[4],
+                                              int64_t lead[4], int64_t trail[4])
 {
     setup4_lanes s4;
+    int64_t firsts[4] = {0, 0, 0, 0}, lasts[4] = {0, 0, 0, 0}, cut_bases[3][4], cut_lasts[3][4];
     int a, j;
     ray_setup4_core(r, view, rf, sy, x0, &s4);
+    if (t_in4) {
+        const __m256d tin = _mm256_loadu_pd(t_in4), tout = _mm256_loadu_pd(t_out4);
+        const __m256i count = _mm256_loadu_si256((const __m256i *)(const void *)s4.counts);
+        const __m256i k0 = _mm256_loadu_si256((const __m256i *)(const void *)s4.k0s);
+        /* (counts and k0s below 2^50: exact as doubles, through the magic add) */
+        const __m256d magic = _mm256_set1_pd(0x1.8p52);
+        const __m256d n = _mm256_sub_pd(
+            _mm256_castsi256_pd(_mm256_add_epi64(count, _mm256_castpd_si256(magic))), magic);
+        const __m256d k0d = _mm256_sub_pd(
+            _mm256_castsi256_pd(_mm256_add_epi64(k0, _mm256_castpd_si256(magic))), magic);
+        const __m256d d = _mm256_set1_pd(r->base_step), tiny = _mm256_set1_pd(1e-9);
+        const __m256d one = _mm256_set1_pd(1.0), four = _mm256_set1_pd(4.0);
+        const __m256d abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(INT64_MAX));
+        __m256d zf = _mm256_sub_pd(_mm256_div_pd(tin, d), k0d);
+        __m256d zl = _mm256_sub_pd(_mm256_div_pd(tout, d), k0d);
+        __m256i first, last;
+        /* ray_trim's clamps to [-4, n + 4] (its lanes have t_in <= t_out) */
+        zf = _mm256_min_pd(_mm256_max_pd(zf, _mm256_sub_pd(_mm256_setzero_pd(), four)),
+                           _mm256_add_pd(n, four));
+        zl = _mm256_min_pd(_mm256_max_pd(zl, _mm256_sub_pd(_mm256_setzero_pd(), four)),
+                           _mm256_add_pd(n, four));
+        zf = _mm256_sub_pd(zf, _mm256_mul_pd(tiny, _mm256_add_pd(_mm256_and_pd(zf, abs_mask), one)));
+        zl = _mm256_add_pd(zl, _mm256_mul_pd(tiny, _mm256_add_pd(_mm256_and_pd(zl, abs_mask), one)));
+        first = setup_to_int64(_mm256_round_pd(zf, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC));
+        last = setup_to_int64(_mm256_round_pd(zl, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+        first = _mm256_blendv_epi8(first, _mm256_setzero_si256(),
+                                   _mm256_cmpgt_epi64(_mm256_setzero_si256(), first));
+        {
+            const __m256i top = _mm256_sub_epi64(count, _mm256_set1_epi64x(1));
+            last = _mm256_blendv_epi8(last, top, _mm256_cmpgt_epi64(last, top));
+        }
+        _mm256_storeu_si256((__m256i *)(void *)firsts, first);
+        _mm256_storeu_si256((__m256i *)(void *)lasts, last);
+        /* (first and last in [0, count) where they are used) */
+        WCAST__UNROLL for (a = 0; a < 3; a++) {
+            const __m256i base = _mm256_loadu_si256((const __m256i *)(const void *)s4.bases[a]);
+            _mm256_storeu_si256((__m256i *)(void *)cut_bases[a],
+                                _mm256_add_epi64(base, setup_times_step(first, rf->step[a])));
+            _mm256_storeu_si256((__m256i *)(void *)cut_lasts[a],
+                                _mm256_add_epi64(base, setup_times_step(last, rf->step[a])));
+        }
+    }
     for (j = 0; j < 4; j++) {
         ray_in *ray = &rays[j];
-        if (s4.bad[j]) {
-            hit[j] = ray_setup(r, view, rf, sy, x0 + (uint32_t)j, y, ray);
+        lead[j] = trail[j] = 0;
+        if (s4.bad[j] || (s4.ok[j] && !s4.fit[j])) {
+            /* the rare rays ray_setup decides, or whose ends move */
+            hit[j] = s4.bad[j] ? ray_setup(r, view, rf, sy, x0 + (uint32_t)j, y, ray) : 0;
+            if (!s4.bad[j]) {
+                ray->count = s4.counts[j];
+                ray->k0 = s4.k0s[j];
+                WCAST__UNROLL for (a = 0; a < 3; a++) {
+                    ray->light[a] = rf->light[a];
+                    ray->step[a] = rf->step[a];
+                    ray->inv_step[a] = rf->inv_step[a];
+                    ray->jump_inv[a] = rf->jump_inv[a];
+                    ray->base[a] = s4.bases[a][j];
+                }
+                hit[j] = ray_fit_box(r->volume, ray);
+            }
+            if (hit[j] && t_in4 && !ray_trim(r, ray, t_in4[j], t_out4[j], &lead[j], &trail[j]))
+                hit[j] = 2;
             continue;
         }
         if (!s4.ok[j]) {
             hit[j] = 0;
             continue;
         }
-        ray->count = s4.counts[j];
-        ray->k0 = s4.k0s[j];
+        hit[j] = 1;
         WCAST__UNROLL for (a = 0; a < 3; a++) {
             ray->light[a] = rf->light[a];
             ray->step[a] = rf->step[a];
             ray->inv_step[a] = rf->inv_step[a];
             ray->jump_inv[a] = rf->jump_inv[a];
-            ray->base[a] = s4.bases[a][j];
-            ray->last[a] = s4.lasts[a][j];
         }
-        hit[j] = s4.fit[j] ? 1 : ray_fit_box(r->volume, ray);
+        if (!t_in4) {
+            ray->count = s4.counts[j];
+            ray->k0 = s4.k0s[j];
+            WCAST__UNROLL for (a = 0; a < 3; a++) {
+                ray->base[a] = s4.bases[a][j];
+                ray->last[a] = s4.lasts[a][j];
+            }
+            continue;
+        }
+        if (!(t_in4[j] <= t_out4[j]) || firsts[j] > lasts[j]) {
+            /* every point empty */
+            lead[j] = s4.counts[j];
+            hit[j] = 2;
+            continue;
+        }
+        lead[j] = firsts[j];
+        trail[j] = s4.counts[j] - 1 - lasts[j];
+        ray->count = lasts[j] - firsts[j] + 1;
+        ray->k0 = s4.k0s[j] + firsts[j];
+        WCAST__UNROLL for (a = 0; a < 3; a++) {
+            ray->base[a] = cut_bases[a][j];
+            ray->last[a] = cut_lasts[a][j];
+        }
     }
 }
 
@@ -2736,6 +2837,26 @@ static void finish_ray(const wcast_frame *frame, uint32_t x, uint32_t y, const f
 #define WCAST__PACKET 1
 #endif
 
+#if WCAST__AVX2
+/* Test bounds for a ray of `count` points from k0 (pattern 0..6): none,
+ * all, on grid depths, between them, inverted, between two neighbours,
+ * beyond both ends. */
+static void test_bounds(int pattern, int64_t k0, int64_t count, double d, double *t_in,
+                        double *t_out)
+{
+    const double k = (double)k0, c = (double)count;
+    switch (pattern) {
+    case 0: *t_in = HUGE_VAL; *t_out = -HUGE_VAL; break;
+    case 1: *t_in = -1e9; *t_out = 1e9; break;
+    case 2: *t_in = (k + (double)(count / 3)) * d; *t_out = (k + (double)(2 * count / 3)) * d; break;
+    case 3: *t_in = (k + 0.37 * c) * d; *t_out = (k + 0.61 * c + 0.5) * d; break;
+    case 4: *t_in = (k + 0.5 * c) * d; *t_out = *t_in - 0.1 * d; break;
+    case 5: *t_in = (k + 2.3) * d; *t_out = (k + 2.6) * d; break;
+    default: *t_in = (k - 3.5) * d; *t_out = (k + c + 2.5) * d; break;
+    }
+}
+#endif
+
 uint64_t wcast__ray_setup4_mismatches(const wcast_renderer *renderer, const wcast_camera *camera,
                                       uint32_t width, uint32_t height, uint64_t *compared)
 {
@@ -2747,31 +2868,49 @@ uint64_t wcast__ray_setup4_mismatches(const wcast_renderer *renderer, const wcas
         wcast__view view;
         ray_frame rays;
         uint32_t x, y;
-        int j, a;
+        int j, a, cut;
         wcast__view_setup(camera, renderer->volume, width, height, &view);
         ray_frame_setup(renderer, &view, &rays);
         for (y = 0; y < height; y++) {
             double row_sy = (1.0 - 2.0 * ((double)y + 0.5) / view.height) * view.half_height;
-            for (x = 0; x + 4 <= width; x++) {
-                ray_in four[4], one;
-                int hit[4];
-                ray_setup4_ortho(renderer, &view, &rays, row_sy, x, y, four, hit);
-                for (j = 0; j < 4; j++) {
-                    int want = ray_setup(renderer, &view, &rays, row_sy, x + (uint32_t)j, y, &one);
-                    int same = want == hit[j];
-                    if (same && want) {
-                        same = one.count == four[j].count && one.k0 == four[j].k0;
-                        for (a = 0; a < 3; a++)
-                            same = same && one.base[a] == four[j].base[a] &&
-                                   one.step[a] == four[j].step[a] && one.last[a] == four[j].last[a] &&
-                                   one.light[a] == four[j].light[a] &&
-                                   one.inv_step[a] == four[j].inv_step[a] &&
-                                   one.jump_inv[a] == four[j].jump_inv[a];
+            for (x = 0; x + 4 <= width; x++)
+                for (cut = 0; cut < 2; cut++) {
+                    /* without bounds, then with test bounds (ray_trim's cut) */
+                    ray_in four[4], one[4];
+                    int hit[4], want[4];
+                    int64_t lead[4], trail[4], want_lead[4], want_trail[4];
+                    double t_in[4], t_out[4];
+                    for (j = 0; j < 4; j++) {
+                        want[j] = ray_setup(renderer, &view, &rays, row_sy, x + (uint32_t)j, y, &one[j]);
+                        want_lead[j] = want_trail[j] = 0;
+                        test_bounds((int)((x + (uint32_t)j + 3 * y) % 7), want[j] ? one[j].k0 : 0,
+                                    want[j] ? one[j].count : 0, renderer->base_step, &t_in[j],
+                                    &t_out[j]);
+                        if (cut && want[j] &&
+                            !ray_trim(renderer, &one[j], t_in[j], t_out[j], &want_lead[j],
+                                      &want_trail[j]))
+                            want[j] = 2;
                     }
-                    (*compared)++;
-                    bad += !same;
+                    ray_setup4_ortho(renderer, &view, &rays, row_sy, x, y, cut ? t_in : NULL,
+                                     cut ? t_out : NULL, four, hit, lead, trail);
+                    for (j = 0; j < 4; j++) {
+                        int same = want[j] == hit[j];
+                        if (same && want[j])
+                            same = lead[j] == want_lead[j] && (want[j] == 2 || trail[j] == want_trail[j]);
+                        if (same && want[j] == 1) {
+                            same = one[j].count == four[j].count && one[j].k0 == four[j].k0;
+                            for (a = 0; a < 3; a++)
+                                same = same && one[j].base[a] == four[j].base[a] &&
+                                       one[j].step[a] == four[j].step[a] &&
+                                       one[j].last[a] == four[j].last[a] &&
+                                       one[j].light[a] == four[j].light[a] &&
+                                       one[j].inv_step[a] == four[j].inv_step[a] &&
+                                       one[j].jump_inv[a] == four[j].jump_inv[a];
+                        }
+                        (*compared)++;
+                        bad += !same;
+                    }
                 }
-            }
         }
     }
 #else
@@ -3002,6 +3141,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                  * at the end of the queue, which the hits are then packed into. */
                 ray_in *four;
                 int hit[4], j;
+                int64_t lead4[4], trail4[4];
                 const double *in4 = row_in + (x - chunk_x), *out4 = row_out + (x - chunk_x);
                 if (bounds && !(in4[0] <= out4[0]) && !(in4[1] <= out4[1]) &&
                     !(in4[2] <= out4[2]) && !(in4[3] <= out4[3])) {
@@ -3032,7 +3172,9 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                     queued = 0;
                 }
                 four = rays_in + queued;
-                ray_setup4_ortho(renderer, &view, &rays, row_sy, x, y, four, hit);
+                /* (set up and cut in place: lead4 and trail4 likewise) */
+                ray_setup4_ortho(renderer, &view, &rays, row_sy, x, y, bounds ? in4 : NULL,
+                                 bounds ? out4 : NULL, four, hit, lead4, trail4);
                 for (j = 0; j < 4; j++) {
                     const uint32_t xj = x + (uint32_t)j;
                     if (!hit[j]) {
@@ -3040,15 +3182,15 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                         continue;
                     }
                     c.rays_hit++;
-                    lead[queued] = trail[queued] = 0;
-                    if (bounds && !ray_trim(renderer, &four[j], row_in[xj - chunk_x], row_out[xj - chunk_x],
-                                            &lead[queued], &trail[queued])) {
+                    if (hit[j] == 2) {
                         /* every point empty */
-                        res.skipped_empty = lead[queued];
+                        res.skipped_empty = lead4[j];
                         finish_ray(frame, xj, y, bg, &res, &c);
                         res.skipped_empty = 0;
                         continue;
                     }
+                    lead[queued] = lead4[j];
+                    trail[queued] = trail4[j];
                     if (&four[j] != &rays_in[queued]) rays_in[queued] = four[j];
                     rays_y[queued] = y;
                     rays_x[queued++] = xj;

@@ -408,9 +408,10 @@ WCAST_HIDDEN uint32_t wcast__caster_best_isa(void);
 
 /* Test hook: sets up every orthographic ray of a width x height frame both
  * four at a time (the AVX2 set-up) and one by one (ray_setup), for every
- * start column; returns how many of the *compared rays differ (hit or not,
- * count, k0, base, step, last, light, inv_step, jump_inv). *compared is 0
- * without AVX2. */
+ * start column, without bounds and cut by test bounds (then one by one
+ * through ray_trim); returns how many of the *compared rays differ (hit,
+ * empty or not, lead, trail, count, k0, base, step, last, light,
+ * inv_step, jump_inv). *compared is 0 without AVX2. */
 WCAST_HIDDEN uint64_t wcast__ray_setup4_mismatches(const wcast_renderer *renderer,
                                                    const wcast_camera *camera, uint32_t width,
                                                    uint32_t height, uint64_t *compared);
