@@ -451,8 +451,11 @@ WCAST_API void wcast_counters_init(wcast_counters *counters);
  * `counters` (may be NULL) is overwritten with this tile's counts; NULL
  * also spares the work that only they need (the points of rays that meet
  * no occupied block), so timed frames are faster without. It uses
- * about 90 KB of the calling thread's stack (per-pixel depth bounds of up
- * to 64 x 64 pixels at a time). */
+ * about 100 KB of the calling thread's stack (per-pixel depth bounds of up
+ * to 64 x 64 pixels at a time). With empty-space skipping, a tile wider or
+ * taller than 64 but at most 160 x 160 first asks the renderer's allocator
+ * for 16 bytes per pixel, to bound all its pixels at once; if that fails
+ * it uses the stack as for larger tiles (the same image). */
 WCAST_API wcast_status wcast_render_tile(const wcast_renderer *renderer,
                                          const wcast_camera *camera,
                                          const wcast_frame *frame, uint32_t tile_x,
@@ -464,8 +467,9 @@ typedef struct wcast_image_options {
     uint32_t struct_size;      /* sizeof(wcast_image_options) */
     uint32_t threads;          /* 0 (default): the online processor count; at most 256 */
     uint32_t tile_size;        /* square tile edge in pixels, 1..1024, or 0 (default):
-                                  64 when the frame has at least 6 such tiles per
-                                  thread, else 32 */
+                                  on one thread a frame of at most 160 x 160 is one
+                                  tile; else 64 when the frame has at least 6 such
+                                  tiles per thread, else 32 */
     wcast_progress_fn progress; /* called from the calling thread */
     void *progress_user;
 } wcast_image_options;

@@ -3034,9 +3034,12 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     ray_frame rays;
     uint32_t x, y, chunk_x, chunk_y;
     int packets, setup4, bounds, counting;
-    /* the occupancy bounds of the current chunk's pixels */
-    double t_in[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
-    double t_out[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
+    /* the occupancy bounds of the current chunk's pixels: here, or the
+     * whole tile's in `wide` */
+    double stack_in[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
+    double stack_out[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
+    double *t_in = stack_in, *t_out = stack_out, *wide = NULL;
+    uint32_t chunk_side = WCAST__BOUNDS_TILE;
 
     if ((st = wcast__render_check(renderer, camera, frame, err)) != WCAST_OK) return st;
     if (tile_width == 0 || tile_height == 0 || tile_x >= frame->width ||
@@ -3078,13 +3081,28 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
         miss[3] = to_byte(0.0f + keep);
     }
 
-    /* In chunks of at most WCAST__BOUNDS_TILE^2 pixels, each with its bounds. */
-    for (chunk_y = tile_y; chunk_y < tile_y + tile_height; chunk_y += WCAST__BOUNDS_TILE)
-    for (chunk_x = tile_x; chunk_x < tile_x + tile_width; chunk_x += WCAST__BOUNDS_TILE) {
-    const uint32_t chunk_w = tile_x + tile_width - chunk_x < WCAST__BOUNDS_TILE
-                                 ? tile_x + tile_width - chunk_x : WCAST__BOUNDS_TILE;
-    const uint32_t chunk_h = tile_y + tile_height - chunk_y < WCAST__BOUNDS_TILE
-                                 ? tile_y + tile_height - chunk_y : WCAST__BOUNDS_TILE;
+    /* A tile a little larger than a stack chunk is bounded in one walk: a
+     * chunk's walk visits the nodes along its edges again, and judges them
+     * on their clipped rectangles (neghip skipping 1 thread, one 150x150
+     * tile against nine chunks: 1.81 -> 1.72 ms, shaded 1 %). */
+    if (bounds && (tile_width > WCAST__BOUNDS_TILE || tile_height > WCAST__BOUNDS_TILE) &&
+        tile_width <= WCAST__BOUNDS_WIDE && tile_height <= WCAST__BOUNDS_WIDE) {
+        wide = (double *)wcast__malloc(&renderer->alloc,
+                                       2 * sizeof *wide * (size_t)tile_width * tile_height);
+        if (wide) {
+            t_in = wide;
+            t_out = wide + (size_t)tile_width * tile_height;
+            chunk_side = WCAST__BOUNDS_WIDE;
+        }
+    }
+
+    /* In chunks of at most chunk_side^2 pixels, each with its bounds. */
+    for (chunk_y = tile_y; chunk_y < tile_y + tile_height; chunk_y += chunk_side)
+    for (chunk_x = tile_x; chunk_x < tile_x + tile_width; chunk_x += chunk_side) {
+    const uint32_t chunk_w = tile_x + tile_width - chunk_x < chunk_side
+                                 ? tile_x + tile_width - chunk_x : chunk_side;
+    const uint32_t chunk_h = tile_y + tile_height - chunk_y < chunk_side
+                                 ? tile_y + tile_height - chunk_y : chunk_side;
     const uint32_t end_x = chunk_x + chunk_w;
     if (bounds)
         wcast__occupancy_bounds(&renderer->occupancy, renderer->volume, &view, renderer->isa,
@@ -3244,6 +3262,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
         run_queue(renderer, &m, frame, bg, rays_in, rays_out, rays_x, rays_y, lead, trail, queued,
                   &c);
     }
+    wcast__free(&renderer->alloc, wide);
     if (counters) *counters = c;
     return wcast__ok(err);
 }

@@ -321,8 +321,12 @@ WCAST_HIDDEN void wcast__view_ray(const wcast__view *view, uint32_t x, uint32_t 
 
 /* ---- occupancy.c: per-pixel depth bounds of the occupied blocks --------- */
 
-/* Pixels per side of the rectangles wcast__occupancy_bounds fills. */
+/* Pixels per side of the rectangles wcast_render_tile bounds at a time on
+ * its stack; a tile of at most WCAST__BOUNDS_WIDE per side is bounded in
+ * one walk instead, into a buffer from the renderer's allocator (the
+ * stack chunks when that fails). */
 #define WCAST__BOUNDS_TILE 64u
+#define WCAST__BOUNDS_WIDE 160u
 #define WCAST__OCCUPANCY_LEVELS 16u
 
 /* A pyramid over the empty-space blocks: level 0 has one byte per leaf (a
@@ -344,7 +348,7 @@ WCAST_HIDDEN wcast_status wcast__occupancy_build(wcast__occupancy *o, const uint
                                                  const wcast__alloc *alloc, wcast_error *err);
 WCAST_HIDDEN void wcast__occupancy_free(const wcast__alloc *alloc, wcast__occupancy *o);
 /* For the orthographic rays of pixels [x0, x0 + w) x [y0, y0 + h) (w, h at
- * most WCAST__BOUNDS_TILE), row-major: the depths t (world units from the
+ * most WCAST__BOUNDS_WIDE), row-major: the depths t (world units from the
  * image plane, as ray_setup's) between which every ray point in an occupied
  * block lies, widened by a margin; t_in = +inf, t_out = -inf if none.
  * isa 1 or 2: AVX2 (the caller's renderer.isa). */

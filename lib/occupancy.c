@@ -160,7 +160,7 @@ typedef struct bounds_walk {
     uint32_t x0, y0, w, h;      /* the pixel rectangle */
     double *t_in, *t_out;
     /* pixel (x, y)'s ray origin: row_origin[y - y0] + sx(x) * right */
-    double sx[WCAST__BOUNDS_TILE], row_origin[WCAST__BOUNDS_TILE][3];
+    double sx[WCAST__BOUNDS_WIDE], row_origin[WCAST__BOUNDS_WIDE][3];
     double inv_forward[3];
     double slope[3];            /* d t / d sx of every face of axis a: -right / forward */
     /* screen position of a world point: sx = p . right - centre_x, pixel
