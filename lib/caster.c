@@ -2841,8 +2841,8 @@ static void finish_ray(const wcast_frame *frame, uint32_t x, uint32_t y, const f
 /* Test bounds for a ray of `count` points from k0 (pattern 0..6): none,
  * all, on grid depths, between them, inverted, between two neighbours,
  * beyond both ends. */
-static void test_bounds(int pattern, int64_t k0, int64_t count, double d, double *t_in,
-                        double *t_out)
+static void setup4_test_bounds(int pattern, int64_t k0, int64_t count, double d,
+                               double *t_in, double *t_out)
 {
     const double k = (double)k0, c = (double)count;
     switch (pattern) {
@@ -2883,9 +2883,9 @@ uint64_t wcast__ray_setup4_mismatches(const wcast_renderer *renderer, const wcas
                     for (j = 0; j < 4; j++) {
                         want[j] = ray_setup(renderer, &view, &rays, row_sy, x + (uint32_t)j, y, &one[j]);
                         want_lead[j] = want_trail[j] = 0;
-                        test_bounds((int)((x + (uint32_t)j + 3 * y) % 7), want[j] ? one[j].k0 : 0,
-                                    want[j] ? one[j].count : 0, renderer->base_step, &t_in[j],
-                                    &t_out[j]);
+                        setup4_test_bounds((int)((x + (uint32_t)j + 3 * y) % 7),
+                                           want[j] ? one[j].k0 : 0, want[j] ? one[j].count : 0,
+                                           renderer->base_step, &t_in[j], &t_out[j]);
                         if (cut && want[j] &&
                             !ray_trim(renderer, &one[j], t_in[j], t_out[j], &want_lead[j],
                                       &want_trail[j]))

@@ -84,10 +84,11 @@ typedef struct worker {
 
 /* The tile edge for tile_size 0: the whole frame for one thread and at
  * most WCAST__BOUNDS_WIDE pixels per side; else 64 when the frame has at
- * least six such tiles per thread, else 32. Each tile walks the occupancy pyramid once
- * (occupancy.c), so larger tiles cost less per pixel (neghip 150x150, 1
- * thread: 2.66 -> 2.51 ms), but the threads then wait longer for the last
- * tile of a frame (150x150 on 2 threads: 9 tiles of 64, 1.35 -> 1.49 ms). */
+ * least six such tiles per thread, else 32. Each tile walks the occupancy
+ * pyramid once (occupancy.c), so larger tiles cost less per pixel (neghip
+ * 150x150, 1 thread: 2.66 -> 2.51 ms), but the threads then wait longer
+ * for the last tile of a frame (150x150 on 2 threads: 9 tiles of 64,
+ * 1.35 -> 1.49 ms). */
 static uint32_t auto_tile_size(uint32_t width, uint32_t height, uint32_t threads)
 {
     uint64_t tiles64 = (uint64_t)((width + 63) / 64) * ((height + 63) / 64);
