@@ -2566,59 +2566,49 @@ WCAST__AVX2_ATTR static void ray_setup4_ortho(const wcast_renderer *r, const wca
     for (j = 0; j < 4; j++) {
         ray_in *ray = &rays[j];
         lead[j] = trail[j] = 0;
-        if (s4.bad[j] || (s4.ok[j] && !s4.fit[j])) {
-            /* the rare rays ray_setup decides, or whose ends move */
-            hit[j] = s4.bad[j] ? ray_setup(r, view, rf, sy, x0 + (uint32_t)j, y, ray) : 0;
-            if (!s4.bad[j]) {
-                ray->count = s4.counts[j];
-                ray->k0 = s4.k0s[j];
-                WCAST__UNROLL for (a = 0; a < 3; a++) {
-                    ray->light[a] = rf->light[a];
-                    ray->step[a] = rf->step[a];
-                    ray->inv_step[a] = rf->inv_step[a];
-                    ray->jump_inv[a] = rf->jump_inv[a];
-                    ray->base[a] = s4.bases[a][j];
-                }
-                hit[j] = ray_fit_box(r->volume, ray);
-            }
-            if (hit[j] && t_in4 && !ray_trim(r, ray, t_in4[j], t_out4[j], &lead[j], &trail[j]))
-                hit[j] = 2;
-            continue;
-        }
-        if (!s4.ok[j]) {
+        if (s4.bad[j]) {
+            /* the rare rays ray_setup decides */
+            hit[j] = ray_setup(r, view, rf, sy, x0 + (uint32_t)j, y, ray);
+        } else if (!s4.ok[j]) {
             hit[j] = 0;
             continue;
-        }
-        hit[j] = 1;
-        WCAST__UNROLL for (a = 0; a < 3; a++) {
-            ray->light[a] = rf->light[a];
-            ray->step[a] = rf->step[a];
-            ray->inv_step[a] = rf->inv_step[a];
-            ray->jump_inv[a] = rf->jump_inv[a];
-        }
-        if (!t_in4) {
+        } else {
+            WCAST__UNROLL for (a = 0; a < 3; a++) {
+                ray->light[a] = rf->light[a];
+                ray->step[a] = rf->step[a];
+                ray->inv_step[a] = rf->inv_step[a];
+                ray->jump_inv[a] = rf->jump_inv[a];
+            }
+            if (s4.fit[j] && t_in4) {
+                /* cut four at a time above */
+                if (!(t_in4[j] <= t_out4[j]) || firsts[j] > lasts[j]) {
+                    /* every point empty */
+                    lead[j] = s4.counts[j];
+                    hit[j] = 2;
+                    continue;
+                }
+                hit[j] = 1;
+                lead[j] = firsts[j];
+                trail[j] = s4.counts[j] - 1 - lasts[j];
+                ray->count = lasts[j] - firsts[j] + 1;
+                ray->k0 = s4.k0s[j] + firsts[j];
+                WCAST__UNROLL for (a = 0; a < 3; a++) {
+                    ray->base[a] = cut_bases[a][j];
+                    ray->last[a] = cut_lasts[a][j];
+                }
+                continue;
+            }
             ray->count = s4.counts[j];
             ray->k0 = s4.k0s[j];
             WCAST__UNROLL for (a = 0; a < 3; a++) {
                 ray->base[a] = s4.bases[a][j];
                 ray->last[a] = s4.lasts[a][j];
             }
-            continue;
+            /* (the rays whose ends move: ray_fit_box settles them) */
+            hit[j] = s4.fit[j] ? 1 : ray_fit_box(r->volume, ray);
         }
-        if (!(t_in4[j] <= t_out4[j]) || firsts[j] > lasts[j]) {
-            /* every point empty */
-            lead[j] = s4.counts[j];
+        if (hit[j] && t_in4 && !ray_trim(r, ray, t_in4[j], t_out4[j], &lead[j], &trail[j]))
             hit[j] = 2;
-            continue;
-        }
-        lead[j] = firsts[j];
-        trail[j] = s4.counts[j] - 1 - lasts[j];
-        ray->count = lasts[j] - firsts[j] + 1;
-        ray->k0 = s4.k0s[j] + firsts[j];
-        WCAST__UNROLL for (a = 0; a < 3; a++) {
-            ray->base[a] = cut_bases[a][j];
-            ray->last[a] = cut_lasts[a][j];
-        }
     }
 }
 
