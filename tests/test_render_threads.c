@@ -295,41 +295,21 @@ static void test_progress_and_cancel(const wcast_renderer *r, const wcast_camera
           written, wrong);
 }
 
-/* An allocator that can be told to fail, and counts what it gave. */
-typedef struct switch_alloc {
-    int fail;
-    long given;
-} switch_alloc;
-
-static void *switch_alloc_fn(void *user, size_t size)
-{
-    switch_alloc *a = (switch_alloc *)user;
-    if (a->fail) return NULL;
-    a->given++;
-    return malloc(size);
-}
-
-static void switch_free_fn(void *user, void *ptr)
-{
-    (void)user;
-    free(ptr);
-}
-
 /* A W x H tile (wider than a stack chunk of bounds) takes its bounds
  * buffer from the renderer's allocator; when that fails it bounds in
  * stack chunks instead: the same image and counters, and no error. */
 static void test_wide_bounds_fallback(const wcast_volume *vol, const wcast_camera *cam)
 {
     static buffers a, b;
-    switch_alloc sa = {0, 0};
-    wcast_allocator al = {switch_alloc_fn, switch_free_fn, NULL};
+    struct check_counting cc = {0, 0, 0};
+    wcast_allocator al = {check_count_alloc, check_count_free, NULL};
     wcast_render_options ro;
     wcast_renderer *r = NULL;
     wcast_frame fr;
     wcast_counters ca, cb;
     wcast_error err;
     long before;
-    al.user = &sa;
+    al.user = &cc;
     wcast_error_init(&err);
     wcast_render_options_init(&ro);
     ro.tf_points = tf;
@@ -340,19 +320,22 @@ static void test_wide_bounds_fallback(const wcast_volume *vol, const wcast_camer
           err.message);
     if (!r) return;
     frame_for(&fr, &a);
-    before = sa.given;
+    before = cc.total;
     CHECK(wcast_render_tile(r, cam, &fr, 0, 0, W, H, &ca, &err) == WCAST_OK, "wide tile: %s",
           err.message);
-    CHECK(sa.given == before + 1, "a %ux%u tile asked the allocator %ld times, not once", W, H,
-          sa.given - before);
-    sa.fail = 1;
+    CHECK(cc.total == before + 1, "a %ux%u tile asked the allocator %ld times, not once", W, H,
+          cc.total - before);
+    /* the tile's one allocation fails */
+    cc.fail_at = cc.total + 1;
     frame_for(&fr, &b);
     CHECK(wcast_render_tile(r, cam, &fr, 0, 0, W, H, &cb, &err) == WCAST_OK,
           "wide tile, allocator failing: %s", err.message);
+    CHECK(cc.total == cc.fail_at, "the failing tile asked the allocator %ld times, not once",
+          cc.total - cc.fail_at + 1);
     CHECK(same(&a, &b) && memcmp(&ca, &cb, sizeof ca) == 0 && ca.samples > 1000,
           "wide tile: the stack chunks give another image or counters");
-    sa.fail = 0;
     wcast_renderer_destroy(r);
+    CHECK(cc.live == 0, "wide tiles leave %ld blocks", cc.live);
 }
 
 static void test_bad_options(const wcast_renderer *r, const wcast_camera *cam)
