@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 static void usage(FILE *f)
@@ -33,6 +34,9 @@ static void usage(FILE *f)
             "Output:\n"
             "  -o OUT.png           the image (RGBA8, linear values), written to a temporary\n"
             "                       file and renamed, so a failure leaves no partial file\n"
+            "                       (through symbolic links onto the file they lead to); a\n"
+            "                       pipe or terminal, such as /dev/stdout, is written to\n"
+            "                       directly (so are --levels-image and --samples-image)\n"
             "  --repeat N           render N frames, orbiting 3 degrees per frame (benchmark);\n"
             "                       OUT.png and the counters are the first frame's (the\n"
             "                       others run without counters, as an application's)\n"
@@ -51,6 +55,25 @@ static void usage(FILE *f)
             "Exit status: 0 on success, 1 if reading, building or writing fails, 2 for bad\n"
             "options. Progress is shown on stderr when it is a terminal and work is long.\n",
             scene_options_help);
+}
+
+/* Whether paths a and b name the same existing file, or are the same
+ * string (a file yet to be made). */
+static int same_file(const char *a, const char *b)
+{
+    struct stat sa, sb;
+    if (strcmp(a, b) == 0) return 1;
+    return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev &&
+           sa.st_ino == sb.st_ino;
+}
+
+/* Whether path is what standard output writes to (/dev/stdout, or the
+ * file or pipe it was redirected to). */
+static int same_as_stdout(const char *path)
+{
+    struct stat sp, so;
+    return stat(path, &sp) == 0 && fstat(STDOUT_FILENO, &so) == 0 && sp.st_dev == so.st_dev &&
+           sp.st_ino == so.st_ino;
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -145,6 +168,27 @@ int main(int argc, char **argv)
     if (scene_check_settings(&s, msg, sizeof msg)) {
         fprintf(stderr, "wavecast-render: %s\n", msg);
         return 2;
+    }
+    /* outputs that would overwrite each other or the stats */
+    {
+        const char *paths[3];
+        int n = 0, a, b;
+        paths[n++] = o.out;
+        if (o.levels) paths[n++] = o.levels;
+        if (o.samples) paths[n++] = o.samples;
+        for (a = 0; a < n; a++) {
+            if (o.stats && same_as_stdout(paths[a])) {
+                fprintf(stderr, "wavecast-render: %s is standard output, where --stats writes "
+                                "too: give one of them another place\n", paths[a]);
+                return 2;
+            }
+            for (b = a + 1; b < n; b++)
+                if (same_file(paths[a], paths[b])) {
+                    fprintf(stderr, "wavecast-render: %s and %s are the same file: give each "
+                                    "image its own\n", paths[a], paths[b]);
+                    return 2;
+                }
+        }
     }
     /* find an unwritable output before the long work, not after */
     if (demo_png_probe(o.out, msg, sizeof msg) ||

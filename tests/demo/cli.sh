@@ -200,6 +200,31 @@ reject "bad spacing" "--spacing" $S --spacing 1,0,1 $O
 reject "--dims with a header format" "for raw files" $S --volume $F/attached_be.nrrd --dims 5,4,3 $O
 reject "value missing" "needs a value" $S -o
 
+reject "output is a directory" "is a directory" $S -o "$T"
+reject "--stats and -o on standard output" "is standard output" $S --stats -o /dev/stdout
+reject "two images in one file" "are the same file" $S --levels-image "$T/out.png" $O
+ln -s missing.png "$T/dangling.png"
+reject "dangling link" "symbolic link" $S -o "$T/dangling.png"
+[ -L "$T/dangling.png" ] && ok || bad "the dangling link was replaced"
+rm -f "$T/dangling.png"
+
+# --- outputs that are not plain files: a link's target is written (the
+# link stays), a pipe is written to as a stream (and stays a pipe)
+run "plain output" $S; cp "$T/out.png" "$T/plain.png"
+echo OLD >"$T/target.png"
+ln -s target.png "$T/link.png"
+if "$R" $S -o "$T/link.png" 2>"$T/err" && [ -L "$T/link.png" ]; then ok
+else bad "output through a link: $(cat "$T/err")"; fi
+same "output through a link" "$T/plain.png" "$T/target.png"
+mkfifo "$T/pipe.png"
+timeout 20 cat "$T/pipe.png" >"$T/piped.png" &
+reader=$!
+if "$R" $S -o "$T/pipe.png" 2>"$T/err" && [ -p "$T/pipe.png" ]; then ok
+else bad "output into a pipe: $(cat "$T/err")"; kill $reader 2>/dev/null; fi
+wait $reader
+same "output into a pipe" "$T/plain.png" "$T/piped.png"
+if ls "$T" | grep -q '\.png\.'; then bad "a temporary file left beside a link or pipe"; else ok; fi
+
 # a failing run leaves an existing output file as it was
 echo OLD >"$T/keep.png"
 "$R" $S --volume $F/bad_truncated.nrrd -o "$T/keep.png" 2>/dev/null

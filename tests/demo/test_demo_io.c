@@ -35,7 +35,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #define FIX "fixtures/demo/"
@@ -338,6 +341,85 @@ static int count_prefix(const char *dir, const char *prefix)
     return n;
 }
 
+/* Whether path holds a PNG of test_png's 7 x 5 RGBA image img. */
+static int png_holds(const char *path, const uint8_t *img)
+{
+    uint8_t *back = NULL;
+    uint32_t w = 0, h = 0;
+    int same = demo_png_read(path, &back, &w, &h, msg, sizeof msg) == 0 && w == 7 && h == 5 &&
+               memcmp(back, img, 7 * 5 * 4) == 0;
+    free(back);
+    return same;
+}
+
+/* Targets other than a plain path: through a symbolic link the file it
+ * leads to is replaced and the link stays; a dangling link is refused; a
+ * pipe is written to as a stream and stays a pipe (renaming a file over it,
+ * as over /dev/stdout, would replace it). */
+static void test_png_targets(const char *dir, const uint8_t *img)
+{
+    char target[600], link[600], fifo[600], copy[600];
+    struct stat st;
+    pid_t child;
+    int status = 0;
+    snprintf(target, sizeof target, "%s/target.png", dir);
+    snprintf(link, sizeof link, "%s/link.png", dir);
+    CHECK(demo_png_write(target, img, 7, 5, 28, 4, msg, sizeof msg) == 0, "write: %s", msg);
+    CHECK(symlink("target.png", link) == 0, "symlink");
+    {
+        /* a different image through the link */
+        uint8_t other[7 * 5 * 4];
+        memset(other, 99, sizeof other);
+        CHECK(demo_png_write(link, other, 7, 5, 28, 4, msg, sizeof msg) == 0, "via link: %s", msg);
+        CHECK(lstat(link, &st) == 0 && S_ISLNK(st.st_mode), "the link is still a link");
+        CHECK(!png_holds(target, img) && png_holds(target, other), "target rewritten");
+        CHECK(demo_png_write(link, img, 7, 5, 28, 4, msg, sizeof msg) == 0, "via link: %s", msg);
+        CHECK(png_holds(target, img), "the link's target holds the new image");
+        CHECK(count_prefix(dir, "target.png.") == 0 && count_prefix(dir, "link.png.") == 0,
+              "no temporaries beside the link or its target");
+    }
+    unlink(link);
+    CHECK(symlink("missing.png", link) == 0, "symlink");
+    msg[0] = '\0';
+    CHECK(demo_png_write(link, img, 7, 5, 28, 4, msg, sizeof msg) != 0 &&
+              strstr(msg, "symbolic link") != NULL, "dangling link refused: %s", msg);
+    CHECK(demo_png_probe(link, msg, sizeof msg) != 0, "probe refuses the dangling link too");
+    CHECK(lstat(link, &st) == 0 && S_ISLNK(st.st_mode) && access(link, F_OK) != 0,
+          "the dangling link left as it was");
+    unlink(link);
+    unlink(target);
+    /* a pipe: a child copies what comes through it into a file */
+    snprintf(fifo, sizeof fifo, "%s/pipe.png", dir);
+    snprintf(copy, sizeof copy, "%s/copy.png", dir);
+    CHECK(mkfifo(fifo, 0600) == 0, "mkfifo");
+    CHECK(demo_png_probe(fifo, msg, sizeof msg) == 0, "probe a pipe: %s", msg);
+    fflush(NULL);
+    child = fork();
+    if (child == 0) {
+        /* cat, not code of ours: under valgrind a forked copy of this
+         * program would report the parent's blocks as its leaks */
+        int out = open(copy, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+        alarm(20); /* (no writer ever: do not wait for one forever; kept across exec) */
+        if (out < 0 || dup2(out, STDOUT_FILENO) < 0) _exit(1);
+        execlp("cat", "cat", fifo, (char *)NULL);
+        _exit(1);
+    }
+    CHECK(child > 0, "fork");
+    if (child > 0) {
+        CHECK(demo_png_write(fifo, img, 7, 5, 28, 4, msg, sizeof msg) == 0, "into a pipe: %s",
+              msg);
+        CHECK(lstat(fifo, &st) == 0 && S_ISFIFO(st.st_mode), "the pipe is still a pipe");
+        if (!(lstat(fifo, &st) == 0 && S_ISFIFO(st.st_mode))) kill(child, SIGKILL);
+        CHECK(waitpid(child, &status, 0) == child && WIFEXITED(status) &&
+                  WEXITSTATUS(status) == 0, "the reader got the stream");
+        CHECK(png_holds(copy, img), "the PNG came through the pipe whole");
+        CHECK(count_prefix(dir, "pipe.png.") == 0, "no temporary beside the pipe");
+    }
+    unlink(fifo);
+    unlink(copy);
+    printf("  PNG through a symbolic link, onto a dangling one (refused), into a pipe\n");
+}
+
 static void test_png(void)
 {
     char dir[] = "/tmp/wcast-png-XXXXXX", path[600];
@@ -385,8 +467,10 @@ static void test_png(void)
     msg[0] = '\0';
     CHECK(demo_png_write(path, img, 7, 5, 28, 4, msg, sizeof msg) != 0, "rename onto a dir");
     CHECK(count_prefix(dir, "adir") == 1, "temporary removed after a failed rename");
+    CHECK(strstr(msg, "is a directory") != NULL, "says it is a directory: %s", msg);
     printf("  PNG onto a directory: %s\n", msg);
     rmdir(path);
+    test_png_targets(dir, img);
     for (i = 1; i <= 4; i++) {
         if (i == 2) continue;
         snprintf(path, sizeof path, "%s/img%d.png", dir, i);
