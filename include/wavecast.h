@@ -315,7 +315,10 @@ WCAST_API const uint8_t *wcast_index_packed(const wcast_index *index, uint64_t *
 
 /* Writes the index to `path` (a temporary file beside it, then rename), in
  * a small versioned format: magic, version, dims, wavelet, rule, guard, E,
- * volume fingerprint, packed levels, checksum. */
+ * volume fingerprint, packed levels, checksum. Through symbolic links the
+ * file they lead to is replaced (the links stay); a pipe or character
+ * device is written to directly; a directory, a dangling link or another
+ * kind of file is refused with WCAST_ERR_IO. */
 WCAST_API wcast_status wcast_index_save(const wcast_index *index, const char *path,
                                         wcast_error *err);
 

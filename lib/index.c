@@ -3,15 +3,23 @@
  * Built from an analysis and an error bound E (rules full / footprint,
  * optional guard), saved to and loaded from a small versioned file.
  */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700 /* POSIX 2008 and realpath */
 #include "internal.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <float.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+#ifndef PATH_MAX
+#define PATH_MAX 4096
+#endif
 
 void wcast_index_options_init(wcast_index_options *opts)
 {
@@ -950,11 +958,13 @@ static float bits_float(uint32_t u)
 wcast_status wcast_index_save(const wcast_index *index, const char *path, wcast_error *err)
 {
     uint8_t header[INDEX_HEADER_BYTES], tail[8];
-    char *tmp = NULL;
+    char *tmp = NULL, real[PATH_MAX];
+    const char *target = path;
     size_t tmp_size;
     FILE *f = NULL;
+    struct stat st;
     uint64_t sum;
-    int saved_errno = 0;
+    int saved_errno = 0, stream = 0;
     const char *step = "";
     if (!index || !path)
         return wcast__fail(err, WCAST_ERR_NULL, "wcast_index_save: %s is NULL", index ? "path" : "index");
@@ -979,24 +989,70 @@ wcast_status wcast_index_save(const wcast_index *index, const char *path, wcast_
                        index->packed_bytes);
     put_u64(tail, sum);
 
-    /* path + ".tmp." + pid, in the same directory so rename() is atomic */
-    tmp_size = strlen(path) + 32;
-    tmp = (char *)wcast__malloc(&index->alloc, tmp_size);
-    if (!tmp) return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for a file name");
-    snprintf(tmp, tmp_size, "%s.tmp.%ld", path, (long)getpid());
-    f = fopen(tmp, "wb");
-    if (!f) {
-        saved_errno = errno;
-        wcast__fail(err, WCAST_ERR_IO, "cannot create %s: %s", tmp, strerror(saved_errno));
-        wcast__free(&index->alloc, tmp);
-        return WCAST_ERR_IO;
+    /* Where it goes. A pipe or character device is written as a stream:
+     * renaming a file over it would replace it (as root, /dev/stdout), and
+     * there is no file to leave half written. Through symbolic links, the
+     * file they lead to (the links stay). */
+    if (stat(path, &st) == 0) {
+        stream = S_ISFIFO(st.st_mode) || S_ISCHR(st.st_mode);
+        if (S_ISDIR(st.st_mode))
+            return wcast__fail(err, WCAST_ERR_IO, "cannot save the index to %s: it is a directory",
+                               path);
+        if (!stream && !S_ISREG(st.st_mode))
+            return wcast__fail(err, WCAST_ERR_IO,
+                               "cannot save the index to %s: not a regular file, pipe or terminal",
+                               path);
+        if (!stream) {
+            if (!realpath(path, real))
+                return wcast__fail(err, WCAST_ERR_IO, "cannot save the index to %s: %s", path,
+                                   strerror(errno));
+            target = real;
+        }
+    } else if (errno == ENOENT && lstat(path, &st) == 0 && S_ISLNK(st.st_mode)) {
+        return wcast__fail(err, WCAST_ERR_IO, "cannot save the index to %s: a symbolic link to "
+                           "a file that does not exist", path);
+    }
+    if (stream) {
+        /* (no O_CREAT: a pipe removed meanwhile does not become a file) */
+        int fd = open(path, O_WRONLY);
+        f = fd < 0 ? NULL : fdopen(fd, "wb");
+        if (!f) {
+            saved_errno = errno;
+            if (fd >= 0) close(fd);
+            return wcast__fail(err, WCAST_ERR_IO, "cannot save the index to %s: %s", path,
+                               strerror(saved_errno));
+        }
+    } else {
+        /* target + ".tmp." + pid + a number, in the same directory so
+         * rename() is atomic; O_EXCL, so no existing file or planted link
+         * there is followed (and two threads saving at once get two names) */
+        int fd = -1, k;
+        tmp_size = strlen(target) + 48;
+        tmp = (char *)wcast__malloc(&index->alloc, tmp_size);
+        if (!tmp) return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for a file name");
+        for (k = 0; k < 1000 && fd < 0; k++) {
+            snprintf(tmp, tmp_size, "%s.tmp.%ld.%d", target, (long)getpid(), k);
+            fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL, 0666);
+            if (fd < 0 && errno != EEXIST) break;
+        }
+        f = fd < 0 ? NULL : fdopen(fd, "wb");
+        if (!f) {
+            saved_errno = errno;
+            if (fd >= 0) {
+                close(fd);
+                remove(tmp);
+            }
+            wcast__fail(err, WCAST_ERR_IO, "cannot create %s: %s", tmp, strerror(saved_errno));
+            wcast__free(&index->alloc, tmp);
+            return WCAST_ERR_IO;
+        }
     }
     if (fwrite(header, 1, sizeof header, f) != sizeof header ||
         fwrite(index->packed, 1, index->packed_bytes, f) != index->packed_bytes ||
         fwrite(tail, 1, sizeof tail, f) != sizeof tail) {
         saved_errno = errno;
         step = "write";
-    } else if (fflush(f) != 0 || fsync(fileno(f)) != 0) {
+    } else if (fflush(f) != 0 || (!stream && fsync(fileno(f)) != 0)) {
         saved_errno = errno;
         step = "flush";
     }
@@ -1004,7 +1060,13 @@ wcast_status wcast_index_save(const wcast_index *index, const char *path, wcast_
         saved_errno = errno;
         step = "close";
     }
-    if (!step[0] && rename(tmp, path) != 0) {
+    if (stream) {
+        if (step[0])
+            return wcast__fail(err, WCAST_ERR_IO, "cannot save the index to %s (%s): %s", path,
+                               step, strerror(saved_errno ? saved_errno : EIO));
+        return wcast__ok(err);
+    }
+    if (!step[0] && rename(tmp, target) != 0) {
         saved_errno = errno;
         step = "rename";
     }

@@ -9,14 +9,20 @@
  *  - an index of another volume (other dims, or same dims other data):
  *    WCAST_ERR_MISMATCH;
  *  - an unwritable path: WCAST_ERR_IO with the system's reason, and
- *    nothing left behind; a missing file: WCAST_ERR_IO.
+ *    nothing left behind; a missing file: WCAST_ERR_IO;
+ *  - through a symbolic link the file it leads to is replaced and the link
+ *    stays; a dangling link is refused; a pipe is written as a stream and
+ *    stays a pipe; a file planted at the temporary name is not followed.
  */
 #include "check.h"
 #include "internal.h"
 
 #include <dirent.h>
+#include <fcntl.h>
+#include <signal.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 static long live_blocks;
@@ -283,11 +289,10 @@ static void test_unwritable(const wcast_volume *vol)
     CHECK(wcast_index_save(ix, path, &err) == WCAST_ERR_IO && strstr(err.message, "No such file"),
           "missing directory: %s", err.message);
     CHECK(dir_entries() == 0, "nothing left behind (%d entries)", dir_entries());
-    /* the target is a directory: the temp file is written, rename fails,
-     * and the temp file must be removed */
+    /* the target is a directory: refused, and no temp file left */
     snprintf(sub, sizeof sub, "%s/target", dir);
     CHECK(mkdir(sub, 0700) == 0, "mkdir");
-    CHECK(wcast_index_save(ix, sub, &err) == WCAST_ERR_IO && strstr(err.message, "rename"),
+    CHECK(wcast_index_save(ix, sub, &err) == WCAST_ERR_IO && strstr(err.message, "directory"),
           "target is a directory: %s", err.message);
     CHECK(dir_entries() == 1, "only the directory is left (%d entries)", dir_entries());
     rmdir(sub);
@@ -299,6 +304,97 @@ static void test_unwritable(const wcast_volume *vol)
         CHECK(wcast_index_load(vol, NULL, NULL, &out, &err) == WCAST_ERR_NULL && !out, "NULL path");
     }
     wcast_index_destroy(ix);
+}
+
+static int is_kind(const char *path, int link, int fifo)
+{
+    struct stat st;
+    if (lstat(path, &st) != 0) return 0;
+    return link ? S_ISLNK(st.st_mode) : fifo ? S_ISFIFO(st.st_mode) : S_ISREG(st.st_mode);
+}
+
+/* Paths that are not plain files (see the top of the file). */
+static void test_targets(const wcast_volume *vol)
+{
+    wcast_index *ix = make_index(vol, WCAST_WAVELET_D4, 2.0f, WCAST_RULE_FULL, 1, 0.5f);
+    wcast_index *other = make_index(vol, WCAST_WAVELET_HAAR, 9.0f, WCAST_RULE_FULL, 0, 0.5f);
+    wcast_index *back = NULL;
+    char target[512], link[512], fifo[512], copy[512], planted[600], bait[512];
+    wcast_error err;
+    pid_t child;
+    int status = 0;
+    wcast_error_init(&err);
+    snprintf(target, sizeof target, "%s/real.idx", dir);
+    snprintf(link, sizeof link, "%s/link.idx", dir);
+    CHECK(wcast_index_save(other, target, NULL) == WCAST_OK, "save");
+    CHECK(symlink("real.idx", link) == 0, "symlink");
+    CHECK(wcast_index_save(ix, link, &err) == WCAST_OK, "save through a link: %s", err.message);
+    CHECK(is_kind(link, 1, 0) && is_kind(target, 0, 0), "the link stays a link to the file");
+    CHECK(wcast_index_load(vol, target, NULL, &back, NULL) == WCAST_OK && same_index(back, ix),
+          "the link's target holds the new index");
+    wcast_index_destroy(back);
+    back = NULL;
+    CHECK(dir_entries() == 2, "no temporary left (%d entries)", dir_entries());
+    remove(link);
+    remove(target);
+    CHECK(symlink("missing.idx", link) == 0, "symlink");
+    CHECK(wcast_index_save(ix, link, &err) == WCAST_ERR_IO && strstr(err.message, "symbolic link"),
+          "dangling link refused: %s", err.message);
+    CHECK(is_kind(link, 1, 0) && dir_entries() == 1, "the dangling link left alone");
+    remove(link);
+
+    /* a file planted at the first temporary name (here a link to bait) */
+    snprintf(bait, sizeof bait, "%s/bait", dir);
+    snprintf(planted, sizeof planted, "%s.tmp.%ld.0", target, (long)getpid());
+    {
+        FILE *b = fopen(bait, "w");
+        CHECK(b && fputs("bait", b) >= 0 && fclose(b) == 0, "bait");
+    }
+    CHECK(symlink("bait", planted) == 0, "plant");
+    CHECK(wcast_index_save(ix, target, &err) == WCAST_OK, "save beside a planted file: %s",
+          err.message);
+    {
+        size_t size = 0;
+        unsigned char *b = read_all(bait, &size);
+        CHECK(b && size == 4 && memcmp(b, "bait", 4) == 0, "the planted link was not followed");
+        free(b);
+    }
+    CHECK(is_kind(planted, 1, 0) && dir_entries() == 3, "the planted link left, no other file");
+    remove(planted);
+    remove(bait);
+    remove(target);
+
+    /* a pipe: a child copies what comes through into a file */
+    snprintf(fifo, sizeof fifo, "%s/pipe.idx", dir);
+    snprintf(copy, sizeof copy, "%s/copy.idx", dir);
+    CHECK(mkfifo(fifo, 0600) == 0, "mkfifo");
+    fflush(NULL);
+    child = fork();
+    if (child == 0) {
+        /* cat, not code of ours: under valgrind a forked copy of this
+         * program would report the parent's blocks as its leaks */
+        int out = open(copy, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+        alarm(20); /* (no writer ever: do not wait for one forever; kept across exec) */
+        if (out < 0 || dup2(out, STDOUT_FILENO) < 0) _exit(1);
+        execlp("cat", "cat", fifo, (char *)NULL);
+        _exit(1);
+    }
+    CHECK(child > 0, "fork");
+    if (child > 0) {
+        CHECK(wcast_index_save(ix, fifo, &err) == WCAST_OK, "save into a pipe: %s", err.message);
+        CHECK(is_kind(fifo, 0, 1), "the pipe is still a pipe");
+        if (!is_kind(fifo, 0, 1)) kill(child, SIGKILL);
+        CHECK(waitpid(child, &status, 0) == child && WIFEXITED(status) &&
+                  WEXITSTATUS(status) == 0, "the reader got the stream");
+        CHECK(wcast_index_load(vol, copy, NULL, &back, NULL) == WCAST_OK && same_index(back, ix),
+              "the index came through the pipe whole");
+        wcast_index_destroy(back);
+    }
+    remove(fifo);
+    remove(copy);
+    CHECK(dir_entries() == 0, "directory empty again (%d entries)", dir_entries());
+    wcast_index_destroy(ix);
+    wcast_index_destroy(other);
 }
 
 int main(void)
@@ -317,6 +413,7 @@ int main(void)
     test_round_trip(vol);
     test_rejections(vol, other_data, other_dims);
     test_unwritable(vol);
+    test_targets(vol);
     wcast_volume_destroy(vol);
     wcast_volume_destroy(other_data);
     wcast_volume_destroy(other_dims);
