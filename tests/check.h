@@ -73,4 +73,28 @@ static inline void check_count_free(void *user, void *ptr)
     free(ptr);
 }
 
+#if defined(_POSIX_C_SOURCE)
+#include <fcntl.h>
+#include <unistd.h>
+/* Starts a child that copies what comes through the FIFO into the file
+ * `copy` and exits; returns its pid (-1 if fork failed). It runs cat, not
+ * code of ours: under valgrind a forked copy of the test would report the
+ * parent's blocks as its own leaks. It gives up after 20 s without a
+ * writer (alarm, kept across exec). */
+static inline pid_t check_pipe_reader(const char *fifo, const char *copy)
+{
+    pid_t child;
+    fflush(NULL);
+    child = fork();
+    if (child == 0) {
+        int out = open(copy, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+        alarm(20);
+        if (out < 0 || dup2(out, STDOUT_FILENO) < 0) _exit(1);
+        execlp("cat", "cat", fifo, (char *)NULL);
+        _exit(1);
+    }
+    return child;
+}
+#endif
+
 #endif

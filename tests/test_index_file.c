@@ -368,17 +368,7 @@ static void test_targets(const wcast_volume *vol)
     snprintf(fifo, sizeof fifo, "%s/pipe.idx", dir);
     snprintf(copy, sizeof copy, "%s/copy.idx", dir);
     CHECK(mkfifo(fifo, 0600) == 0, "mkfifo");
-    fflush(NULL);
-    child = fork();
-    if (child == 0) {
-        /* cat, not code of ours: under valgrind a forked copy of this
-         * program would report the parent's blocks as its leaks */
-        int out = open(copy, O_WRONLY | O_CREAT | O_TRUNC, 0600);
-        alarm(20); /* (no writer ever: do not wait for one forever; kept across exec) */
-        if (out < 0 || dup2(out, STDOUT_FILENO) < 0) _exit(1);
-        execlp("cat", "cat", fifo, (char *)NULL);
-        _exit(1);
-    }
+    child = check_pipe_reader(fifo, copy);
     CHECK(child > 0, "fork");
     if (child > 0) {
         CHECK(wcast_index_save(ix, fifo, &err) == WCAST_OK, "save into a pipe: %s", err.message);

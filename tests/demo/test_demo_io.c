@@ -393,17 +393,7 @@ static void test_png_targets(const char *dir, const uint8_t *img)
     snprintf(copy, sizeof copy, "%s/copy.png", dir);
     CHECK(mkfifo(fifo, 0600) == 0, "mkfifo");
     CHECK(demo_png_probe(fifo, msg, sizeof msg) == 0, "probe a pipe: %s", msg);
-    fflush(NULL);
-    child = fork();
-    if (child == 0) {
-        /* cat, not code of ours: under valgrind a forked copy of this
-         * program would report the parent's blocks as its leaks */
-        int out = open(copy, O_WRONLY | O_CREAT | O_TRUNC, 0600);
-        alarm(20); /* (no writer ever: do not wait for one forever; kept across exec) */
-        if (out < 0 || dup2(out, STDOUT_FILENO) < 0) _exit(1);
-        execlp("cat", "cat", fifo, (char *)NULL);
-        _exit(1);
-    }
+    child = check_pipe_reader(fifo, copy);
     CHECK(child > 0, "fork");
     if (child > 0) {
         CHECK(demo_png_write(fifo, img, 7, 5, 28, 4, msg, sizeof msg) == 0, "into a pipe: %s",
