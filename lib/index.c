@@ -1103,6 +1103,14 @@ wcast_status wcast_index_load(const wcast_volume *volume, const char *path,
     if ((st = wcast__alloc_from(&alloc, allocator, err)) != WCAST_OK) return st;
     f = fopen(path, "rb");
     if (!f) return wcast__fail(err, WCAST_ERR_IO, "cannot open %s: %s", path, strerror(errno));
+    {
+        /* (fopen opens a directory too; its reads then fail) */
+        struct stat sb;
+        if (fstat(fileno(f), &sb) == 0 && S_ISDIR(sb.st_mode)) {
+            fclose(f);
+            return wcast__fail(err, WCAST_ERR_IO, "cannot read %s: it is a directory", path);
+        }
+    }
 
     got = fread(header, 1, 12, f);
     if (got < 8 || memcmp(header, INDEX_MAGIC, 8) != 0) {

@@ -9,7 +9,7 @@
  *  - an index of another volume (other dims, or same dims other data):
  *    WCAST_ERR_MISMATCH;
  *  - an unwritable path: WCAST_ERR_IO with the system's reason, and
- *    nothing left behind; a missing file: WCAST_ERR_IO;
+ *    nothing left behind; a missing file or a directory: WCAST_ERR_IO;
  *  - through a symbolic link the file it leads to is replaced and the link
  *    stays; a dangling link is refused; a pipe is written as a stream and
  *    stays a pipe; a file planted at the temporary name is not followed.
@@ -257,6 +257,7 @@ static void test_rejections(const wcast_volume *vol, const wcast_volume *other_d
 
     snprintf(bad, sizeof bad, "%s/does-not-exist.idx", dir);
     expect_load(vol, bad, WCAST_ERR_IO, "missing file", "No such file");
+    expect_load(vol, dir, WCAST_ERR_IO, "a directory", "directory");
     remove(bad);
     snprintf(bad, sizeof bad, "%s/bad.idx", dir);
     remove(bad);
