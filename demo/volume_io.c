@@ -210,7 +210,8 @@ static int read_head(const char *path, char **head, size_t *len, uint64_t *file_
     if (!f) return fail(msg, msg_size, "%s: cannot open: %s", path, strerror(errno));
     if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
         fclose(f);
-        return fail(msg, msg_size, "%s: not a regular file", path);
+        return fail(msg, msg_size, "%s: %s", path,
+                    S_ISDIR(st.st_mode) ? "is a directory" : "not a regular file");
     }
     buf = malloc(VIO_MAX_HEADER + 1);
     if (!buf) {
@@ -242,7 +243,8 @@ static FILE *open_sized(const char *path, uint64_t *size, char *msg, size_t msg_
     }
     if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
         fclose(f);
-        fail(msg, msg_size, "%s: not a regular file", path);
+        fail(msg, msg_size, "%s: %s", path,
+             S_ISDIR(st.st_mode) ? "is a directory" : "not a regular file");
         return NULL;
     }
     *size = (uint64_t)st.st_size;
@@ -508,15 +510,21 @@ static int read_raw(const char *path, const vio_hints *h, vio_volume *out, char 
     dims_from_name(path, dims, &type);
     if (h && h->dims[0]) memcpy(dims, h->dims, sizeof dims);
     if (h && h->type) type = h->type;
-    if (!dims[0])
+    /* (a missing file or a directory is said first, not its dims) */
+    f = open_sized(path, &file_size, msg, msg_size);
+    if (!f) return -1;
+    if (!dims[0]) {
+        fclose(f);
         return fail(msg, msg_size,
                     "%s: raw file without dims: give --dims X,Y,Z or name it like "
                     "name_64x64x64_uint8.raw",
                     path);
+    }
     if (!type) type = WCAST_SAMPLE_UINT8; /* no type anywhere: bytes */
-    if (vio_check_dims(path, dims, type, &bytes, msg, msg_size)) return -1;
-    f = open_sized(path, &file_size, msg, msg_size);
-    if (!f) return -1;
+    if (vio_check_dims(path, dims, type, &bytes, msg, msg_size)) {
+        fclose(f);
+        return -1;
+    }
     if (file_size != bytes) {
         fclose(f);
         return fail(msg, msg_size,

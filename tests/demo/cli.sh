@@ -163,6 +163,7 @@ fi
 # --- bad input: message, non-zero exit, no output file
 O="-o $T/out.png"
 reject "missing file" "cannot open" $S --volume $F/no_such.raw $O
+reject "volume is a directory" "is a directory" $S --volume $F $O
 reject "truncated nrrd" "truncated" $S --volume $F/bad_truncated.nrrd $O
 reject "truncated slc" "truncated" $S --volume $F/bad_truncated.slc $O
 reject "truncated gzip" "truncated compressed" $S --volume $F/bad_gzip_truncated.nrrd $O
