@@ -5,6 +5,7 @@
  */
 #include "internal.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -99,7 +100,15 @@ wcast_status wcast__tf_tables_build(const wcast_tf_point *points, uint32_t count
     out->entries = n;
     out->levels = levels;
     out->value_min = (float)value_min;
-    out->value_scale = range > 0.0 ? (float)((n - 1) / range) : 0.0f;
+    {
+        /* A range too small for a float scale (float data closer than about
+         * 1e-35 to constant) maps every value to the first entry, as a
+         * constant volume does: an infinite scale made the entries NaN. */
+        double scale = range > 0.0 ? (n - 1) / range : 0.0;
+        if (!(scale <= FLT_MAX) || !(fabs(value_min * (double)(float)scale) <= 0.5 * FLT_MAX))
+            scale = 0.0;
+        out->value_scale = (float)scale;
+    }
     out->value_offset = (float)(0.5 - value_min * (double)out->value_scale);
 
     prefix[0] = 0;

@@ -1336,6 +1336,61 @@ static void test_adaptive_hand_made(const wcast_volume *vol)
 /* A constant volume (value range 0) seen along an axis: every sample has
  * opacity a per unit, n = length/d + 1 grid points, so the pixel's alpha is
  * exactly 1 - (1 - a)^((n) d / unit). */
+/* Float data all but constant (two values 1e-40 apart, near 1e-33): its
+ * value range is too small for a float table scale (4095 / range is above
+ * FLT_MAX), so it must render as the constant volume does, every sample
+ * at the first entry, in every loop, without NaN entries (the fuzzer found
+ * an infinite scale: undefined conversions, caught under UBSan). */
+static void test_tiny_range(void)
+{
+    enum { NX = 6, NY = 5, NZ = 4 };
+    static const wcast_tf_point tf[2] = {{-1.0f, 0.9f, 0.5f, 0.2f, 0.3f},
+                                         {1.0f, 0.2f, 0.6f, 0.9f, 0.6f}};
+    float tiny[NX * NY * NZ], flat[NX * NY * NZ];
+    const float base = 1e-33f;
+    uint32_t mode, differ = 0, blank = 0, failed = 0;
+    size_t i;
+    wcast_volume *vt, *vf;
+    for (i = 0; i < (size_t)NX * NY * NZ; i++) {
+        tiny[i] = i % 3 ? base : nextafterf(base, 1.0f);
+        flat[i] = base;
+    }
+    vt = make_volume(WCAST_SAMPLE_FLOAT32, NX, NY, NZ, tiny, NULL);
+    vf = make_volume(WCAST_SAMPLE_FLOAT32, NX, NY, NZ, flat, NULL);
+    CHECK(vt && vf, "tiny-range volumes");
+    if (!vt || !vf) {
+        wcast_volume_destroy(vt);
+        wcast_volume_destroy(vf);
+        return;
+    }
+    for (mode = 0; mode < 8; mode++) {
+        wcast_render_options ro;
+        wcast_camera cam = orbit(vt, 30.0f, 20.0f, 1.0f, mode & 4 ? 35.0f : 0.0f);
+        image a, b;
+        size_t k, lit = 0;
+        default_options(&ro);
+        ro.tf_points = tf;
+        ro.tf_point_count = 2;
+        ro.skip_empty = mode & 1;
+        ro.shading = (mode >> 1) & 1;
+        a = render(vt, NULL, &ro, &cam, 24, 20);
+        b = render(vf, NULL, &ro, &cam, 24, 20);
+        failed += a.status != WCAST_OK || b.status != WCAST_OK;
+        differ += !same_pixels(&a, &b);
+        for (k = 0; a.rgba && k < (size_t)24 * 20; k++) lit += a.rgba[4 * k] != 0;
+        blank += lit == 0;
+        image_free(&a);
+        image_free(&b);
+    }
+    CHECK(failed == 0, "tiny-range float volume: %u of 8 renders failed", (unsigned)failed);
+    CHECK(differ == 0, "tiny-range float volume renders unlike the constant one in %u of 8 "
+          "settings", (unsigned)differ);
+    CHECK(blank == 0, "tiny-range float volume: %u of 8 images blank", (unsigned)blank);
+    printf("  float data 1e-40 from constant renders as constant (8 settings)\n");
+    wcast_volume_destroy(vt);
+    wcast_volume_destroy(vf);
+}
+
 static void test_opacity_units(void)
 {
     static uint8_t cube[16 * 16 * 16];
@@ -2143,6 +2198,7 @@ int main(void)
     test_isa_variants(vol, vol_f32, vol_i16, tf_f32, tf_i16);
     test_occupancy_bounds(vol, vol_f32, tf_f32);
     test_opacity_units();
+    test_tiny_range();
     test_step_convergence(vol);
     test_thin_plate();
     test_early_termination(vol);
