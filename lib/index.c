@@ -1060,18 +1060,12 @@ wcast_status wcast_index_save(const wcast_index *index, const char *path, wcast_
         saved_errno = errno;
         step = "close";
     }
-    if (stream) {
-        if (step[0])
-            return wcast__fail(err, WCAST_ERR_IO, "cannot save the index to %s (%s): %s", path,
-                               step, strerror(saved_errno ? saved_errno : EIO));
-        return wcast__ok(err);
-    }
-    if (!step[0] && rename(tmp, target) != 0) {
+    if (!stream && !step[0] && rename(tmp, target) != 0) {
         saved_errno = errno;
         step = "rename";
     }
     if (step[0]) {
-        remove(tmp);
+        if (tmp) remove(tmp);
         wcast__fail(err, WCAST_ERR_IO, "cannot save the index to %s (%s): %s", path, step,
                     strerror(saved_errno ? saved_errno : EIO));
         wcast__free(&index->alloc, tmp);
