@@ -95,6 +95,21 @@ static inline pid_t check_pipe_reader(const char *fifo, const char *copy)
     }
     return child;
 }
+
+/* After the write: whether `fifo` is still a FIFO (*still_fifo) and the
+ * reader got everything (returns 1 if it exited 0). A FIFO replaced by a
+ * file never gets a writer, so its reader is killed first, not waited for. */
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+static inline int check_pipe_reader_finish(pid_t child, const char *fifo, int *still_fifo)
+{
+    struct stat st;
+    int status = 0;
+    *still_fifo = lstat(fifo, &st) == 0 && S_ISFIFO(st.st_mode);
+    if (!*still_fifo) kill(child, SIGKILL);
+    return waitpid(child, &status, 0) == child && WIFEXITED(status) && WEXITSTATUS(status) == 0;
+}
 #endif
 
 #endif

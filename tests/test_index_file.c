@@ -19,10 +19,8 @@
 
 #include <dirent.h>
 #include <fcntl.h>
-#include <signal.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 static long live_blocks;
@@ -323,7 +321,6 @@ static void test_targets(const wcast_volume *vol)
     char target[512], link[512], fifo[512], copy[512], planted[600], bait[512];
     wcast_error err;
     pid_t child;
-    int status = 0;
     wcast_error_init(&err);
     snprintf(target, sizeof target, "%s/real.idx", dir);
     snprintf(link, sizeof link, "%s/link.idx", dir);
@@ -372,11 +369,11 @@ static void test_targets(const wcast_volume *vol)
     child = check_pipe_reader(fifo, copy);
     CHECK(child > 0, "fork");
     if (child > 0) {
+        int still_fifo, got;
         CHECK(wcast_index_save(ix, fifo, &err) == WCAST_OK, "save into a pipe: %s", err.message);
-        CHECK(is_kind(fifo, 0, 1), "the pipe is still a pipe");
-        if (!is_kind(fifo, 0, 1)) kill(child, SIGKILL);
-        CHECK(waitpid(child, &status, 0) == child && WIFEXITED(status) &&
-                  WEXITSTATUS(status) == 0, "the reader got the stream");
+        got = check_pipe_reader_finish(child, fifo, &still_fifo);
+        CHECK(still_fifo, "the pipe is still a pipe");
+        CHECK(got, "the reader got the stream");
         CHECK(wcast_index_load(vol, copy, NULL, &back, NULL) == WCAST_OK && same_index(back, ix),
               "the index came through the pipe whole");
         wcast_index_destroy(back);

@@ -36,9 +36,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <fcntl.h>
-#include <signal.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #define FIX "fixtures/demo/"
@@ -361,7 +359,6 @@ static void test_png_targets(const char *dir, const uint8_t *img)
     char target[600], link[600], fifo[600], copy[600];
     struct stat st;
     pid_t child;
-    int status = 0;
     snprintf(target, sizeof target, "%s/target.png", dir);
     snprintf(link, sizeof link, "%s/link.png", dir);
     CHECK(demo_png_write(target, img, 7, 5, 28, 4, msg, sizeof msg) == 0, "write: %s", msg);
@@ -396,12 +393,12 @@ static void test_png_targets(const char *dir, const uint8_t *img)
     child = check_pipe_reader(fifo, copy);
     CHECK(child > 0, "fork");
     if (child > 0) {
+        int still_fifo, got;
         CHECK(demo_png_write(fifo, img, 7, 5, 28, 4, msg, sizeof msg) == 0, "into a pipe: %s",
               msg);
-        CHECK(lstat(fifo, &st) == 0 && S_ISFIFO(st.st_mode), "the pipe is still a pipe");
-        if (!(lstat(fifo, &st) == 0 && S_ISFIFO(st.st_mode))) kill(child, SIGKILL);
-        CHECK(waitpid(child, &status, 0) == child && WIFEXITED(status) &&
-                  WEXITSTATUS(status) == 0, "the reader got the stream");
+        got = check_pipe_reader_finish(child, fifo, &still_fifo);
+        CHECK(still_fifo, "the pipe is still a pipe");
+        CHECK(got, "the reader got the stream");
         CHECK(png_holds(copy, img), "the PNG came through the pipe whole");
         CHECK(count_prefix(dir, "pipe.png.") == 0, "no temporary beside the pipe");
     }
