@@ -20,7 +20,8 @@
 const char scene_options_help[] =
     "Volume:\n"
     "  --volume FILE        raw, NRRD (.nrrd/.nhdr, raw or gzip), MetaImage (.mhd/.mha)\n"
-    "                       or VolVis .slc; without it the built-in 64^3 potential\n"
+    "                       or VolVis .slc; - or a pipe: read from it (a raw stream\n"
+    "                       needs --dims); without it the built-in 64^3 potential\n"
     "  --dims X,Y,Z         raw files: dimensions (default: from a name like\n"
     "                       neghip_64x64x64_uint8.raw); without --volume: N,N,N sets\n"
     "                       the built-in volume's size (4..512)\n"
@@ -245,9 +246,17 @@ int scene_parse_option(scene_settings *s, int argc, char **argv, int *i, char *m
     return 1;
 }
 
-int scene_check_settings(const scene_settings *s, char *msg, size_t msg_size)
+/* The volume as messages name it. */
+static const char *volume_name(const scene_settings *s)
 {
-    const char *fmt = s->volume_path ? vio_detect_format(s->volume_path) : "builtin";
+    if (!s->volume_path) return "built-in volume";
+    return strcmp(s->volume_path, "-") == 0 ? "standard input" : s->volume_path;
+}
+
+/* --dims, --type and --endian describe raw data: refused for a format
+ * whose header says them. */
+static int check_hints_for(const scene_settings *s, const char *fmt, char *msg, size_t msg_size)
+{
     if (strcmp(fmt, "raw") != 0) {
         if (strcmp(fmt, "builtin") == 0) {
             if (s->have_type || s->have_endian)
@@ -264,10 +273,18 @@ int scene_check_settings(const scene_settings *s, char *msg, size_t msg_size)
             return fail(msg, msg_size,
                         "%s: --dims, --type and --endian are for raw files; this is %s and "
                         "its header says them",
-                        s->volume_path, fmt);
+                        volume_name(s), fmt);
         }
     }
     return 0;
+}
+
+int scene_check_settings(const scene_settings *s, char *msg, size_t msg_size)
+{
+    /* (a stream is "raw" here: its content is known only once scene_load
+     * reads it, and the check is made again then) */
+    return check_hints_for(s, s->volume_path ? vio_detect_format(s->volume_path) : "builtin",
+                           msg, msg_size);
 }
 
 /* ---- progress bar ---------------------------------------------------------- */
@@ -323,6 +340,10 @@ int scene_load(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
     if (s->volume_path) {
         if (vio_read(s->volume_path, &s->hints, &sc->file, msg, msg_size)) return -1;
         sc->format = sc->file.format;
+        if (check_hints_for(s, sc->format, msg, msg_size)) {
+            vio_free(&sc->file);
+            return -1;
+        }
     } else {
         uint32_t n = s->have_dims ? s->hints.dims[0] : WCAST_BUILTIN_SIZE;
         size_t bytes = (size_t)n * n * n;
@@ -348,7 +369,7 @@ int scene_load(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
     vd.ownership = WCAST_BORROW;
     wcast_error_init(&err);
     if (wcast_volume_create(&vd, &sc->volume, &err) != WCAST_OK) {
-        fail(msg, msg_size, "%s: %s", s->volume_path ? s->volume_path : "built-in volume",
+        fail(msg, msg_size, "%s: %s", volume_name(s),
              err.message);
         scene_free(sc);
         return -1;

@@ -19,6 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 #include <zlib.h>
 
 /* ---- helpers ------------------------------------------------------------- */
@@ -198,57 +199,152 @@ static int parse_spacing3(const char *file, const char *field, const char *s, fl
     return 0;
 }
 
-/* Reads up to VIO_MAX_HEADER bytes of the file's start, NUL-terminated;
- * *len gets the count read. *file_size gets the total size. */
-static int read_head(const char *path, char **head, size_t *len, uint64_t *file_size,
-                     char *msg, size_t msg_size)
+/* An open input file. A stream (pipe, terminal, character device, "-"
+ * for standard input) is copied once into an anonymous temporary file, so
+ * that the readers can learn its size, seek in it and read its start twice,
+ * as they do with a regular file. */
+typedef struct vio_input {
+    const char *path;          /* as given, for messages */
+    FILE *f;
+    uint64_t size;
+    int stream;                /* 1: copied from a stream, has no directory */
+} vio_input;
+
+/* The most a stream may hold: the largest float volume, plus room for a
+ * header and for compressed data that came out larger than its input. */
+#define VIO_MAX_STREAM ((uint64_t)WCAST_MAX_VOXELS * 4u + (1u << 26))
+
+static int copy_stream(FILE *from, const char *path, vio_input *in, char *msg,
+                       size_t msg_size)
 {
-    FILE *f = fopen(path, "rb");
-    struct stat st;
-    char *buf;
-    size_t n;
-    if (!f) return fail(msg, msg_size, "%s: cannot open: %s", path, strerror(errno));
-    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
-        fclose(f);
-        return fail(msg, msg_size, "%s: %s", path,
-                    S_ISDIR(st.st_mode) ? "is a directory" : "not a regular file");
-    }
-    buf = malloc(VIO_MAX_HEADER + 1);
-    if (!buf) {
-        fclose(f);
-        return fail(msg, msg_size, "%s: out of memory", path);
-    }
-    n = fread(buf, 1, VIO_MAX_HEADER, f);
-    if (ferror(f)) {
+    enum { CHUNK = 65536 };
+    unsigned char *buf = malloc(CHUNK);
+    FILE *to = tmpfile();
+    uint64_t total = 0;
+    int err = 0;
+    if (!buf || !to) {
+        err = errno;
         free(buf);
-        fclose(f);
-        return fail(msg, msg_size, "%s: read error", path);
+        if (to) fclose(to);
+        return fail(msg, msg_size, "%s: cannot make a temporary copy of the stream: %s", path,
+                    buf ? strerror(err) : "out of memory");
     }
+    for (;;) {
+        size_t n = fread(buf, 1, CHUNK, from);
+        if (n == 0) break;
+        total += n;
+        if (total > VIO_MAX_STREAM || total > SIZE_MAX) {
+            fail(msg, msg_size, "%s: stream holds more than the largest volume (%llu bytes)",
+                 path, (unsigned long long)VIO_MAX_STREAM);
+            goto bad;
+        }
+        if (fwrite(buf, 1, n, to) != n) {
+            fail(msg, msg_size, "%s: cannot copy the stream to a temporary file: %s", path,
+                 strerror(errno));
+            goto bad;
+        }
+    }
+    if (ferror(from)) {
+        fail(msg, msg_size, "%s: read error", path);
+        goto bad;
+    }
+    if (fflush(to) != 0 || fseeko(to, 0, SEEK_SET) != 0) {
+        fail(msg, msg_size, "%s: cannot copy the stream to a temporary file: %s", path,
+             strerror(errno));
+        goto bad;
+    }
+    free(buf);
+    in->f = to;
+    in->size = total;
+    in->stream = 1;
+    return 0;
+bad:
+    free(buf);
+    fclose(to);
+    return -1;
+}
+
+/* Opens path ("-": standard input) into *in; a directory is refused. */
+static int open_input(const char *path, vio_input *in, char *msg, size_t msg_size)
+{
+    struct stat st;
+    FILE *f;
+    int rc;
+    memset(in, 0, sizeof *in);
+    in->path = path;
+    if (strcmp(path, "-") == 0) {
+        /* Waiting for someone to type a volume would look like a hang. */
+        if (isatty(STDIN_FILENO))
+            return fail(msg, msg_size, "-: standard input is a terminal; pipe a volume into it");
+        in->path = "standard input";
+        return copy_stream(stdin, in->path, in, msg, msg_size);
+    }
+    f = fopen(path, "rb");
+    if (!f) return fail(msg, msg_size, "%s: cannot open: %s", path, strerror(errno));
+    if (fstat(fileno(f), &st) != 0) {
+        int err = errno;
+        fclose(f);
+        return fail(msg, msg_size, "%s: cannot stat: %s", path, strerror(err));
+    }
+    if (S_ISDIR(st.st_mode)) {
+        fclose(f);
+        return fail(msg, msg_size, "%s: is a directory", path);
+    }
+    if (S_ISREG(st.st_mode)) {
+        in->f = f;
+        in->size = (uint64_t)st.st_size;
+        return 0;
+    }
+    if (isatty(fileno(f))) {
+        fclose(f);
+        return fail(msg, msg_size, "%s: is a terminal, not a volume", path);
+    }
+    rc = copy_stream(f, path, in, msg, msg_size);
     fclose(f);
+    return rc;
+}
+
+static void close_input(vio_input *in)
+{
+    if (in->f) fclose(in->f);
+    in->f = NULL;
+}
+
+/* Opens a header's detached data file; messages name both files, as
+ * "HEADER (data file DATA): what is wrong". */
+static int open_data_file(const char *header, const char *data_path, vio_input *data,
+                          char *msg, size_t msg_size)
+{
+    char why[1024];
+    size_t skip = strlen(data_path);
+    if (open_input(data_path, data, why, sizeof why) == 0) return 0;
+    /* open_input's messages start with "DATA: " */
+    if (strncmp(why, data_path, skip) != 0) skip = 0;
+    else if (strncmp(why + skip, ": ", 2) == 0) skip += 2;
+    return fail(msg, msg_size, "%s (data file %s): %s", header, data_path, why + skip);
+}
+
+/* Reads up to VIO_MAX_HEADER bytes of the input's start, NUL-terminated;
+ * *len gets the count read. */
+static int read_head(const vio_input *in, char **head, size_t *len, char *msg,
+                     size_t msg_size)
+{
+    char *buf = malloc(VIO_MAX_HEADER + 1);
+    size_t n;
+    if (!buf) return fail(msg, msg_size, "%s: out of memory", in->path);
+    if (fseeko(in->f, 0, SEEK_SET) != 0) {
+        free(buf);
+        return fail(msg, msg_size, "%s: seek failed", in->path);
+    }
+    n = fread(buf, 1, VIO_MAX_HEADER, in->f);
+    if (ferror(in->f)) {
+        free(buf);
+        return fail(msg, msg_size, "%s: read error", in->path);
+    }
     buf[n] = '\0';
     *head = buf;
     *len = n;
-    *file_size = (uint64_t)st.st_size;
     return 0;
-}
-
-/* Opens path and returns its size. */
-static FILE *open_sized(const char *path, uint64_t *size, char *msg, size_t msg_size)
-{
-    struct stat st;
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        fail(msg, msg_size, "%s: cannot open: %s", path, strerror(errno));
-        return NULL;
-    }
-    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
-        fclose(f);
-        fail(msg, msg_size, "%s: %s", path,
-             S_ISDIR(st.st_mode) ? "is a directory" : "not a regular file");
-        return NULL;
-    }
-    *size = (uint64_t)st.st_size;
-    return f;
 }
 
 static int seek_to(FILE *f, uint64_t offset)
@@ -500,44 +596,29 @@ static int dims_from_name(const char *path, uint32_t dims[3], uint32_t *type)
     return found;
 }
 
-static int read_raw(const char *path, const vio_hints *h, vio_volume *out, char *msg,
+static int read_raw(const vio_input *in, const vio_hints *h, vio_volume *out, char *msg,
                     size_t msg_size)
 {
+    const char *path = in->path;
     uint32_t dims[3] = {0, 0, 0}, type = 0;
-    uint64_t file_size;
     size_t bytes;
-    FILE *f;
-    dims_from_name(path, dims, &type);
+    if (!in->stream) dims_from_name(path, dims, &type);
     if (h && h->dims[0]) memcpy(dims, h->dims, sizeof dims);
     if (h && h->type) type = h->type;
-    /* (a missing file or a directory is said first, not its dims) */
-    f = open_sized(path, &file_size, msg, msg_size);
-    if (!f) return -1;
-    if (!dims[0]) {
-        fclose(f);
+    if (!dims[0])
         return fail(msg, msg_size,
-                    "%s: raw file without dims: give --dims X,Y,Z or name it like "
-                    "name_64x64x64_uint8.raw",
+                    in->stream ? "%s: raw stream without dims: give --dims X,Y,Z"
+                               : "%s: raw file without dims: give --dims X,Y,Z or name it like "
+                                 "name_64x64x64_uint8.raw",
                     path);
-    }
     if (!type) type = WCAST_SAMPLE_UINT8; /* no type anywhere: bytes */
-    if (vio_check_dims(path, dims, type, &bytes, msg, msg_size)) {
-        fclose(f);
-        return -1;
-    }
-    if (file_size != bytes) {
-        fclose(f);
-        return fail(msg, msg_size,
-                    "%s: %s: file has %llu bytes, %ux%ux%u %s needs %zu", path,
-                    file_size < bytes ? "truncated" : "size mismatch",
-                    (unsigned long long)file_size, dims[0], dims[1], dims[2],
-                    vio_type_name(type), bytes);
-    }
-    if (read_raw_exact(f, path, file_size, 0, bytes, &out->data, msg, msg_size)) {
-        fclose(f);
-        return -1;
-    }
-    fclose(f);
+    if (vio_check_dims(path, dims, type, &bytes, msg, msg_size)) return -1;
+    if (in->size != bytes)
+        return fail(msg, msg_size, "%s: %s: %s has %llu bytes, %ux%ux%u %s needs %zu", path,
+                    in->size < bytes ? "truncated" : "size mismatch",
+                    in->stream ? "stream" : "file", (unsigned long long)in->size, dims[0],
+                    dims[1], dims[2], vio_type_name(type), bytes);
+    if (read_raw_exact(in->f, path, in->size, 0, bytes, &out->data, msg, msg_size)) return -1;
     to_host_order(out->data, bytes, vio_type_size(type), h ? h->endian : VIO_ENDIAN_UNSET);
     memcpy(out->dims, dims, sizeof dims);
     out->type = type;
@@ -619,11 +700,12 @@ static int skip_lines(FILE *f, uint64_t offset, uint64_t lines, uint64_t *new_of
     return 0;
 }
 
-static int read_nrrd(const char *path, vio_volume *out, char *msg, size_t msg_size)
+static int read_nrrd(const vio_input *in, vio_volume *out, char *msg, size_t msg_size)
 {
+    const char *path = in->path;
     char *head = NULL, *cursor, *end, *line;
     size_t head_len;
-    uint64_t file_size, data_size, data_offset = 0, line_skip = 0;
+    uint64_t data_offset = 0, line_skip = 0;
     int64_t byte_skip = 0;
     int have_dim = 0, have_type = 0, have_sizes = 0, have_enc = 0, have_spacing = 0;
     int have_dirs = 0, have_endian = 0, have_skip = 0, have_lskip = 0, ended = 0;
@@ -633,10 +715,10 @@ static int read_nrrd(const char *path, vio_volume *out, char *msg, size_t msg_si
     char *data_file = NULL, *data_path = NULL;
     char where[2 * 1024];
     size_t bytes;
-    FILE *f = NULL;
+    vio_input data = {NULL, NULL, 0, 0};
     int rc = -1;
 
-    if (read_head(path, &head, &head_len, &file_size, msg, msg_size)) return -1;
+    if (read_head(in, &head, &head_len, msg, msg_size)) return -1;
     end = head + head_len;
     cursor = head;
     line = next_line(&cursor, end);
@@ -785,7 +867,7 @@ static int read_nrrd(const char *path, vio_volume *out, char *msg, size_t msg_si
     if (vio_check_dims(path, dims, type, &bytes, msg, msg_size)) goto done;
 
     if (data_file) {
-        data_path = join_dir(path, data_file);
+        data_path = join_dir(in->stream ? "" : path, data_file);
         if (!data_path) {
             fail(msg, msg_size, "%s: out of memory", path);
             goto done;
@@ -796,17 +878,17 @@ static int read_nrrd(const char *path, vio_volume *out, char *msg, size_t msg_si
     }
     if (data_path) snprintf(where, sizeof where, "%s (data file %s)", path, data_path);
     else snprintf(where, sizeof where, "%s", path);
-    f = open_sized(data_path ? data_path : path, &data_size, msg, msg_size);
-    if (!f) {
-        if (data_path) fail(msg, msg_size, "%s: cannot open: %s", where, strerror(errno));
-        goto done;
+    if (data_path) {
+        if (open_data_file(path, data_path, &data, msg, msg_size)) goto done;
+    } else {
+        data = *in;
     }
-    if (line_skip && skip_lines(f, data_offset, line_skip, &data_offset)) {
+    if (line_skip && skip_lines(data.f, data_offset, line_skip, &data_offset)) {
         fail(msg, msg_size, "%s: truncated: fewer than %llu lines to skip",
              where, (unsigned long long)line_skip);
         goto done;
     }
-    if (read_payload(f, path, where, data_size, data_offset, byte_skip, gzip,
+    if (read_payload(data.f, path, where, data.size, data_offset, byte_skip, gzip,
                      "byte skip -1 is only allowed with raw encoding", bytes, &out->data, msg,
                      msg_size))
         goto done;
@@ -818,7 +900,7 @@ static int read_nrrd(const char *path, vio_volume *out, char *msg, size_t msg_si
     out->format = "nrrd";
     rc = 0;
 done:
-    if (f) fclose(f);
+    if (data_path) close_input(&data);
     free(data_path);
     free(head);
     return rc;
@@ -843,21 +925,22 @@ static int meta_bool(const char *s, int *v)
     return 0;
 }
 
-static int read_meta(const char *path, vio_volume *out, char *msg, size_t msg_size)
+static int read_meta(const vio_input *in, vio_volume *out, char *msg, size_t msg_size)
 {
+    const char *path = in->path;
     char *head = NULL, *cursor, *end, *line, *data_file = NULL, *data_path = NULL;
     char where[2 * 1024];
     size_t head_len, bytes;
-    uint64_t file_size, data_size, data_offset = 0;
+    uint64_t data_offset = 0;
     int64_t header_size = 0;
     int have_ndims = 0, have_dims = 0, have_type = 0, have_spacing = 0, have_size = 0;
     int msb = 0, compressed = 0, line_no = 0, local = 0;
     uint32_t dims[3] = {0, 0, 0}, type = 0;
     float spacing[3] = {1.0f, 1.0f, 1.0f}, elem_size[3] = {1.0f, 1.0f, 1.0f};
-    FILE *f = NULL;
+    vio_input data = {NULL, NULL, 0, 0};
     int rc = -1;
 
-    if (read_head(path, &head, &head_len, &file_size, msg, msg_size)) return -1;
+    if (read_head(in, &head, &head_len, msg, msg_size)) return -1;
     end = head + head_len;
     cursor = head;
     while ((line = next_line(&cursor, end)) != NULL) {
@@ -965,7 +1048,7 @@ static int read_meta(const char *path, vio_volume *out, char *msg, size_t msg_si
     if (local) {
         data_offset = (uint64_t)(cursor - head);
     } else {
-        data_path = join_dir(path, data_file);
+        data_path = join_dir(in->stream ? "" : path, data_file);
         if (!data_path) {
             fail(msg, msg_size, "%s: out of memory", path);
             goto done;
@@ -973,12 +1056,12 @@ static int read_meta(const char *path, vio_volume *out, char *msg, size_t msg_si
     }
     if (data_path) snprintf(where, sizeof where, "%s (data file %s)", path, data_path);
     else snprintf(where, sizeof where, "%s", path);
-    f = open_sized(data_path ? data_path : path, &data_size, msg, msg_size);
-    if (!f) {
-        if (data_path) fail(msg, msg_size, "%s: cannot open: %s", where, strerror(errno));
-        goto done;
+    if (data_path) {
+        if (open_data_file(path, data_path, &data, msg, msg_size)) goto done;
+    } else {
+        data = *in;
     }
-    if (read_payload(f, path, where, data_size, data_offset, header_size, compressed,
+    if (read_payload(data.f, path, where, data.size, data_offset, header_size, compressed,
                      "HeaderSize -1 cannot be used with compressed data", bytes, &out->data,
                      msg, msg_size))
         goto done;
@@ -991,7 +1074,7 @@ static int read_meta(const char *path, vio_volume *out, char *msg, size_t msg_si
     out->format = "metaimage";
     rc = 0;
 done:
-    if (f) fclose(f);
+    if (data_path) close_input(&data);
     free(data_path);
     free(head);
     return rc;
@@ -1063,10 +1146,10 @@ static int slc_rle(const unsigned char *in, size_t n, unsigned char *out, size_t
     return 0;
 }
 
-static int read_slc(const char *path, vio_volume *out, char *msg, size_t msg_size)
+static int read_slc(const vio_input *in, vio_volume *out, char *msg, size_t msg_size)
 {
-    FILE *f;
-    uint64_t file_size, v[12];
+    const char *path = in->path;
+    uint64_t file_size = in->size, v[12];
     unsigned char *file = NULL, *data = NULL;
     slc_cursor c;
     uint32_t dims[3];
@@ -1077,23 +1160,15 @@ static int read_slc(const char *path, vio_volume *out, char *msg, size_t msg_siz
     static const char *const names[] = {"magic", "x size", "y size", "z size",
                                         "bits per voxel"};
 
-    f = open_sized(path, &file_size, msg, msg_size);
-    if (!f) return -1;
-    if (file_size > (uint64_t)WCAST_MAX_VOXELS + (1u << 26) || file_size > SIZE_MAX) {
-        fclose(f);
+    if (file_size > (uint64_t)WCAST_MAX_VOXELS + (1u << 26) || file_size > SIZE_MAX)
         return fail(msg, msg_size, "%s: file too large for an SLC volume", path);
-    }
     file = malloc((size_t)file_size + 1);
-    if (!file) {
-        fclose(f);
-        return fail(msg, msg_size, "%s: out of memory", path);
-    }
-    if (fread(file, 1, (size_t)file_size, f) != (size_t)file_size) {
-        fclose(f);
+    if (!file) return fail(msg, msg_size, "%s: out of memory", path);
+    if (fseeko(in->f, 0, SEEK_SET) != 0 ||
+        fread(file, 1, (size_t)file_size, in->f) != (size_t)file_size) {
         free(file);
         return fail(msg, msg_size, "%s: read error", path);
     }
-    fclose(f);
     c.p = file;
     c.end = file + file_size;
 
@@ -1220,41 +1295,78 @@ done:
 
 /* ---- dispatch ---------------------------------------------------------------- */
 
-const char *vio_detect_format(const char *path)
+/* A stream has no name to go by, so its content decides: a MetaImage
+ * header starts with one of its keys and '=', an SLC file with its magic
+ * number 11111. (Regular files keep to their extension, so a raw volume
+ * whose bytes happen to read like that is still raw.) */
+static const char *sniff_stream(const char *head, size_t n)
+{
+    static const char *const meta_keys[] = {"ObjectType", "NDims", "DimSize",
+                                            "ElementType", "Comment"};
+    size_t i = 0, k;
+    while (i < n && isspace((unsigned char)head[i])) i++;
+    if (n - i >= 6 && memcmp(head + i, "11111", 5) == 0 && isspace((unsigned char)head[i + 5]))
+        return "slc";
+    for (k = 0; k < sizeof meta_keys / sizeof meta_keys[0]; k++) {
+        size_t len = strlen(meta_keys[k]), j = i + len;
+        if (n - i < len || memcmp(head + i, meta_keys[k], len) != 0) continue;
+        while (j < n && (head[j] == ' ' || head[j] == '\t')) j++;
+        if (j < n && head[j] == '=') return "metaimage";
+    }
+    return "raw";
+}
+
+/* The reader for an input whose first n bytes are head. */
+static const char *format_of(const char *path, const char *head, size_t n, int stream)
 {
     const char *ext = extension(path);
-    char magic[8] = {0};
-    FILE *f = fopen(path, "rb");
-    if (f) {
-        size_t n = fread(magic, 1, 7, f);
-        fclose(f);
-        if (n == 7 && memcmp(magic, "NRRD000", 7) == 0) return "nrrd";
-    }
+    if (n >= 7 && memcmp(head, "NRRD000", 7) == 0) return "nrrd";
     if (ieq(ext, "nrrd") || ieq(ext, "nhdr")) return "nrrd";
     if (ieq(ext, "mhd") || ieq(ext, "mha")) return "metaimage";
     if (ieq(ext, "slc")) return "slc";
-    return "raw";
+    return stream ? sniff_stream(head, n) : "raw";
+}
+
+const char *vio_detect_format(const char *path)
+{
+    struct stat st;
+    char magic[8] = {0};
+    size_t n = 0;
+    /* Reading a stream here would take bytes that vio_read needs. */
+    if (strcmp(path, "-") != 0 && stat(path, &st) == 0 && S_ISREG(st.st_mode)) {
+        FILE *f = fopen(path, "rb");
+        if (f) {
+            n = fread(magic, 1, 7, f);
+            fclose(f);
+        }
+    }
+    return format_of(path, magic, n, 0);
 }
 
 int vio_read(const char *path, const vio_hints *hints, vio_volume *out, char *msg,
              size_t msg_size)
 {
     const char *format;
+    char head[64];
+    size_t n;
+    vio_input in;
     int rc;
     vio_volume v;
     memset(&v, 0, sizeof v);
     v.spacing[0] = v.spacing[1] = v.spacing[2] = 1.0f;
     if (!path || !out) return fail(msg, msg_size, "no file given");
-    {
-        FILE *f = fopen(path, "rb");
-        if (!f) return fail(msg, msg_size, "%s: cannot open: %s", path, strerror(errno));
-        fclose(f);
+    if (open_input(path, &in, msg, msg_size)) return -1;
+    n = fread(head, 1, sizeof head, in.f);
+    if (ferror(in.f) || fseeko(in.f, 0, SEEK_SET) != 0) {
+        close_input(&in);
+        return fail(msg, msg_size, "%s: read error", path);
     }
-    format = vio_detect_format(path);
-    if (strcmp(format, "nrrd") == 0) rc = read_nrrd(path, &v, msg, msg_size);
-    else if (strcmp(format, "metaimage") == 0) rc = read_meta(path, &v, msg, msg_size);
-    else if (strcmp(format, "slc") == 0) rc = read_slc(path, &v, msg, msg_size);
-    else rc = read_raw(path, hints, &v, msg, msg_size);
+    format = format_of(path, head, n, in.stream);
+    if (strcmp(format, "nrrd") == 0) rc = read_nrrd(&in, &v, msg, msg_size);
+    else if (strcmp(format, "metaimage") == 0) rc = read_meta(&in, &v, msg, msg_size);
+    else if (strcmp(format, "slc") == 0) rc = read_slc(&in, &v, msg, msg_size);
+    else rc = read_raw(&in, hints, &v, msg, msg_size);
+    close_input(&in);
     if (rc == 0) *out = v;
     return rc;
 }

@@ -43,12 +43,19 @@ typedef struct vio_volume {
 } vio_volume;
 
 /* Reads `path`, choosing the reader by its first bytes ("NRRD000") or its
- * extension (.nrrd .nhdr .mhd .mha .slc); anything else is raw. */
+ * extension (.nrrd .nhdr .mhd .mha .slc); anything else is raw.
+ * `path` may be "-" (standard input) or a pipe or other stream: it is
+ * copied once into an unlinked temporary file, and with no extension to go
+ * by, a MetaImage key or the SLC magic at its start picks those readers. A
+ * raw stream needs hints->dims; a detached header's data file is looked up
+ * from the current directory. A terminal is refused, not waited on. */
 int vio_read(const char *path, const vio_hints *hints, vio_volume *out, char *msg,
              size_t msg_size);
 
 /* Which reader vio_read would use for `path` ("raw", "nrrd", ...); reads
- * at most a few bytes. Returns "raw" when the file cannot be opened. */
+ * at most a few bytes of a regular file, and none of a stream (they would
+ * be lost to vio_read), which is judged by its name alone. Returns "raw"
+ * when the file cannot be opened. */
 const char *vio_detect_format(const char *path);
 
 void vio_free(vio_volume *v);

@@ -33,10 +33,11 @@ differ() {
     if "$CMP" "$2" "$3" >"$T/cmp" 2>&1; then bad "$1: images are identical"; else ok; fi
 }
 # reject DESC EXPECTED ARGS...: non-zero exit, message with EXPECTED, no file
+# (with IN=FILE set, FILE comes down a pipe on standard input)
 reject() {
     desc=$1; want=$2; shift 2
     rm -f "$T/out.png"
-    "$R" "$@" 2>"$T/err" >/dev/null
+    cat "${IN:-/dev/null}" | "$R" "$@" 2>"$T/err" >/dev/null
     rc=$?
     if [ $rc -eq 0 ]; then bad "$desc: exit 0"; return; fi
     if ! grep -qF -- "$want" "$T/err"; then bad "$desc: message lacks '$want': $(cat "$T/err")"; return; fi
@@ -46,6 +47,7 @@ reject() {
     echo "  rejected ($desc, exit $rc): $(head -c 160 "$T/err" | head -n 1)"
 }
 S="--size 48x40"
+O="-o $T/out.png"
 
 # --- help names every option of the issue
 "$R" --help >"$T/help" 2>&1 && ok || bad "--help exit"
@@ -87,6 +89,32 @@ run "slc rle" $S --volume $F/tiny_rle.slc; cp "$T/out.png" "$T/slc.png"
 run "slc plain" $S --volume $F/tiny_plain.slc; same "RLE slc == plain slc" "$T/slc.png" "$T/out.png"
 run "slc values raw" $S --volume $F/slc_vals_5x4x3_uint8.raw --spacing 1,1,2.5
 same "tiny_rle.slc == its raw" "$T/slc.png" "$T/out.png"
+
+# --- a volume down a pipe ("-" or a FIFO) renders as the file does
+piped() {
+    desc=$1; file=$2; shift 2
+    rm -f "$T/out.png"
+    if cat "$file" | "$R" "$@" -o "$T/out.png" 2>"$T/err"; then ok
+    else bad "$desc: $(cat "$T/err")"; fi
+}
+piped "gzip nrrd on standard input" $F/attached_gzip.nrrd $S --volume -
+same "gzip nrrd from a pipe == from the file" "$T/gz.png" "$T/out.png"
+piped "raw u8 on standard input" $F/tiny_5x4x3_uint8.raw $S --volume - --dims 5,4,3
+same "raw from a pipe == from the file" "$T/ls.png" "$T/out.png"
+piped "rle slc on standard input" $F/tiny_rle.slc $S --volume -
+same "slc from a pipe == from the file" "$T/slc.png" "$T/out.png"
+mkfifo "$T/vol"
+timeout 20 sh -c "cat $F/tiny_5x4x3_uint16.raw >'$T/vol'" &
+run "raw u16 from a FIFO" $S --volume "$T/vol" --dims 5,4,3 --type uint16
+wait
+same "raw from a FIFO == from the file" "$T/u16.png" "$T/out.png"
+rm -f "$T/vol"
+IN=$F/tiny_5x4x3_uint8.raw reject "raw stream without dims" "without dims: give --dims" \
+    $S --volume - $O
+IN=$F/attached_gzip.nrrd reject "nrrd stream with --dims" "are for raw files" \
+    $S --volume - --dims 5,4,3 $O
+IN=$F/tiny_5x4x3_uint8.raw reject "short raw stream" "truncated: stream has 60 bytes" \
+    $S --volume - --dims 5,4,4 $O
 
 if [ -f $D/nucleon_nrrd/nucleon.nrrd ]; then
     run "nucleon nrrd" $S --volume $D/nucleon_nrrd/nucleon.nrrd; cp "$T/out.png" "$T/n1.png"
@@ -161,7 +189,6 @@ else
 fi
 
 # --- bad input: message, non-zero exit, no output file
-O="-o $T/out.png"
 reject "missing file" "cannot open" $S --volume $F/no_such.raw $O
 reject "volume is a directory" "is a directory" $S --volume $F $O
 reject "truncated nrrd" "truncated" $S --volume $F/bad_truncated.nrrd $O

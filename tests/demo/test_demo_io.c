@@ -12,6 +12,9 @@
  *    the interior [1..64]^3 of neghip.slc equals the neghip raw;
  *  - every bad fixture is rejected with a message that names the file and
  *    says what is wrong, and leaves the output untouched;
+ *  - volumes that come through a FIFO or on standard input read exactly as
+ *    their files do (the format told by content alone), and bad streams,
+ *    terminals and FIFOs nobody writes to give a message, not a hang;
  *  - TF files parse, bad ones are rejected with file:line, presets are
  *    sorted and span the volume range;
  *  - the false-colour pictures follow their documented scale: level 0 and
@@ -22,7 +25,7 @@
  *    stride) and a failed write leaves no file behind.
  * Run from the repository root (fixtures/demo/ and ../shared/data).
  */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700 /* posix_openpt and POSIX 2008 */
 
 #include "check.h"
 #include "falsecolor.h"
@@ -37,6 +40,7 @@
 #include <string.h>
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #define FIX "fixtures/demo/"
@@ -274,6 +278,236 @@ static void test_bad(void)
     check_bad(FIX "bad_rle_early_end.slc", NULL, "fewer bytes");
     check_bad(FIX "bad_truncated.slc", NULL, "truncated");
     check_bad(FIX "bad_magic.slc", NULL, "not an SLC");
+}
+
+/* ---- volumes from streams ------------------------------------------------ */
+
+/* Starts a child that writes `file` into `fifo` (opening it blocks until
+ * the reader comes) and exits; like check_pipe_reader it runs cat and
+ * gives up after 20 s. */
+static pid_t pipe_writer(const char *file, const char *fifo)
+{
+    pid_t child;
+    fflush(NULL);
+    child = fork();
+    if (child == 0) {
+        int out;
+        alarm(20);
+        out = open(fifo, O_WRONLY);
+        if (out < 0 || dup2(out, STDOUT_FILENO) < 0) _exit(1);
+        execlp("cat", "cat", file, (char *)NULL);
+        _exit(1);
+    }
+    return child;
+}
+
+static int writer_done(pid_t child)
+{
+    int status = 0;
+    return child > 0 && waitpid(child, &status, 0) == child && WIFEXITED(status) &&
+           WEXITSTATUS(status) == 0;
+}
+
+static char stream_dir[256];
+
+/* Reads `file` through a FIFO named `name` (no extension: the content
+ * must tell the format). Returns vio_read's result; msg holds its message. */
+static int read_fifo(const char *file, const char *name, const vio_hints *h, vio_volume *v)
+{
+    char fifo[512];
+    pid_t child;
+    int rc;
+    snprintf(fifo, sizeof fifo, "%s/%s", stream_dir, name);
+    unlink(fifo);
+    if (mkfifo(fifo, 0600) != 0) {
+        CHECK(0, "mkfifo %s failed", fifo);
+        return -1;
+    }
+    child = pipe_writer(file, fifo);
+    msg[0] = '\0';
+    memset(v, 0, sizeof *v);
+    rc = vio_read(fifo, h, v, msg, sizeof msg);
+    CHECK(writer_done(child), "%s: the writer of %s did not finish", fifo, file);
+    unlink(fifo);
+    return rc;
+}
+
+/* The same volume through a FIFO as from the file itself. */
+static void check_stream_same(const char *file, const vio_hints *h)
+{
+    vio_volume a, b;
+    if (!read_ok(file, h, &a)) return;
+    if (read_fifo(file, "stream", h, &b) != 0) {
+        CHECK(0, "%s through a FIFO should read: %s", file, msg);
+    } else {
+        CHECK(strcmp(a.format, b.format) == 0, "%s: format %s from a FIFO, %s from the file",
+              file, b.format, a.format);
+        CHECK(memcmp(a.dims, b.dims, sizeof a.dims) == 0 && a.type == b.type &&
+                  memcmp(a.spacing, b.spacing, sizeof a.spacing) == 0,
+              "%s: shape differs through a FIFO", file);
+        CHECK(a.bytes == b.bytes && memcmp(a.data, b.data, a.bytes) == 0,
+              "%s: data differ through a FIFO", file);
+        vio_free(&b);
+    }
+    vio_free(&a);
+}
+
+static void check_stream_bad(const char *file, const vio_hints *h, const char *word)
+{
+    vio_volume v;
+    CHECK(read_fifo(file, "stream", h, &v) != 0, "%s through a FIFO must be rejected", file);
+    CHECK(strstr(msg, "stream") != NULL && strstr(msg, word) != NULL,
+          "%s through a FIFO: message names the stream and says '%s': '%s'", file, word, msg);
+    printf("  rejected %-28s %s\n", "FIFO", msg);
+}
+
+/* vio_read("-") with standard input coming from `file` through a pipe. */
+static int read_stdin(const char *file, const vio_hints *h, vio_volume *v)
+{
+    int fds[2], saved = dup(STDIN_FILENO), rc;
+    pid_t child;
+    if (saved < 0 || pipe(fds) != 0) {
+        CHECK(0, "pipe failed");
+        return -1;
+    }
+    fflush(NULL);
+    child = fork();
+    if (child == 0) {
+        alarm(20);
+        close(fds[0]);
+        if (dup2(fds[1], STDOUT_FILENO) < 0) _exit(1);
+        execlp("cat", "cat", file, (char *)NULL);
+        _exit(1);
+    }
+    close(fds[1]);
+    dup2(fds[0], STDIN_FILENO);
+    close(fds[0]);
+    msg[0] = '\0';
+    memset(v, 0, sizeof *v);
+    rc = vio_read("-", h, v, msg, sizeof msg);
+    dup2(saved, STDIN_FILENO);
+    close(saved);
+    CHECK(writer_done(child), "the writer of %s to standard input did not finish", file);
+    return rc;
+}
+
+static void test_streams(void)
+{
+    vio_hints h;
+    vio_volume v, ref;
+    char cwd[1024], fifo[512];
+    memset(&h, 0, sizeof h);
+    snprintf(stream_dir, sizeof stream_dir, "/tmp/wcast_streams.XXXXXX");
+    if (!mkdtemp(stream_dir)) {
+        CHECK(0, "mkdtemp failed");
+        return;
+    }
+    /* A reader that blocks on a FIFO would hang the test: end it instead. */
+    alarm(120);
+
+    /* every format that fits in one file, by content alone */
+    check_stream_same(FIX "attached_be.nrrd", NULL);
+    check_stream_same(FIX "attached_gzip.nrrd", NULL);
+    check_stream_same(FIX "crlf.nrrd", NULL);
+    check_stream_same(FIX "tiny_zlib.mha", NULL);
+    check_stream_same(FIX "tiny_rle.slc", NULL);
+    check_stream_same(FIX "tiny_plain.slc", NULL);
+    {
+        char buf[512];
+        const char *p = check_shared_data("neghip.slc", buf, sizeof buf);
+        if (p) check_stream_same(p, NULL);
+        else SKIP("../shared/data/neghip.slc not present");
+    }
+    h.dims[0] = NX; h.dims[1] = NY; h.dims[2] = NZ;
+    check_stream_same(FIX "tiny_5x4x3_uint8.raw", &h);
+    h.type = WCAST_SAMPLE_UINT16;
+    h.endian = VIO_ENDIAN_BIG;
+    check_stream_same(FIX "tiny_big_uint16.raw", &h);
+
+    /* a detached header's data file is looked up from the current directory */
+    if (getcwd(cwd, sizeof cwd) && chdir(FIX) == 0) {
+        char abs_file[1400];
+        snprintf(abs_file, sizeof abs_file, "%s/" FIX "detached.nhdr", cwd);
+        if (read_fifo(abs_file, "stream", NULL, &v) == 0) {
+            CHECK(v.dims[0] == NX && v.spacing[0] == 0.5f, "detached.nhdr via FIFO: shape");
+            vio_free(&v);
+        } else {
+            CHECK(0, "detached.nhdr via FIFO from its directory: %s", msg);
+        }
+        CHECK(chdir(cwd) == 0, "chdir back");
+    }
+    CHECK(read_fifo(FIX "detached.nhdr", "stream", NULL, &v) != 0 &&
+              strstr(msg, "tiny_5x4x3_uint8.raw): cannot open") != NULL,
+          "detached.nhdr via FIFO elsewhere: names the data file it looked for: %s", msg);
+    printf("  rejected %-28s %s\n", "FIFO detached", msg);
+
+    /* standard input */
+    memset(&h, 0, sizeof h);
+    h.dims[0] = NX; h.dims[1] = NY; h.dims[2] = NZ;
+    if (read_stdin(FIX "tiny_5x4x3_uint8.raw", &h, &v) == 0) {
+        if (read_ok(FIX "tiny_5x4x3_uint8.raw", &h, &ref)) {
+            CHECK(v.bytes == ref.bytes && memcmp(v.data, ref.data, v.bytes) == 0,
+                  "standard input: data differ from the file");
+            vio_free(&ref);
+        }
+        vio_free(&v);
+    } else {
+        CHECK(0, "standard input should read: %s", msg);
+    }
+    CHECK(read_stdin(FIX "attached_gzip.nrrd", NULL, &v) == 0 && strcmp(v.format, "nrrd") == 0,
+          "gzip NRRD on standard input: %s", msg);
+    vio_free(&v);
+    h.dims[0] = NX + 1; /* the file holds 5x4x3 */
+    CHECK(read_stdin(FIX "bad_6x4x3_uint8.raw", &h, &v) != 0 &&
+              strstr(msg, "standard input: truncated: stream has") != NULL,
+          "short standard input: %s", msg);
+    printf("  rejected %-28s %s\n", "short stdin", msg);
+
+    /* bad streams */
+    check_stream_bad(FIX "tiny_5x4x3_uint8.raw", NULL, "without dims: give --dims");
+    check_stream_bad(FIX "bad_6x4x3_uint8.raw", &h, "truncated");
+    check_stream_bad(FIX "bad_gzip_truncated.nrrd", NULL, "truncated");
+
+    /* a terminal is refused, not waited on */
+    {
+        int master = posix_openpt(O_RDWR | O_NOCTTY);
+        const char *slave_name;
+        if (master >= 0 && grantpt(master) == 0 && unlockpt(master) == 0 &&
+            (slave_name = ptsname(master)) != NULL) {
+            int slave = open(slave_name, O_RDWR | O_NOCTTY), saved = dup(STDIN_FILENO);
+            CHECK(vio_read(slave_name, NULL, &v, msg, sizeof msg) != 0 &&
+                      strstr(msg, "is a terminal") != NULL,
+                  "a terminal as the volume: %s", msg);
+            printf("  rejected %-28s %s\n", "terminal", msg);
+            if (slave >= 0 && saved >= 0) {
+                dup2(slave, STDIN_FILENO);
+                CHECK(vio_read("-", NULL, &v, msg, sizeof msg) != 0 &&
+                          strstr(msg, "standard input is a terminal") != NULL,
+                      "- with a terminal on standard input: %s", msg);
+                dup2(saved, STDIN_FILENO);
+            }
+            if (slave >= 0) close(slave);
+            if (saved >= 0) close(saved);
+        } else {
+            SKIP("no pseudo-terminal here");
+        }
+        if (master >= 0) close(master);
+    }
+
+    /* vio_detect_format reads a regular file's magic, but not a FIFO's:
+     * with no writer, opening it would block (and alarm would end us) */
+    snprintf(fifo, sizeof fifo, "%s/waiting.nrrd", stream_dir);
+    if (mkfifo(fifo, 0600) == 0) {
+        CHECK(strcmp(vio_detect_format(fifo), "nrrd") == 0, "a FIFO is judged by its name");
+        unlink(fifo);
+    }
+    snprintf(fifo, sizeof fifo, "%s/waiting", stream_dir);
+    if (mkfifo(fifo, 0600) == 0) {
+        CHECK(strcmp(vio_detect_format(fifo), "raw") == 0, "a FIFO without a name's hint");
+        unlink(fifo);
+    }
+    alarm(0);
+    CHECK(rmdir(stream_dir) == 0, "%s left files behind", stream_dir);
 }
 
 static void test_tf(void)
@@ -515,6 +749,7 @@ int main(void)
     test_readers();
     test_bad();
     test_shared();
+    test_streams();
     test_tf();
     test_png();
     test_falsecolor();
