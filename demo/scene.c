@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -37,6 +38,9 @@ const char scene_options_help[] =
     "  --skip-empty         also skip blocks the TF makes transparent (lossless)\n"
     "  --no-skip-empty      do not (default)\n"
     "  --step D             base step in voxels, 1/64..16 (default 0.5)\n"
+    "  --index FILE         keep the index in FILE: load it when it was built for\n"
+    "                       this volume with these settings (no analysis then),\n"
+    "                       else build it and save it there\n"
     "Image:\n"
     "  --size WxH           image size (default 512x512)\n"
     "  --view AZ,EL         azimuth about +z and elevation, degrees (default 30,20)\n"
@@ -148,6 +152,7 @@ int scene_parse_option(scene_settings *s, int argc, char **argv, int *i, char *m
     static const char *const with_value[] = {
         "--volume", "--dims", "--type", "--endian", "--spacing", "--wavelet", "--error-bound",
         "--rule", "--step", "--size", "--view", "--zoom", "--perspective", "--tf", "--threads",
+        "--index",
     };
     size_t k;
     int takes = 0;
@@ -233,6 +238,9 @@ int scene_parse_option(scene_settings *s, int argc, char **argv, int *i, char *m
                         val);
     } else if (strcmp(opt, "--tf") == 0) {
         s->tf = val;
+    } else if (strcmp(opt, "--index") == 0) {
+        if (!*val) return fail(msg, msg_size, "--index: expected a file name");
+        s->index_path = val;
     } else if (strcmp(opt, "--shading") == 0) {
         s->shading = 1;
     } else if (strcmp(opt, "--threads") == 0) {
@@ -281,6 +289,9 @@ static int check_hints_for(const scene_settings *s, const char *fmt, char *msg, 
 
 int scene_check_settings(const scene_settings *s, char *msg, size_t msg_size)
 {
+    if (s->index_path && s->wavelet == WCAST_WAVELET_NONE)
+        return fail(msg, msg_size,
+                    "--index: the uniform reference (--wavelet none) has no index to keep");
     /* (a stream is "raw" here: its content is known only once scene_load
      * reads it, and the check is made again then) */
     return check_hints_for(s, s->volume_path ? vio_detect_format(s->volume_path) : "builtin",
@@ -386,15 +397,111 @@ int scene_load(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
     return 0;
 }
 
+uint32_t scene_analysis_levels(const uint32_t dims[3])
+{
+    uint32_t m = dims[0], levels = 0;
+    if (dims[1] < m) m = dims[1];
+    if (dims[2] < m) m = dims[2];
+    while (levels < 15 && (m >> (levels + 1)) != 0) levels++;
+    return levels;
+}
+
+/* Takes the new index: the renderer points at the old one, so it goes too. */
+static void scene_set_index(scene *sc, const scene_settings *s, wcast_index *idx, double ms)
+{
+    wcast_renderer_destroy(sc->renderer);
+    sc->renderer = NULL;
+    wcast_index_destroy(sc->index);
+    sc->index = idx;
+    sc->index_ms = ms;
+    sc->index_wavelet = s->wavelet;
+    sc->built_error_bound = s->error_bound;
+    sc->built_rule = s->rule;
+    sc->built_guard = s->guard;
+    sc->built_index_step = s->step;
+}
+
+enum { INDEX_FILE_ERROR = -1, INDEX_FILE_ABSENT, INDEX_FILE_LOADED, INDEX_FILE_STALE };
+
+/* --index, before the first build: LOADED if the file held this volume's
+ * index for these settings (now sc->index); ABSENT or STALE (an index for
+ * another volume or other settings, the note says which) if it must be
+ * built; ERROR if the file cannot be used at all. */
+static int scene_load_index(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
+{
+    const char *path = s->index_path;
+    wcast_error err;
+    wcast_index *idx;
+    wcast_index_info ii;
+    double t0 = scene_now_ms();
+    wcast_status st;
+    struct stat sb;
+    wcast_error_init(&err);
+    if (stat(path, &sb) != 0) {
+        if (errno != ENOENT)
+            return fail(msg, msg_size, "--index %s: %s", path, strerror(errno));
+        return INDEX_FILE_ABSENT;
+    }
+    if (!S_ISREG(sb.st_mode))
+        return fail(msg, msg_size, "--index %s: %s", path,
+                    S_ISDIR(sb.st_mode) ? "is a directory"
+                                        : "not a regular file (it is read and written)");
+    st = wcast_index_load(sc->volume, path, NULL, &idx, &err);
+    if (st == WCAST_ERR_MISMATCH) {
+        /* ("PATH was built for another volume (fingerprints)") */
+        snprintf(sc->index_file_note, sizeof sc->index_file_note, "%s", err.message);
+        return INDEX_FILE_STALE;
+    }
+    if (st == WCAST_ERR_FORMAT)
+        return fail(msg, msg_size, "--index: %s; not overwriting it (remove it to build a new one)",
+                    err.message);
+    if (st != WCAST_OK) return fail(msg, msg_size, "--index: %s", err.message);
+    wcast_index_info_init(&ii);
+    if (wcast_index_get_info(idx, &ii, &err) != WCAST_OK) {
+        wcast_index_destroy(idx);
+        return fail(msg, msg_size, "--index %s: %s", path, err.message);
+    }
+    if (ii.wavelet != s->wavelet || ii.error_bound != s->error_bound || ii.rule != s->rule ||
+        ii.guard != s->guard || ii.guard_step_voxels != s->step) {
+        snprintf(sc->index_file_note, sizeof sc->index_file_note,
+                 "%s held an index for other settings (%s E=%g rule %s%s, step %g)", path,
+                 scene_wavelet_name(ii.wavelet), (double)ii.error_bound,
+                 ii.rule == WCAST_RULE_FULL ? "full" : "footprint", ii.guard ? "" : " no guard",
+                 (double)ii.guard_step_voxels);
+        wcast_index_destroy(idx);
+        return INDEX_FILE_STALE;
+    }
+    scene_set_index(sc, s, idx, scene_now_ms() - t0);
+    snprintf(sc->index_file_note, sizeof sc->index_file_note, "index loaded from %s", path);
+    sc->index_file_action = "loaded";
+    return INDEX_FILE_LOADED;
+}
+
 int scene_build(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
 {
     wcast_error err;
     int uniform = s->wavelet == WCAST_WAVELET_NONE || s->uniform;
-    int new_analysis = 0, new_index = 0;
+    int new_index = 0, need_index;
+    int save_index = 0; /* --index: 1 save the index built below there, 2 replacing one */
     wcast_error_init(&err);
+    need_index = s->wavelet != WCAST_WAVELET_NONE &&
+                 (sc->index == NULL || sc->index_wavelet != s->wavelet ||
+                  sc->built_error_bound != s->error_bound || sc->built_rule != s->rule ||
+                  sc->built_guard != s->guard || sc->built_index_step != s->step);
+    /* --index: only the first index comes from (or goes to) the file */
+    if (need_index && s->index_path && !sc->index_file_tried) {
+        int got = scene_load_index(sc, s, msg, msg_size);
+        sc->index_file_tried = 1;
+        if (got == INDEX_FILE_ERROR) return -1;
+        if (got == INDEX_FILE_LOADED) {
+            need_index = 0;
+            new_index = 1;
+        } else {
+            save_index = got == INDEX_FILE_STALE ? 2 : 1;
+        }
+    }
     /* The analysis depends on the wavelet only. */
-    if (s->wavelet != WCAST_WAVELET_NONE &&
-        (sc->analysis == NULL || sc->built_wavelet != s->wavelet)) {
+    if (need_index && (sc->analysis == NULL || sc->built_wavelet != s->wavelet)) {
         wcast_analysis_options ao;
         progress_state ps = {"analysis", 0.0, 0};
         double t0 = scene_now_ms();
@@ -415,12 +522,8 @@ int scene_build(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
         sc->analysis = an;
         sc->analysis_ms = scene_now_ms() - t0;
         sc->built_wavelet = s->wavelet;
-        new_analysis = 1;
     }
-    if (s->wavelet != WCAST_WAVELET_NONE &&
-        (new_analysis || sc->index == NULL || sc->built_error_bound != s->error_bound ||
-         sc->built_rule != s->rule || sc->built_guard != s->guard ||
-         sc->built_step != s->step)) {
+    if (need_index) {
         wcast_index_options io;
         progress_state ps = {"index", 0.0, 0};
         double t0 = scene_now_ms();
@@ -440,16 +543,22 @@ int scene_build(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
             return fail(msg, msg_size, "index: %s", err.message);
         }
         progress_end(&ps);
-        /* the renderer points at the index: drop it first */
-        wcast_renderer_destroy(sc->renderer);
-        sc->renderer = NULL;
-        wcast_index_destroy(sc->index);
-        sc->index = idx;
-        sc->index_ms = scene_now_ms() - t0;
-        sc->built_error_bound = s->error_bound;
-        sc->built_rule = s->rule;
-        sc->built_guard = s->guard;
+        scene_set_index(sc, s, idx, scene_now_ms() - t0);
         new_index = 1;
+        if (save_index) {
+            int replacing = save_index == 2;
+            if (wcast_index_save(idx, s->index_path, &err) != WCAST_OK)
+                return fail(msg, msg_size, "--index: %s", err.message);
+            sc->index_file_action = replacing ? "replaced" : "saved";
+            if (replacing) {
+                size_t n = strlen(sc->index_file_note);
+                snprintf(sc->index_file_note + n, sizeof sc->index_file_note - n,
+                         "; rebuilt and saved there");
+            } else {
+                snprintf(sc->index_file_note, sizeof sc->index_file_note, "index saved to %s",
+                         s->index_path);
+            }
+        }
     }
     if (new_index || sc->renderer == NULL || sc->built_uniform != (uint32_t)uniform ||
         sc->built_shading != s->shading || sc->built_skip != s->skip_empty ||

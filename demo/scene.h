@@ -34,6 +34,7 @@ typedef struct scene_settings {
     uint32_t shading;
     uint32_t threads;          /* 0: all cores */
     uint32_t uniform;          /* 1: uniform reference whatever the wavelet */
+    const char *index_path;    /* --index: where the first index is kept, or NULL */
 } scene_settings;
 
 void scene_settings_init(scene_settings *s);
@@ -64,10 +65,16 @@ typedef struct scene {
     wcast_index *index;
     wcast_renderer *renderer;
     double load_ms, analysis_ms, index_ms;
+    /* --index: what scene_build did with the file ("loaded", "saved" or
+     * "replaced"; NULL before or without it) and why, for printing */
+    const char *index_file_action;
+    int index_file_tried;
+    char index_file_note[SCENE_MSG_SIZE];
     /* what the current objects were built with */
     uint32_t built_wavelet, built_rule, built_guard, built_shading, built_skip,
         built_uniform;
-    float built_error_bound, built_step;
+    uint32_t index_wavelet;    /* the wavelet of `index` (built_wavelet is the analysis') */
+    float built_error_bound, built_step, built_index_step;
     int progress;              /* draw a progress bar on stderr (a terminal) */
 } scene;
 
@@ -75,7 +82,11 @@ typedef struct scene {
 int scene_load(scene *sc, const scene_settings *s, char *msg, size_t msg_size);
 
 /* (Re)builds analysis, index and renderer as far as the settings changed
- * since the last call. */
+ * since the last call. With settings->index_path, the first index comes
+ * from that file when it holds this volume's index for these settings (no
+ * analysis is made then); otherwise it is built and saved there, replacing
+ * an index made for other settings or another volume. A file that is not
+ * an index is not overwritten: that is an error. */
 int scene_build(scene *sc, const scene_settings *s, char *msg, size_t msg_size);
 
 /* Renders w x h into rgba (4*w bytes per row) at the settings' view, with
@@ -85,6 +96,11 @@ int scene_render(const scene *sc, const scene_settings *s, float az_offset, uint
                  wcast_counters *counters, double *ms, char *msg, size_t msg_size);
 
 void scene_free(scene *sc);
+
+/* The number of DWT levels the analysis of these dims has (the default of
+ * wcast_analysis_options.max_levels: floor(log2(min dim)), at most 15),
+ * also when the index came from a file and there is no analysis. */
+uint32_t scene_analysis_levels(const uint32_t dims[3]);
 
 /* Milliseconds from a monotonic clock. */
 double scene_now_ms(void);

@@ -171,11 +171,12 @@ int main(int argc, char **argv)
     }
     /* outputs that would overwrite each other or the stats */
     {
-        const char *paths[3];
+        const char *paths[4];
         int n = 0, a, b;
         paths[n++] = o.out;
         if (o.levels) paths[n++] = o.levels;
         if (o.samples) paths[n++] = o.samples;
+        if (s.index_path) paths[n++] = s.index_path;
         for (a = 0; a < n; a++) {
             if (o.stats && same_as_stdout(paths[a])) {
                 fprintf(stderr, "wavecast-render: %s is standard output, where --stats writes "
@@ -185,7 +186,7 @@ int main(int argc, char **argv)
             for (b = a + 1; b < n; b++)
                 if (same_file(paths[a], paths[b])) {
                     fprintf(stderr, "wavecast-render: %s and %s are the same file: give each "
-                                    "image its own\n", paths[a], paths[b]);
+                                    "output its own\n", paths[a], paths[b]);
                     return 2;
                 }
         }
@@ -193,7 +194,9 @@ int main(int argc, char **argv)
     /* find an unwritable output before the long work, not after */
     if (demo_png_probe(o.out, msg, sizeof msg) ||
         (o.levels && demo_png_probe(o.levels, msg, sizeof msg)) ||
-        (o.samples && demo_png_probe(o.samples, msg, sizeof msg))) {
+        (o.samples && demo_png_probe(o.samples, msg, sizeof msg)) ||
+        (s.index_path && access(s.index_path, F_OK) != 0 &&
+         demo_png_probe(s.index_path, msg, sizeof msg))) {
         fprintf(stderr, "wavecast-render: %s\n", msg);
         return 1;
     }
@@ -205,6 +208,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "wavecast-render: %s\n", msg);
         goto done;
     }
+    if (sc.index_file_action) fprintf(stderr, "%s\n", sc.index_file_note);
     pixels = (size_t)s.width * s.height;
     rgba = malloc(pixels * 4);
     times = malloc(o.repeat * sizeof *times);
@@ -235,12 +239,9 @@ int main(int argc, char **argv)
         }
         if (k == 0) first = c;
     }
-    if (sc.analysis) {
-        wcast_analysis_info ai;
-        wcast_analysis_info_init(&ai);
-        if (wcast_analysis_get_info(sc.analysis, &ai, NULL) == WCAST_OK && ai.levels > 0)
-            level_scale = ai.levels;
-    }
+    /* the analysis' level count, also when --index loaded the index */
+    if (sc.index) level_scale = scene_analysis_levels(sc.info.dims);
+    if (level_scale == 0) level_scale = 1;
     if (o.levels) {
         uint32_t hh;
         diag_rgb = falsecolor_levels(levels, samples, s.width, s.height, level_scale, &hh);
@@ -340,6 +341,14 @@ int main(int argc, char **argv)
                    "\"render_ms\":{\"median\":%.3f,\"min\":%.3f,\"frames\":%u}",
                 sc.load_ms, sc.analysis ? sc.analysis_ms : 0.0, sc.index ? sc.index_ms : 0.0,
                 median, minimum, o.repeat);
+        fprintf(f, ",\"index_file\":");
+        if (sc.index_file_action) {
+            fprintf(f, "{\"path\":");
+            json_string(f, s.index_path);
+            fprintf(f, ",\"action\":\"%s\"}", sc.index_file_action);
+        } else {
+            fprintf(f, "null");
+        }
         if (o.levels) fprintf(f, ",\"levels_image_scale\":[0,%u]", level_scale);
         if (o.samples) fprintf(f, ",\"samples_image_max\":%u", samples_max);
         fprintf(f, "}\n");

@@ -129,6 +129,7 @@ typedef struct viewer {
     uint8_t *shown;
     uint32_t shown_w, shown_h;
     uint32_t last_w, last_h;
+    int index_note_shown;      /* --index: its note is printed once */
 } viewer;
 
 static void viewer_key(viewer *v, unsigned int cp)
@@ -267,6 +268,10 @@ static int viewer_render(viewer *v, uint32_t w, uint32_t h, char *msg, size_t ms
         goto done;
     }
     if (scene_build(&v->sc, &v->s, msg, msg_size)) goto done;
+    if (v->sc.index_file_action && !v->index_note_shown) {
+        fprintf(stderr, "wavecast-view: %s\n", v->sc.index_file_note);
+        v->index_note_shown = 1;
+    }
     wcast_counters_init(&c);
     if (scene_render(&v->sc, &v->s, 0.0f, w, h, rgba, samples, levels, &c, &ms, msg,
                      msg_size))
@@ -297,13 +302,10 @@ static int viewer_render(viewer *v, uint32_t w, uint32_t h, char *msg, size_t ms
         shown = rgb ? rgb_to_rgba(rgb, pixels) : NULL;
         free(rgb);
     } else {
-        uint32_t smax = 0, level_scale = 1;
+        uint32_t smax = 0;
+        uint32_t level_scale = v->sc.index ? scene_analysis_levels(v->sc.info.dims) : 1;
         uint8_t *rgb;
-        wcast_analysis_info ai;
-        wcast_analysis_info_init(&ai);
-        if (v->sc.analysis && wcast_analysis_get_info(v->sc.analysis, &ai, NULL) == WCAST_OK &&
-            ai.levels > 0)
-            level_scale = ai.levels;
+        if (level_scale == 0) level_scale = 1;
         rgb = v->view == VIEW_LEVELS
                   ? falsecolor_levels(levels, samples, w, h, level_scale, &shown_h)
                   : falsecolor_samples(samples, w, h, &smax, &shown_h);

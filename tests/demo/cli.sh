@@ -53,7 +53,7 @@ O="-o $T/out.png"
 "$R" --help >"$T/help" 2>&1 && ok || bad "--help exit"
 for o in --volume --dims --type --endian --spacing --wavelet --error-bound --rule --no-guard \
          --skip-empty --no-skip-empty --step --size --view --zoom --perspective --tf --shading \
-         --threads --repeat --stats --levels-image --samples-image -o; do
+         --threads --repeat --stats --levels-image --samples-image --index -o; do
     grep -q -- "$o" "$T/help" && ok || bad "--help does not describe $o"
 done
 
@@ -252,6 +252,57 @@ else bad "output into a pipe: $(cat "$T/err")"; kill $reader 2>/dev/null; fi
 wait $reader
 same "output into a pipe" "$T/plain.png" "$T/piped.png"
 if ls "$T" | grep -q '\.png\.'; then bad "a temporary file left beside a link or pipe"; else ok; fi
+
+# --- --index FILE: built and saved once, then loaded (no analysis), giving
+# the same pictures; replaced when made for other settings or another
+# volume; a file that is not an index, or a directory, is refused
+X="$T/neghip.wci"
+IX="--wavelet bl33 --error-bound 5 --index $X --levels-image $T/lv1.png"
+run "--index: first run saves" $S $IX --stats
+cp "$T/out.png" "$T/ix1.png"; cp "$T/stdout" "$T/ix1.json"
+grep -q "index saved to $X" "$T/err" && [ -s "$X" ] && ok || bad "--index did not save: $(cat "$T/err")"
+head -c 1000 "$X" >"$T/short.wci"   # (the 64^3 index has 131 k bytes)
+IX="--wavelet bl33 --error-bound 5 --index $X --levels-image $T/lv2.png"
+run "--index: second run loads" $S $IX --stats
+cp "$T/stdout" "$T/ix2.json"
+grep -q "index loaded from $X" "$T/err" && ok || bad "--index did not load: $(cat "$T/err")"
+same "--index: loaded index renders as the built one" "$T/ix1.png" "$T/out.png"
+same "--index: levels image too (same scale without an analysis)" "$T/lv1.png" "$T/lv2.png"
+if command -v python3 >/dev/null 2>&1; then
+    if python3 - "$T/ix1.json" "$T/ix2.json" "$X" <<'PY'
+import json, sys
+a = json.load(open(sys.argv[1])); b = json.load(open(sys.argv[2]))
+assert a["index_file"] == {"path": sys.argv[3], "action": "saved"}, a["index_file"]
+assert b["index_file"] == {"path": sys.argv[3], "action": "loaded"}, b["index_file"]
+assert a["analysis_ms"] > 0 and b["analysis_ms"] == 0, (a["analysis_ms"], b["analysis_ms"])
+assert a["levels_histogram"] == b["levels_histogram"] and a["samples"] == b["samples"]
+assert a["levels_image_scale"] == b["levels_image_scale"]
+PY
+    then ok; else bad "--index JSON"; fi
+fi
+run "--index: other settings replace it" $S --wavelet bl33 --error-bound 3 --index "$X"
+grep -q "held an index for other settings (bl33 E=5" "$T/err" && grep -q "rebuilt and saved" "$T/err" \
+    && ok || bad "--index with another E: $(cat "$T/err")"
+run "--index: then it loads for them" $S --wavelet bl33 --error-bound 3 --index "$X"
+grep -q "index loaded" "$T/err" && ok || bad "--index after replacing: $(cat "$T/err")"
+if [ -f $D/neghip_64x64x64_uint8.raw ]; then
+    # the same dims as the built-in volume, other samples: the fingerprint tells
+    run "--index: a volume of the same size replaces it" $S --volume $D/neghip_64x64x64_uint8.raw \
+        --wavelet bl33 --error-bound 3 --index "$X"
+    grep -q "was built for another volume (fingerprint" "$T/err" && ok \
+        || bad "--index, same dims, other samples: $(cat "$T/err")"
+fi
+run "--index: another volume replaces it" $S --volume $F/tiny_5x4x3_uint8.raw --wavelet bl33 \
+    --error-bound 3 --index "$X"
+grep -Eq "built for another volume|is an index of 64x64x64" "$T/err" && ok || bad "--index, other volume: $(cat "$T/err")"
+cp $F/tiny_5x4x3_uint8.raw "$T/notindex.raw"
+reject "--index on a file that is not an index" "not overwriting it" $S --index "$T/notindex.raw" $O
+cmp -s $F/tiny_5x4x3_uint8.raw "$T/notindex.raw" && ok || bad "--index overwrote a file that was no index"
+reject "--index on a truncated index" "truncated" $S --index "$T/short.wci" $O
+reject "--index on a directory" "is a directory" $S --index "$T" $O
+reject "--index without a wavelet" "has no index to keep" $S --wavelet none --index "$T/u.wci" $O
+reject "--index where the image goes" "are the same file" $S --index "$T/out.png" $O
+reject "--index in a missing directory" "cannot create" $S --index "$T/no/dir.wci" $O
 
 # a failing run leaves an existing output file as it was
 echo OLD >"$T/keep.png"

@@ -88,6 +88,21 @@ keys_case 3 "wavelet bl33" --wavelet bl33 --error-bound 5
 keys_case ++ "E 5 -> 10" --error-bound 10
 keys_case - "E 5 -> 3" --error-bound 3
 keys_case g "shading" --error-bound 5 --shading
+
+# --index: the viewer loads the index wavecast-render saved (so it makes no
+# analysis), and a key that changes E then builds the analysis it skipped
+if "$R" $S --index "$T/k.wci" -o "$T/kcpu.png" 2>"$T/err" &&
+    "$V" $S --index "$T/k.wci" --headless egl -o "$T/kix.png" 2>"$T/err" &&
+    grep -q "index loaded from" "$T/err"; then
+    check_path "egl with --index loaded" "$T/kcpu.png" "$T/kix.png"
+else
+    bad "--index in the viewer: $(cat "$T/err")"
+fi
+"$R" --size 80x64 --error-bound 10 -o "$T/kcpu.png" 2>"$T/err" || bad "render E=10: $(cat "$T/err")"
+glfw_run $S --index "$T/k.wci" --frames 2 --keys ++ -o "$T/kgl.png"
+rc=$?
+if [ $rc -eq 0 ]; then check_path "glfw --index, then E 5 -> 10" "$T/kcpu.png" "$T/kgl.png"
+elif [ $rc -ne 77 ]; then bad "glfw --index --keys ++: $(cat "$T/err")"; fi
 # 'd' shows |adaptive - uniform| x 8, as pngcmp --diff --gain 8 computes it
 if "$R" --size 80x64 --error-bound 5 -o "$T/a.png" 2>/dev/null &&
    "$R" --size 80x64 --wavelet none -o "$T/u.png" 2>/dev/null; then
