@@ -18,6 +18,7 @@
 #include "builtin.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stddef.h>
 #include <stdlib.h>
 
@@ -235,32 +236,80 @@ static void row_fast(const atoms *a, const kernel_table *t, uint32_t n, uint32_t
     }
 }
 
-int wcast_builtin_protein(uint32_t n, uint8_t *out)
+/* One thread's share: the z slices first, first + stride, ... */
+typedef struct slab_job {
+    const atoms *a;
+    const kernel_table *t;     /* NULL: no tables, the definition voxel by voxel */
+    uint32_t n, first, stride;
+    uint8_t *out;
+    wcast_builtin_progress_fn progress;
+    void *user;
+} slab_job;
+
+static void *slab_run(void *arg)
+{
+    const slab_job *j = arg;
+    const uint32_t n = j->n, share = (n - j->first + j->stride - 1) / j->stride;
+    double px[512], phi[512];
+    uint32_t x, y, z, done = 0;
+    for (x = 0; x < n; x++) px[x] = (x + 0.5) / n;
+    for (z = j->first; z < n; z += j->stride) {
+        for (y = 0; y < n; y++) {
+            uint8_t *row = j->out + (size_t)n * ((size_t)y + (size_t)n * z);
+            if (j->t) {
+                row_fast(j->a, j->t, n, y, z, px, phi, row);
+            } else {
+                for (x = 0; x < n; x++) row[x] = voxel_exact(j->a, n, x, y, z);
+            }
+        }
+        if (j->progress) j->progress(j->user, (float)++done / (float)share);
+    }
+    return NULL;
+}
+
+int wcast_builtin_protein_threads(uint32_t n, uint8_t *out, uint32_t threads,
+                                  wcast_builtin_progress_fn progress, void *user)
 {
     atoms a;
     kernel_table t[TABLE_LEVELS];
-    double px[512], phi[512], cells_per_unit = TABLE_FINE_CELLS_PER_UNIT;
-    uint32_t x, y, z;
+    pthread_t ids[WCAST_BUILTIN_MAX_THREADS];
+    slab_job jobs[WCAST_BUILTIN_MAX_THREADS];
+    double cells_per_unit = TABLE_FINE_CELLS_PER_UNIT;
+    uint32_t k, started = 1;
     int level, have = 1;
 
     if (n < 4 || n > 512 || !out) return 0;
+    if (threads < 1) threads = 1;
+    if (threads > WCAST_BUILTIN_MAX_THREADS) threads = WCAST_BUILTIN_MAX_THREADS;
+    if (threads > n) threads = n;
     place_atoms(&a);
     for (level = 0; level < TABLE_LEVELS; level++, cells_per_unit /= 4.0)
         have &= table_make(&t[level], cells_per_unit);
-    if (have) {
-        for (x = 0; x < n; x++) px[x] = (x + 0.5) / n;
-        for (z = 0; z < n; z++)
-            for (y = 0; y < n; y++)
-                row_fast(&a, t, n, y, z, px, phi,
-                         out + (size_t)n * ((size_t)y + (size_t)n * z));
-    } else {
-        /* no memory for the tables: the definition, voxel by voxel */
-        for (z = 0; z < n; z++)
-            for (y = 0; y < n; y++)
-                for (x = 0; x < n; x++)
-                    out[(size_t)x + (size_t)n * ((size_t)y + (size_t)n * z)] =
-                        voxel_exact(&a, n, x, y, z);
+    for (k = 0; k < threads; k++) {
+        jobs[k].a = &a;
+        jobs[k].t = have ? t : NULL;
+        jobs[k].n = n;
+        jobs[k].first = k;
+        jobs[k].stride = threads;
+        jobs[k].out = out;
+        /* (the calling thread's share reports: all shares are alike) */
+        jobs[k].progress = k == 0 ? progress : NULL;
+        jobs[k].user = user;
     }
+    /* Each voxel is computed alone, so the bytes do not depend on the
+     * split; a thread that cannot start leaves its share to the caller. */
+    for (k = 1; k < threads; k++) {
+        if (pthread_create(&ids[k], NULL, slab_run, &jobs[k]) != 0) break;
+        started++;
+    }
+    slab_run(&jobs[0]);
+    for (k = 1; k < started; k++) pthread_join(ids[k], NULL);
+    for (k = started; k < threads; k++) slab_run(&jobs[k]);
     for (level = 0; level < TABLE_LEVELS; level++) table_free(&t[level]);
     return 1;
+}
+
+int wcast_builtin_protein(uint32_t n, uint8_t *out)
+{
+    return wcast_builtin_protein_threads(n, out, 1, NULL, NULL);
 }

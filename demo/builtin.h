@@ -18,4 +18,16 @@
  * every machine (only + - * / and sqrt, exp in double, rounded once). */
 int wcast_builtin_protein(uint32_t n, uint8_t *out);
 
+/* Called after each z slice of the calling thread's share with the
+ * fraction of that share done (the shares are alike). */
+typedef void (*wcast_builtin_progress_fn)(void *user, float fraction);
+
+#define WCAST_BUILTIN_MAX_THREADS 64u
+
+/* The same bytes on up to `threads` threads (0 and 1: the caller's only;
+ * at most WCAST_BUILTIN_MAX_THREADS), each taking every threads-th z
+ * slice; progress may be NULL. */
+int wcast_builtin_protein_threads(uint32_t n, uint8_t *out, uint32_t threads,
+                                  wcast_builtin_progress_fn progress, void *user);
+
 #endif

@@ -332,6 +332,11 @@ static void progress_end(progress_state *p)
     if (p->drawn) fputc('\n', stderr);
 }
 
+static void builtin_progress(void *user, float fraction)
+{
+    (void)progress_draw(user, fraction);
+}
+
 /* ---- pipeline ---------------------------------------------------------------- */
 
 double scene_now_ms(void)
@@ -358,9 +363,18 @@ int scene_load(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
     } else {
         uint32_t n = s->have_dims ? s->hints.dims[0] : WCAST_BUILTIN_SIZE;
         size_t bytes = (size_t)n * n * n;
+        long cores = sysconf(_SC_NPROCESSORS_ONLN);
+        uint32_t threads = s->threads ? s->threads : cores > 0 ? (uint32_t)cores : 1u;
+        progress_state ps = {"volume", 0.0, 0};
+        int made;
+        ps.start = scene_now_ms();
         sc->file.data = malloc(bytes);
         if (!sc->file.data) return fail(msg, msg_size, "out of memory for the built-in volume");
-        if (!wcast_builtin_protein(n, sc->file.data)) {
+        /* (512^3 takes about 6 s on the 2-core VM: worth a bar) */
+        made = wcast_builtin_protein_threads(n, sc->file.data, threads,
+                                             sc->progress ? builtin_progress : NULL, &ps);
+        progress_end(&ps);
+        if (!made) {
             free(sc->file.data);
             sc->file.data = NULL;
             return fail(msg, msg_size, "built-in volume: bad size %u", n);

@@ -5,8 +5,9 @@
  * definition, evaluated here by brute force the way the generator used to
  * be written (48 exp per voxel, charges summed in order), over the whole
  * volume: at 64^3 (the size the goldens use), odd and tiny sizes, and
- * 128^3 unless WCAST_TEST_QUICK is set. Bad sizes and a NULL buffer are
- * refused. Byte-identical, so no tolerance.
+ * 128^3 unless WCAST_TEST_QUICK is set; on 2, 3 and 7 threads too (more
+ * threads than slices at 4^3), with progress rising to exactly 1. Bad sizes
+ * and a NULL buffer are refused. Byte-identical, so no tolerance.
  */
 #include "builtin.h"
 #include "check.h"
@@ -59,6 +60,38 @@ static void reference_protein(uint32_t n, uint8_t *out)
             }
 }
 
+typedef struct progress_log {
+    int calls, rising;
+    float last;
+} progress_log;
+
+static void log_progress(void *user, float fraction)
+{
+    progress_log *p = user;
+    p->rising &= fraction > p->last && fraction <= 1.0f;
+    p->last = fraction;
+    p->calls++;
+}
+
+/* The bytes of wcast_builtin_protein_threads(n, threads) against ref. */
+static void compare_threads(uint32_t n, uint32_t threads, const uint8_t *ref)
+{
+    size_t count = (size_t)n * n * n, i, differ = 0;
+    uint8_t *out = malloc(count);
+    progress_log log = {0, 1, 0.0f};
+    CHECK(out != NULL, "memory for %u^3", n);
+    if (!out) return;
+    CHECK(wcast_builtin_protein_threads(n, out, threads, log_progress, &log) == 1,
+          "n = %u on %u threads accepted", n, threads);
+    for (i = 0; i < count; i++) differ += out[i] != ref[i];
+    CHECK(differ == 0, "%u^3 on %u threads: %zu voxels differ from the definition", n, threads,
+          differ);
+    CHECK(log.rising && log.last == 1.0f && log.calls >= 1,
+          "%u^3 on %u threads: progress %d calls, rising %d, last %g", n, threads, log.calls,
+          log.rising, (double)log.last);
+    free(out);
+}
+
 static void compare_size(uint32_t n)
 {
     size_t count = (size_t)n * n * n, i, differ = 0, zeros = 0, first = count;
@@ -79,6 +112,9 @@ static void compare_size(uint32_t n)
     }
     CHECK(differ == 0, "%u^3: %zu of %zu voxels differ from the definition (first at %zu: %u vs %u)",
           n, differ, count, first, first < count ? fast[first] : 0, first < count ? ref[first] : 0);
+    compare_threads(n, 2, ref);
+    compare_threads(n, 3, ref);
+    compare_threads(n, 7, ref);
     /* the comparison means something only if the volume is not flat
      * (tiny sizes sample too few points to say) */
     if (n >= 32)
