@@ -25,7 +25,7 @@ static void usage(FILE *f)
             "                       [--skip-empty | --no-skip-empty] [--step D] [--size WxH]\n"
             "                       [--view AZ,EL] [--zoom Z] [--perspective FOV_DEG]\n"
             "                       [--tf FILE|PRESET] [--shading] [--threads N] [--repeat N] "
-            "[--stats]\n"
+            "[--orbit DEG] [--stats]\n"
             "                       [--levels-image FILE.png] [--samples-image FILE.png] -o "
             "OUT.png\n\n"
             "Renders on the CPU: rays step 2^L times the base step where the index volume\n"
@@ -36,10 +36,15 @@ static void usage(FILE *f)
             "                       file and renamed, so a failure leaves no partial file\n"
             "                       (through symbolic links onto the file they lead to); a\n"
             "                       pipe or terminal, such as /dev/stdout, is written to\n"
-            "                       directly (so are --levels-image and --samples-image)\n"
-            "  --repeat N           render N frames, orbiting 3 degrees per frame (benchmark);\n"
-            "                       OUT.png and the counters are the first frame's (the\n"
-            "                       others run without counters, as an application's)\n"
+            "                       directly (so are --levels-image and --samples-image);\n"
+            "                       with one %%d (e.g. orbit_%%03d.png; %%%% for a percent\n"
+            "                       sign) every frame of --repeat is written, frame k to\n"
+            "                       the name with k in it: a turntable\n"
+            "  --repeat N           render N frames, orbiting --orbit degrees per frame\n"
+            "                       (benchmark, or a turntable with a %%d in -o); OUT.png\n"
+            "                       (without %%d) and the counters are the first frame's\n"
+            "                       (the others run without counters, as an application's)\n"
+            "  --orbit DEG          azimuth step per frame of --repeat, -360..360 (default 3)\n"
             "  --stats              print one JSON object on stdout: settings, rays, samples,\n"
             "                       samples per level, level histogram, analysis/index/render\n"
             "                       milliseconds (render: median and minimum over --repeat)\n"
@@ -105,15 +110,68 @@ static void json_u64_array(FILE *f, const uint64_t *v, int n)
 
 typedef struct outputs {
     const char *out, *levels, *samples;
+    const char *pattern;       /* -o as given; out is frame 0's name */
     uint32_t repeat;
+    float orbit;               /* degrees of azimuth per frame */
     int stats;
+    int frames;                /* 1: out is a pattern with one %d, every frame is written */
 } outputs;
+
+/* -o is a printf pattern of the frame number: 1 if it has one %d (flag 0,
+ * width up to 99), so every frame is written; 0 if it has none (only %%,
+ * or no % at all: the first frame only); -1 (message) for anything else,
+ * which would not be a safe format. */
+static int frame_pattern(const char *p, char *msg, size_t msg_size)
+{
+    int conversions = 0;
+    for (; *p; p++) {
+        if (*p != '%') continue;
+        if (p[1] == '%') {
+            p++;
+            continue;
+        }
+        p++;
+        if (*p == '0') p++;
+        if (*p >= '1' && *p <= '9') p++;
+        if (*p >= '0' && *p <= '9') p++;
+        if (*p != 'd') {
+            snprintf(msg, msg_size,
+                     "-o: a frame pattern takes one %%d (as in orbit_%%03d.png, width up to "
+                     "99) and %%%% for a percent sign");
+            return -1;
+        }
+        conversions++;
+    }
+    if (conversions > 1) {
+        snprintf(msg, msg_size, "-o: a frame pattern takes one %%d, not %d", conversions);
+        return -1;
+    }
+    return conversions;
+}
+
+/* Frame k's file name from the pattern; -1 if it does not fit. */
+static int frame_name(const char *pattern, uint32_t k, char *out, size_t size)
+{
+    int n;
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wformat-nonliteral"
+#endif
+    /* (frame_pattern checked it: at most one %d, else only %%) */
+    n = snprintf(out, size, pattern, (int)k);
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif
+    return n < 0 || (size_t)n >= size ? -1 : 0;
+}
 
 int main(int argc, char **argv)
 {
     scene_settings s;
     scene sc;
-    outputs o = {NULL, NULL, NULL, 1, 0};
+    outputs o = {NULL, NULL, NULL, NULL, 1, 3.0f, 0, 0};
+    char first_name[4096], frame_file[4096];
+    uint32_t frames_written = 0; /* --repeat frames 1.. written so far (a pattern) */
     char msg[SCENE_MSG_SIZE];
     uint8_t *rgba = NULL, *diag_rgb = NULL, *scratch = NULL;
     uint32_t *samples = NULL;
@@ -139,7 +197,7 @@ int main(int argc, char **argv)
         } else if (strcmp(argv[i], "--stats") == 0) {
             o.stats = 1;
         } else if (strcmp(argv[i], "-o") == 0 || strcmp(argv[i], "--repeat") == 0 ||
-                   strcmp(argv[i], "--levels-image") == 0 ||
+                   strcmp(argv[i], "--orbit") == 0 || strcmp(argv[i], "--levels-image") == 0 ||
                    strcmp(argv[i], "--samples-image") == 0) {
             const char *opt = argv[i];
             if (i + 1 >= argc) {
@@ -150,7 +208,14 @@ int main(int argc, char **argv)
             if (strcmp(opt, "-o") == 0) o.out = argv[i];
             else if (strcmp(opt, "--levels-image") == 0) o.levels = argv[i];
             else if (strcmp(opt, "--samples-image") == 0) o.samples = argv[i];
-            else if (scene_parse_uints(argv[i], ',', &o.repeat, 1) || o.repeat < 1 ||
+            else if (strcmp(opt, "--orbit") == 0) {
+                if (scene_parse_floats(argv[i], &o.orbit, 1) || !(o.orbit >= -360.0f) ||
+                    !(o.orbit <= 360.0f)) {
+                    fprintf(stderr, "wavecast-render: --orbit: expected degrees in "
+                                    "-360..360, got '%s'\n", argv[i]);
+                    return 2;
+                }
+            } else if (scene_parse_uints(argv[i], ',', &o.repeat, 1) || o.repeat < 1 ||
                      o.repeat > 100000) {
                 fprintf(stderr, "wavecast-render: --repeat: expected 1..100000, got '%s'\n",
                         argv[i]);
@@ -165,6 +230,18 @@ int main(int argc, char **argv)
         fprintf(stderr, "wavecast-render: no output: give -o OUT.png (see --help)\n");
         return 2;
     }
+    o.pattern = o.out;
+    o.frames = frame_pattern(o.pattern, msg, sizeof msg);
+    if (o.frames < 0) {
+        fprintf(stderr, "wavecast-render: %s\n", msg);
+        return 2;
+    }
+    if (frame_name(o.pattern, o.repeat - 1, frame_file, sizeof frame_file) ||
+        frame_name(o.pattern, 0, first_name, sizeof first_name)) {
+        fprintf(stderr, "wavecast-render: -o: the file name is too long\n");
+        return 2;
+    }
+    o.out = first_name;
     if (scene_check_settings(&s, msg, sizeof msg)) {
         fprintf(stderr, "wavecast-render: %s\n", msg);
         return 2;
@@ -222,7 +299,8 @@ int main(int argc, char **argv)
         goto done;
     }
     if (o.repeat > 1) {
-        scratch = malloc(pixels * 4); /* frames after the first only time the orbit */
+        /* frames after the first only time the orbit, or go to their files */
+        scratch = malloc(pixels * 4);
         if (!scratch) {
             fprintf(stderr, "wavecast-render: out of memory\n");
             goto done;
@@ -231,14 +309,30 @@ int main(int argc, char **argv)
     for (k = 0; k < o.repeat; k++) {
         wcast_counters c;
         wcast_counters_init(&c);
-        if (scene_render(&sc, &s, 3.0f * (float)k, s.width, s.height, k ? scratch : rgba,
+        if (scene_render(&sc, &s, o.orbit * (float)k, s.width, s.height, k ? scratch : rgba,
                          k ? NULL : samples, k ? NULL : levels, k ? NULL : &c, &times[k], msg,
                          sizeof msg)) {
             fprintf(stderr, "wavecast-render: %s\n", msg);
             goto done;
         }
         if (k == 0) first = c;
+        if (o.frames && k > 0) {
+            /* a turntable: frame k now (frame 0 last, with the diagnostics) */
+            if (frame_name(o.pattern, k, frame_file, sizeof frame_file) ||
+                demo_png_write(frame_file, scratch, s.width, s.height, 4 * (size_t)s.width, 4,
+                               msg, sizeof msg)) {
+                if (sc.progress) fputc('\n', stderr);
+                fprintf(stderr, "wavecast-render: %s\n", msg);
+                goto done;
+            }
+            frames_written = k;
+            if (sc.progress) {
+                fprintf(stderr, "\rframes    %u of %u", k + 1, o.repeat);
+                fflush(stderr);
+            }
+        }
     }
+    if (o.frames && o.repeat > 1 && sc.progress) fputc('\n', stderr);
     /* the analysis' level count, also when --index loaded the index */
     if (sc.index) level_scale = scene_analysis_levels(sc.info.dims);
     if (level_scale == 0) level_scale = 1;
@@ -281,6 +375,8 @@ int main(int argc, char **argv)
         goto done;
     }
     written[0] = written[1] = NULL;
+    frames_written = 0; /* (kept from here on, whatever happens) */
+    if (o.frames) frame_name(o.pattern, o.repeat - 1, frame_file, sizeof frame_file);
     if (o.stats) {
         double *sorted = malloc(o.repeat * sizeof *sorted);
         double median, minimum;
@@ -316,9 +412,11 @@ int main(int argc, char **argv)
                 s.width, s.height, (double)s.azimuth, (double)s.elevation, (double)s.zoom,
                 (double)s.fov);
         json_string(f, s.tf);
-        fprintf(f, ",\"tf_points\":%u,\"shading\":%s,\"threads\":%u,\"repeat\":%u},",
+        fprintf(f, ",\"tf_points\":%u,\"shading\":%s,\"threads\":%u,\"repeat\":%u,"
+                   "\"orbit\":%g},",
                 sc.tf_count, s.shading ? "true" : "false",
-                s.threads ? s.threads : (uint32_t)(cores > 0 ? cores : 1), o.repeat);
+                s.threads ? s.threads : (uint32_t)(cores > 0 ? cores : 1), o.repeat,
+                (double)o.orbit);
         fprintf(f, "\"rays\":%llu,\"rays_hit\":%llu,\"rays_terminated\":%llu,"
                    "\"grid_points\":%llu,\"samples\":%llu,\"skipped_empty\":%llu,"
                    "\"skipped_adaptive\":%llu,\"samples_per_level\":",
@@ -349,6 +447,16 @@ int main(int argc, char **argv)
         } else {
             fprintf(f, "null");
         }
+        fprintf(f, ",\"frame_files\":");
+        if (o.frames) {
+            fputc('[', f);
+            json_string(f, first_name);
+            fputc(',', f);
+            json_string(f, frame_file);
+            fputc(']', f);
+        } else {
+            fprintf(f, "null");
+        }
         if (o.levels) fprintf(f, ",\"levels_image_scale\":[0,%u]", level_scale);
         if (o.samples) fprintf(f, ",\"samples_image_max\":%u", samples_max);
         fprintf(f, "}\n");
@@ -357,11 +465,16 @@ int main(int argc, char **argv)
             goto done;
         }
     }
+    if (o.frames)
+        fprintf(stderr, "wrote %u frame%s, %s .. %s (%g degrees apart)\n", o.repeat,
+                o.repeat == 1 ? "" : "s", first_name, frame_file, (double)o.orbit);
     rc = 0;
 done:
-    /* a failure after diagnostics were written takes them back */
+    /* a failure after diagnostics or frames were written takes them back */
     for (k = 0; k < 2; k++)
         if (written[k]) unlink(written[k]);
+    for (k = 1; rc != 0 && k <= frames_written; k++)
+        if (frame_name(o.pattern, k, frame_file, sizeof frame_file) == 0) unlink(frame_file);
     free(diag_rgb);
     free(scratch);
     free(rgba);

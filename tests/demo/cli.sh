@@ -53,7 +53,7 @@ O="-o $T/out.png"
 "$R" --help >"$T/help" 2>&1 && ok || bad "--help exit"
 for o in --volume --dims --type --endian --spacing --wavelet --error-bound --rule --no-guard \
          --skip-empty --no-skip-empty --step --size --view --zoom --perspective --tf --shading \
-         --threads --repeat --stats --levels-image --samples-image --index -o; do
+         --threads --repeat --orbit --stats --levels-image --samples-image --index -o; do
     grep -q -- "$o" "$T/help" && ok || bad "--help does not describe $o"
 done
 
@@ -303,6 +303,31 @@ reject "--index on a directory" "is a directory" $S --index "$T" $O
 reject "--index without a wavelet" "has no index to keep" $S --wavelet none --index "$T/u.wci" $O
 reject "--index where the image goes" "are the same file" $S --index "$T/out.png" $O
 reject "--index in a missing directory" "cannot create" $S --index "$T/no/dir.wci" $O
+
+# --- turntables: -o with one %d writes every frame of --repeat, frame k at
+# azimuth 30 + k --orbit, the same image as a single render from there
+mkdir "$T/tt"
+run_tt() { "$R" "$@" 2>"$T/err" && ok || bad "turntable $*: $(cat "$T/err")"; }
+run_tt $S --repeat 4 --orbit 90 --error-bound 5 -o "$T/tt/orbit_%03d.png"
+n=$(ls "$T/tt" | grep -c '^orbit_00[0-3]\.png$')
+[ "$n" = 4 ] && [ "$(ls "$T/tt" | wc -l)" = 4 ] && ok || bad "turntable wrote: $(ls "$T/tt")"
+grep -q "wrote 4 frames" "$T/err" && ok || bad "turntable message: $(cat "$T/err")"
+run "frame 2 of the turntable, rendered alone" $S --view 210,20 --error-bound 5
+same "turntable frame 2 == --view 210,20" "$T/out.png" "$T/tt/orbit_002.png"
+run "frame 0 of the turntable, rendered alone" $S --error-bound 5
+same "turntable frame 0 == the default view" "$T/out.png" "$T/tt/orbit_000.png"
+differ "turntable frames differ" "$T/tt/orbit_001.png" "$T/tt/orbit_002.png"
+run_tt $S -o "$T/tt/100%%.png"
+[ -s "$T/tt/100%.png" ] && ok || bad "-o with %% is a literal percent sign: $(ls "$T/tt")"
+for p in "a%s.png" "a%d%d.png" "a%.png" "a%-3d.png" "a%100d.png"; do
+    reject "bad frame pattern $p" "frame pattern takes one %d" $S -o "$T/tt/$p"
+done
+reject "--orbit out of range" "--orbit: expected degrees" $S --orbit 400 $O
+reject "--orbit not a number" "--orbit: expected degrees" $S --orbit nan $O
+# a frame that cannot be written takes the frames before it back
+rm -rf "$T/tt"; mkdir -p "$T/tt/f_2.png"
+reject "turntable frame 2 onto a directory" "is a directory" $S --repeat 4 -o "$T/tt/f_%d.png"
+[ "$(ls "$T/tt")" = "f_2.png" ] && ok || bad "frames left after a failed turntable: $(ls "$T/tt")"
 
 # a failing run leaves an existing output file as it was
 echo OLD >"$T/keep.png"
