@@ -21,8 +21,9 @@
 const char scene_options_help[] =
     "Volume:\n"
     "  --volume FILE        raw, NRRD (.nrrd/.nhdr, raw or gzip), MetaImage (.mhd/.mha)\n"
-    "                       or VolVis .slc; - or a pipe: read from it (a raw stream\n"
-    "                       needs --dims); without it the built-in 64^3 potential\n"
+    "                       or VolVis .slc, any of them also gzipped (.gz); - or a\n"
+    "                       pipe: read from it (a raw stream needs --dims); without\n"
+    "                       it the built-in 64^3 potential\n"
     "  --dims X,Y,Z         raw files: dimensions (default: from a name like\n"
     "                       neghip_64x64x64_uint8.raw); without --volume: N,N,N sets\n"
     "                       the built-in volume's size (4..512)\n"

@@ -208,60 +208,153 @@ typedef struct vio_input {
     FILE *f;
     uint64_t size;
     int stream;                /* 1: copied from a stream, has no directory */
+    int gzip;                  /* 1: f holds the inflated content of a gzip file */
 } vio_input;
 
-/* The most a stream may hold: the largest float volume, plus room for a
- * header and for compressed data that came out larger than its input. */
-#define VIO_MAX_STREAM ((uint64_t)WCAST_MAX_VOXELS * 4u + (1u << 26))
+/* The most a stream or an inflated gzip file may hold: the largest float
+ * volume, plus room for a header and for compressed data that came out
+ * larger than its input, and never more than this machine's memory (the
+ * samples must fit there in the end; a gzip bomb stops here, not when the
+ * disk is full). */
+static uint64_t spool_limit(void)
+{
+    uint64_t cap = (uint64_t)WCAST_MAX_VOXELS * 4u + (1u << 26);
+#if defined(_SC_PHYS_PAGES) && defined(_SC_PAGESIZE)
+    long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+    if (pages > 0 && page > 0 && (uint64_t)pages < cap / (uint64_t)page)
+        cap = (uint64_t)pages * (uint64_t)page;
+#endif
+    if (cap > SIZE_MAX) cap = SIZE_MAX;
+    return cap;
+}
 
-static int copy_stream(FILE *from, const char *path, vio_input *in, char *msg,
-                       size_t msg_size)
+/* zlib's message without its "<fd:N>: " prefix. */
+static const char *gz_message(gzFile gz, int *code)
+{
+    const char *m = gzerror(gz, code), *colon;
+    if (*code == Z_ERRNO) return strerror(errno);
+    if (m && strncmp(m, "<fd:", 4) == 0 && (colon = strstr(m, ": ")) != NULL) m = colon + 2;
+    return m ? m : "zlib error";
+}
+
+/* Where spool() reads: a stream, or the gzip data of an open file. */
+typedef struct spool_source {
+    FILE *f;
+    gzFile gz;
+} spool_source;
+
+/* Copies everything from src into an unlinked temporary file, which
+ * becomes in->f; `what` names the data in messages ("stream", "gzip
+ * data"). */
+static int spool(spool_source *src, const char *path, const char *what, vio_input *in,
+                 char *msg, size_t msg_size)
 {
     enum { CHUNK = 65536 };
     unsigned char *buf = malloc(CHUNK);
     FILE *to = tmpfile();
+    const uint64_t limit = spool_limit();
     uint64_t total = 0;
-    int err = 0;
     if (!buf || !to) {
-        err = errno;
+        int err = errno;
         free(buf);
         if (to) fclose(to);
-        return fail(msg, msg_size, "%s: cannot make a temporary copy of the stream: %s", path,
-                    buf ? strerror(err) : "out of memory");
+        return fail(msg, msg_size, "%s: cannot make a temporary copy of the %s: %s", path,
+                    what, buf ? strerror(err) : "out of memory");
     }
     for (;;) {
-        size_t n = fread(buf, 1, CHUNK, from);
+        size_t n;
+        if (src->gz) {
+            int got = gzread(src->gz, buf, CHUNK);
+            if (got < 0) {
+                int code;
+                const char *why = gz_message(src->gz, &code);
+                fail(msg, msg_size, "%s: corrupt gzip data (%s)", path, why);
+                goto bad;
+            }
+            n = (size_t)got;
+        } else {
+            n = fread(buf, 1, CHUNK, src->f);
+        }
         if (n == 0) break;
         total += n;
-        if (total > VIO_MAX_STREAM || total > SIZE_MAX) {
-            fail(msg, msg_size, "%s: stream holds more than the largest volume (%llu bytes)",
-                 path, (unsigned long long)VIO_MAX_STREAM);
+        if (total > limit) {
+            fail(msg, msg_size, "%s: the %s holds more than the largest volume this machine "
+                                "can hold (%llu bytes)",
+                 path, what, (unsigned long long)limit);
             goto bad;
         }
         if (fwrite(buf, 1, n, to) != n) {
-            fail(msg, msg_size, "%s: cannot copy the stream to a temporary file: %s", path,
+            fail(msg, msg_size, "%s: cannot copy the %s to a temporary file: %s", path, what,
                  strerror(errno));
             goto bad;
         }
     }
-    if (ferror(from)) {
+    if (src->gz) {
+        /* a gzip member cut short reads as its end; zlib says so here */
+        int code;
+        const char *why = gz_message(src->gz, &code);
+        if (code != Z_OK) {
+            fail(msg, msg_size, "%s: %s gzip data (%s)", path,
+                 code == Z_BUF_ERROR ? "truncated" : "corrupt", why);
+            goto bad;
+        }
+    } else if (ferror(src->f)) {
         fail(msg, msg_size, "%s: read error", path);
         goto bad;
     }
     if (fflush(to) != 0 || fseeko(to, 0, SEEK_SET) != 0) {
-        fail(msg, msg_size, "%s: cannot copy the stream to a temporary file: %s", path,
+        fail(msg, msg_size, "%s: cannot copy the %s to a temporary file: %s", path, what,
              strerror(errno));
         goto bad;
     }
     free(buf);
     in->f = to;
     in->size = total;
-    in->stream = 1;
     return 0;
 bad:
     free(buf);
     fclose(to);
     return -1;
+}
+
+static int copy_stream(FILE *from, const char *path, vio_input *in, char *msg,
+                       size_t msg_size)
+{
+    spool_source src;
+    src.f = from;
+    src.gz = NULL;
+    if (spool(&src, path, "stream", in, msg, msg_size)) return -1;
+    in->stream = 1;
+    return 0;
+}
+
+/* in->f holds gzip data (magic 1f 8b): replaces it by what it inflates to.
+ * Concatenated members are read as one, like gunzip does. */
+static int gunzip_input(vio_input *in, char *msg, size_t msg_size)
+{
+    spool_source src;
+    vio_input out = *in;
+    int fd, rc;
+    /* (zlib reads the descriptor, whose offset stdio's buffering moved) */
+    if ((fd = dup(fileno(in->f))) < 0 || lseek(fd, 0, SEEK_SET) != 0) {
+        int err = errno;
+        if (fd >= 0) close(fd);
+        return fail(msg, msg_size, "%s: cannot read the gzip data: %s", in->path,
+                    strerror(err));
+    }
+    src.f = NULL;
+    src.gz = gzdopen(fd, "rb");
+    if (!src.gz) {
+        close(fd);
+        return fail(msg, msg_size, "%s: out of memory for zlib", in->path);
+    }
+    rc = spool(&src, in->path, "gzip data", &out, msg, msg_size);
+    gzclose(src.gz);
+    if (rc) return -1;
+    fclose(in->f);
+    *in = out;
+    in->gzip = 1;
+    return 0;
 }
 
 /* Opens path ("-": standard input) into *in; a directory is refused. */
@@ -616,7 +709,7 @@ static int read_raw(const vio_input *in, const vio_hints *h, vio_volume *out, ch
     if (in->size != bytes)
         return fail(msg, msg_size, "%s: %s: %s has %llu bytes, %ux%ux%u %s needs %zu", path,
                     in->size < bytes ? "truncated" : "size mismatch",
-                    in->stream ? "stream" : "file", (unsigned long long)in->size, dims[0],
+                    in->gzip ? "the inflated data" : in->stream ? "stream" : "file", (unsigned long long)in->size, dims[0],
                     dims[1], dims[2], vio_type_name(type), bytes);
     if (read_raw_exact(in->f, path, in->size, 0, bytes, &out->data, msg, msg_size)) return -1;
     to_host_order(out->data, bytes, vio_type_size(type), h ? h->endian : VIO_ENDIAN_UNSET);
@@ -715,7 +808,7 @@ static int read_nrrd(const vio_input *in, vio_volume *out, char *msg, size_t msg
     char *data_file = NULL, *data_path = NULL;
     char where[2 * 1024];
     size_t bytes;
-    vio_input data = {NULL, NULL, 0, 0};
+    vio_input data = {NULL, NULL, 0, 0, 0};
     int rc = -1;
 
     if (read_head(in, &head, &head_len, msg, msg_size)) return -1;
@@ -937,7 +1030,7 @@ static int read_meta(const vio_input *in, vio_volume *out, char *msg, size_t msg
     int msb = 0, compressed = 0, line_no = 0, local = 0;
     uint32_t dims[3] = {0, 0, 0}, type = 0;
     float spacing[3] = {1.0f, 1.0f, 1.0f}, elem_size[3] = {1.0f, 1.0f, 1.0f};
-    vio_input data = {NULL, NULL, 0, 0};
+    vio_input data = {NULL, NULL, 0, 0, 0};
     int rc = -1;
 
     if (read_head(in, &head, &head_len, msg, msg_size)) return -1;
@@ -1343,11 +1436,19 @@ const char *vio_detect_format(const char *path)
     return format_of(path, magic, n, 0);
 }
 
+/* The first bytes of in (up to size); -1 on a read error. */
+static int peek(vio_input *in, char *head, size_t size, size_t *n)
+{
+    if (fseeko(in->f, 0, SEEK_SET) != 0) return -1;
+    *n = fread(head, 1, size, in->f);
+    return ferror(in->f) || fseeko(in->f, 0, SEEK_SET) != 0 ? -1 : 0;
+}
+
 int vio_read(const char *path, const vio_hints *hints, vio_volume *out, char *msg,
              size_t msg_size)
 {
     const char *format;
-    char head[64];
+    char head[64], *name = NULL;
     size_t n;
     vio_input in;
     int rc;
@@ -1356,12 +1457,29 @@ int vio_read(const char *path, const vio_hints *hints, vio_volume *out, char *ms
     v.spacing[0] = v.spacing[1] = v.spacing[2] = 1.0f;
     if (!path || !out) return fail(msg, msg_size, "no file given");
     if (open_input(path, &in, msg, msg_size)) return -1;
-    n = fread(head, 1, sizeof head, in.f);
-    if (ferror(in.f) || fseeko(in.f, 0, SEEK_SET) != 0) {
+    if (peek(&in, head, sizeof head, &n) == 0 && n >= 2 && (unsigned char)head[0] == 0x1f &&
+        (unsigned char)head[1] == 0x8b) {
+        /* gzip: the file inside decides, named without its ".gz" */
+        size_t len = strlen(path);
+        if (gunzip_input(&in, msg, msg_size)) {
+            close_input(&in);
+            return -1;
+        }
+        name = malloc(len + 1);
+        if (!name) {
+            close_input(&in);
+            return fail(msg, msg_size, "%s: out of memory", path);
+        }
+        memcpy(name, path, len + 1);
+        if (len > 3 && ieq(name + len - 3, ".gz")) name[len - 3] = '\0';
+    }
+    if (peek(&in, head, sizeof head, &n) != 0) {
         close_input(&in);
+        free(name);
         return fail(msg, msg_size, "%s: read error", path);
     }
-    format = format_of(path, head, n, in.stream);
+    format = format_of(name ? name : path, head, n, in.stream);
+    free(name);
     if (strcmp(format, "nrrd") == 0) rc = read_nrrd(&in, &v, msg, msg_size);
     else if (strcmp(format, "metaimage") == 0) rc = read_meta(&in, &v, msg, msg_size);
     else if (strcmp(format, "slc") == 0) rc = read_slc(&in, &v, msg, msg_size);

@@ -2,7 +2,8 @@
  * volume_io.h -- volume file readers for the demo programs.
  *
  * Reads headerless raw, NRRD (attached or detached header, raw or gzip
- * encoding), MetaImage (.mhd/.mha) and VolVis .slc (uncompressed or RLE)
+ * encoding), MetaImage (.mhd/.mha) and VolVis .slc (uncompressed or RLE),
+ * each also as a whole gzip file, from files, pipes or standard input,
  * into one malloc'ed buffer of native-endian samples, x fastest, as
  * wcast_volume_create wants them. Every input is treated as hostile:
  * headers are parsed within a fixed size, every size is checked against
@@ -48,7 +49,10 @@ typedef struct vio_volume {
  * copied once into an unlinked temporary file, and with no extension to go
  * by, a MetaImage key or the SLC magic at its start picks those readers. A
  * raw stream needs hints->dims; a detached header's data file is looked up
- * from the current directory. A terminal is refused, not waited on. */
+ * from the current directory. A terminal is refused, not waited on.
+ * A gzip file or stream (magic 1f 8b) is inflated the same way first, at
+ * most to the machine's memory, and then read by its name without ".gz"
+ * or its content. */
 int vio_read(const char *path, const vio_hints *hints, vio_volume *out, char *msg,
              size_t msg_size);
 

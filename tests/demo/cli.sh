@@ -103,6 +103,20 @@ piped "raw u8 on standard input" $F/tiny_5x4x3_uint8.raw $S --volume - --dims 5,
 same "raw from a pipe == from the file" "$T/ls.png" "$T/out.png"
 piped "rle slc on standard input" $F/tiny_rle.slc $S --volume -
 same "slc from a pipe == from the file" "$T/slc.png" "$T/out.png"
+if command -v gzip >/dev/null 2>&1; then
+    gzip -c $F/tiny_5x4x3_uint8.raw >"$T/tiny_5x4x3_uint8.raw.gz"
+    run "gzip raw, dims from the name before .gz" $S --volume "$T/tiny_5x4x3_uint8.raw.gz"
+    same "raw.gz == raw" "$T/ls.png" "$T/out.png"
+    gzip -c $F/tiny_rle.slc | head -c 40 >"$T/cut.slc.gz"
+    reject "cut gzip volume" "truncated gzip data" $S --volume "$T/cut.slc.gz" $O
+    IN="$T/cut.slc.gz" reject "cut gzip stream" "standard input: truncated gzip data" \
+        $S --volume - $O
+    gzip -c $F/tiny_rle.slc >"$T/rle.slc.gz"
+    piped "gzip slc on standard input" "$T/rle.slc.gz" $S --volume -
+    same "gzip stream == slc" "$T/slc.png" "$T/out.png"
+else
+    echo "SKIP: gzip missing, gzip volumes on the command line not tested"
+fi
 mkfifo "$T/vol"
 timeout 20 sh -c "cat $F/tiny_5x4x3_uint16.raw >'$T/vol'" &
 run "raw u16 from a FIFO" $S --volume "$T/vol" --dims 5,4,3 --type uint16

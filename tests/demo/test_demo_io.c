@@ -15,6 +15,8 @@
  *  - volumes that come through a FIFO or on standard input read exactly as
  *    their files do (the format told by content alone), and bad streams,
  *    terminals and FIFOs nobody writes to give a message, not a hang;
+ *  - gzip files and gzip streams read as what they hold (the format from
+ *    the name without .gz, or the content); cut or damaged ones are said so;
  *  - TF files parse, bad ones are rejected with file:line, presets are
  *    sorted and span the volume range;
  *  - the false-colour pictures follow their documented scale: level 0 and
@@ -42,6 +44,7 @@
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #define FIX "fixtures/demo/"
 #define NX 5
@@ -391,6 +394,122 @@ static int read_stdin(const char *file, const vio_hints *h, vio_volume *v)
     return rc;
 }
 
+/* Writes file, gzip-compressed (cut to `keep` bytes unless 0, or with
+ * one byte flipped at `flip` unless 0), to stream_dir/name. */
+static int write_gz(const char *file, const char *name, size_t keep, size_t flip, char *out,
+                    size_t out_size)
+{
+    FILE *f = fopen(file, "rb");
+    unsigned char buf[4096];
+    size_t n;
+    gzFile gz;
+    snprintf(out, out_size, "%s/%s", stream_dir, name);
+    gz = gzopen(out, "wb");
+    if (!f || !gz) {
+        if (f) fclose(f);
+        if (gz) gzclose(gz);
+        CHECK(0, "cannot write %s", out);
+        return -1;
+    }
+    while ((n = fread(buf, 1, sizeof buf, f)) > 0) gzwrite(gz, buf, (unsigned)n);
+    fclose(f);
+    gzclose(gz);
+    if (keep || flip) {
+        FILE *g = fopen(out, "r+b");
+        long size;
+        if (!g) return -1;
+        fseek(g, 0, SEEK_END);
+        size = ftell(g);
+        if (flip && (long)flip < size) {
+            int c;
+            fseek(g, (long)flip, SEEK_SET);
+            c = fgetc(g);
+            fseek(g, (long)flip, SEEK_SET);
+            fputc(c ^ 0xff, g);
+        }
+        fclose(g);
+        if (keep && (long)keep < size && truncate(out, (off_t)keep) != 0) return -1;
+    }
+    return 0;
+}
+
+/* A gzip-compressed copy of `file` reads as the file does: from its own
+ * name with .gz, and through a FIFO (no name at all) unless its dims come
+ * from the name. */
+static void check_gzip_same(const char *file, const vio_hints *h, int dims_by_name)
+{
+    char gz[512];
+    const char *base = strrchr(file, '/');
+    char name[300];
+    vio_volume a, b;
+    snprintf(name, sizeof name, "%s.gz", base ? base + 1 : file);
+    if (write_gz(file, name, 0, 0, gz, sizeof gz)) return;
+    if (!read_ok(file, h, &a)) return;
+    if (read_ok(gz, h, &b)) {
+        CHECK(strcmp(a.format, b.format) == 0 && a.bytes == b.bytes &&
+                  memcmp(a.data, b.data, a.bytes) == 0 &&
+                  memcmp(a.spacing, b.spacing, sizeof a.spacing) == 0,
+              "%s differs from %s", gz, file);
+        vio_free(&b);
+    }
+    if (dims_by_name) {
+        /* (no name through a FIFO: see check_stream_bad) */
+    } else if (read_fifo(gz, "stream", h, &b) == 0) {
+        CHECK(strcmp(a.format, b.format) == 0 && a.bytes == b.bytes &&
+                  memcmp(a.data, b.data, a.bytes) == 0,
+              "%s through a FIFO differs from %s", gz, file);
+        vio_free(&b);
+    } else {
+        CHECK(0, "%s through a FIFO should read: %s", gz, msg);
+    }
+    vio_free(&a);
+    unlink(gz);
+}
+
+static void test_gzip(void)
+{
+    vio_hints h;
+    vio_volume v;
+    char gz[512];
+    memset(&h, 0, sizeof h);
+    check_gzip_same(FIX "attached_be.nrrd", NULL, 0);
+    check_gzip_same(FIX "attached_gzip.nrrd", NULL, 0); /* gzip around gzip encoding */
+    check_gzip_same(FIX "tiny_zlib.mha", NULL, 0);
+    check_gzip_same(FIX "tiny_rle.slc", NULL, 0);
+    check_gzip_same(FIX "tiny_5x4x3_uint8.raw", NULL, 1); /* dims from the name before .gz */
+    check_gzip_same(FIX "tiny_5x4x3_float32.raw", NULL, 1);
+    h.dims[0] = NX; h.dims[1] = NY; h.dims[2] = NZ;
+    h.type = WCAST_SAMPLE_UINT16;
+    h.endian = VIO_ENDIAN_BIG;
+    check_gzip_same(FIX "tiny_big_uint16.raw", &h, 0);
+    printf("  gzip files and gzip streams read as their content\n");
+    /* a cut or damaged gzip file: said so, nothing returned */
+    if (write_gz(FIX "tiny_5x4x3_float32.raw", "cut_5x4x3_float32.raw.gz", 30, 0, gz,
+                 sizeof gz) == 0) {
+        CHECK(vio_read(gz, NULL, &v, msg, sizeof msg) != 0 &&
+                  strstr(msg, "truncated gzip data") != NULL,
+              "cut gzip: %s", msg);
+        printf("  rejected %-28s %s\n", "cut gzip", msg);
+        unlink(gz);
+    }
+    if (write_gz(FIX "tiny_5x4x3_float32.raw", "bad_5x4x3_float32.raw.gz", 0, 20, gz,
+                 sizeof gz) == 0) {
+        CHECK(vio_read(gz, NULL, &v, msg, sizeof msg) != 0 &&
+                  strstr(msg, "corrupt gzip data") != NULL,
+              "damaged gzip: %s", msg);
+        printf("  rejected %-28s %s\n", "damaged gzip", msg);
+        unlink(gz);
+    }
+    /* the inflated data must still have the size the name promises */
+    if (write_gz(FIX "tiny_5x4x3_uint8.raw", "tiny_6x4x3_uint8.raw.gz", 0, 0, gz,
+                 sizeof gz) == 0) {
+        CHECK(vio_read(gz, NULL, &v, msg, sizeof msg) != 0 &&
+                  strstr(msg, "truncated: the inflated data has 60 bytes") != NULL,
+              "short gzip content: %s", msg);
+        unlink(gz);
+    }
+}
+
 static void test_streams(void)
 {
     vio_hints h;
@@ -506,6 +625,7 @@ static void test_streams(void)
         CHECK(strcmp(vio_detect_format(fifo), "raw") == 0, "a FIFO without a name's hint");
         unlink(fifo);
     }
+    test_gzip();
     alarm(0);
     CHECK(rmdir(stream_dir) == 0, "%s left files behind", stream_dir);
 }
