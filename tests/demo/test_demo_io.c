@@ -336,6 +336,14 @@ static int read_fifo(const char *file, const char *name, const vio_hints *h, vio
 }
 
 /* The same volume through a FIFO as from the file itself. */
+/* Whether two reads gave the same volume: format, shape, spacing, samples. */
+static int same_volume(const vio_volume *a, const vio_volume *b)
+{
+    return strcmp(a->format, b->format) == 0 && memcmp(a->dims, b->dims, sizeof a->dims) == 0 &&
+           a->type == b->type && memcmp(a->spacing, b->spacing, sizeof a->spacing) == 0 &&
+           a->bytes == b->bytes && memcmp(a->data, b->data, a->bytes) == 0;
+}
+
 static void check_stream_same(const char *file, const vio_hints *h)
 {
     vio_volume a, b;
@@ -343,13 +351,8 @@ static void check_stream_same(const char *file, const vio_hints *h)
     if (read_fifo(file, "stream", h, &b) != 0) {
         CHECK(0, "%s through a FIFO should read: %s", file, msg);
     } else {
-        CHECK(strcmp(a.format, b.format) == 0, "%s: format %s from a FIFO, %s from the file",
+        CHECK(same_volume(&a, &b), "%s: another volume through a FIFO (format %s, not %s)",
               file, b.format, a.format);
-        CHECK(memcmp(a.dims, b.dims, sizeof a.dims) == 0 && a.type == b.type &&
-                  memcmp(a.spacing, b.spacing, sizeof a.spacing) == 0,
-              "%s: shape differs through a FIFO", file);
-        CHECK(a.bytes == b.bytes && memcmp(a.data, b.data, a.bytes) == 0,
-              "%s: data differ through a FIFO", file);
         vio_free(&b);
     }
     vio_free(&a);
@@ -444,33 +447,41 @@ static void check_gzip_same(const char *file, const vio_hints *h, int dims_by_na
     vio_volume a, b;
     snprintf(name, sizeof name, "%s.gz", base ? base + 1 : file);
     if (write_gz(file, name, 0, 0, gz, sizeof gz)) return;
-    if (!read_ok(file, h, &a)) return;
-    if (read_ok(gz, h, &b)) {
-        CHECK(strcmp(a.format, b.format) == 0 && a.bytes == b.bytes &&
-                  memcmp(a.data, b.data, a.bytes) == 0 &&
-                  memcmp(a.spacing, b.spacing, sizeof a.spacing) == 0,
-              "%s differs from %s", gz, file);
-        vio_free(&b);
+    if (read_ok(file, h, &a)) {
+        if (read_ok(gz, h, &b)) {
+            CHECK(same_volume(&a, &b), "%s differs from %s", gz, file);
+            vio_free(&b);
+        }
+        if (dims_by_name) {
+            /* (no name through a FIFO: see check_stream_bad) */
+        } else if (read_fifo(gz, "stream", h, &b) == 0) {
+            CHECK(same_volume(&a, &b), "%s through a FIFO differs from %s", gz, file);
+            vio_free(&b);
+        } else {
+            CHECK(0, "%s through a FIFO should read: %s", gz, msg);
+        }
+        vio_free(&a);
     }
-    if (dims_by_name) {
-        /* (no name through a FIFO: see check_stream_bad) */
-    } else if (read_fifo(gz, "stream", h, &b) == 0) {
-        CHECK(strcmp(a.format, b.format) == 0 && a.bytes == b.bytes &&
-                  memcmp(a.data, b.data, a.bytes) == 0,
-              "%s through a FIFO differs from %s", gz, file);
-        vio_free(&b);
-    } else {
-        CHECK(0, "%s through a FIFO should read: %s", gz, msg);
-    }
-    vio_free(&a);
+    unlink(gz);
+}
+
+/* A gzip copy of file, cut or damaged as write_gz does, must be rejected
+ * with `word` in the message. */
+static void check_gzip_bad(const char *file, const char *name, size_t keep, size_t flip,
+                           const char *word)
+{
+    char gz[512];
+    vio_volume v;
+    if (write_gz(file, name, keep, flip, gz, sizeof gz)) return;
+    CHECK(vio_read(gz, NULL, &v, msg, sizeof msg) != 0 && strstr(msg, word) != NULL,
+          "%s: message should say '%s': %s", name, word, msg);
+    printf("  rejected %-28s %s\n", name, msg);
     unlink(gz);
 }
 
 static void test_gzip(void)
 {
     vio_hints h;
-    vio_volume v;
-    char gz[512];
     memset(&h, 0, sizeof h);
     check_gzip_same(FIX "attached_be.nrrd", NULL, 0);
     check_gzip_same(FIX "attached_gzip.nrrd", NULL, 0); /* gzip around gzip encoding */
@@ -483,31 +494,14 @@ static void test_gzip(void)
     h.endian = VIO_ENDIAN_BIG;
     check_gzip_same(FIX "tiny_big_uint16.raw", &h, 0);
     printf("  gzip files and gzip streams read as their content\n");
-    /* a cut or damaged gzip file: said so, nothing returned */
-    if (write_gz(FIX "tiny_5x4x3_float32.raw", "cut_5x4x3_float32.raw.gz", 30, 0, gz,
-                 sizeof gz) == 0) {
-        CHECK(vio_read(gz, NULL, &v, msg, sizeof msg) != 0 &&
-                  strstr(msg, "truncated gzip data") != NULL,
-              "cut gzip: %s", msg);
-        printf("  rejected %-28s %s\n", "cut gzip", msg);
-        unlink(gz);
-    }
-    if (write_gz(FIX "tiny_5x4x3_float32.raw", "bad_5x4x3_float32.raw.gz", 0, 20, gz,
-                 sizeof gz) == 0) {
-        CHECK(vio_read(gz, NULL, &v, msg, sizeof msg) != 0 &&
-                  strstr(msg, "corrupt gzip data") != NULL,
-              "damaged gzip: %s", msg);
-        printf("  rejected %-28s %s\n", "damaged gzip", msg);
-        unlink(gz);
-    }
-    /* the inflated data must still have the size the name promises */
-    if (write_gz(FIX "tiny_5x4x3_uint8.raw", "tiny_6x4x3_uint8.raw.gz", 0, 0, gz,
-                 sizeof gz) == 0) {
-        CHECK(vio_read(gz, NULL, &v, msg, sizeof msg) != 0 &&
-                  strstr(msg, "truncated: the inflated data has 60 bytes") != NULL,
-              "short gzip content: %s", msg);
-        unlink(gz);
-    }
+    /* a cut or damaged gzip file: said so; so is content shorter than
+     * the name promises */
+    check_gzip_bad(FIX "tiny_5x4x3_float32.raw", "cut_5x4x3_float32.raw.gz", 30, 0,
+                   "truncated gzip data");
+    check_gzip_bad(FIX "tiny_5x4x3_float32.raw", "bad_5x4x3_float32.raw.gz", 0, 20,
+                   "corrupt gzip data");
+    check_gzip_bad(FIX "tiny_5x4x3_uint8.raw", "tiny_6x4x3_uint8.raw.gz", 0, 0,
+                   "truncated: the inflated data has 60 bytes");
 }
 
 static void test_streams(void)
