@@ -706,11 +706,13 @@ static int read_raw(const vio_input *in, const vio_hints *h, vio_volume *out, ch
                     path);
     if (!type) type = WCAST_SAMPLE_UINT8; /* no type anywhere: bytes */
     if (vio_check_dims(path, dims, type, &bytes, msg, msg_size)) return -1;
-    if (in->size != bytes)
+    if (in->size != bytes) {
+        const char *what = in->gzip ? "the inflated data" : in->stream ? "stream" : "file";
         return fail(msg, msg_size, "%s: %s: %s has %llu bytes, %ux%ux%u %s needs %zu", path,
-                    in->size < bytes ? "truncated" : "size mismatch",
-                    in->gzip ? "the inflated data" : in->stream ? "stream" : "file", (unsigned long long)in->size, dims[0],
-                    dims[1], dims[2], vio_type_name(type), bytes);
+                    in->size < bytes ? "truncated" : "size mismatch", what,
+                    (unsigned long long)in->size, dims[0], dims[1], dims[2],
+                    vio_type_name(type), bytes);
+    }
     if (read_raw_exact(in->f, path, in->size, 0, bytes, &out->data, msg, msg_size)) return -1;
     to_host_order(out->data, bytes, vio_type_size(type), h ? h->endian : VIO_ENDIAN_UNSET);
     memcpy(out->dims, dims, sizeof dims);
