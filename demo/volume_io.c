@@ -203,19 +203,29 @@ static int parse_spacing3(const char *file, const char *field, const char *s, fl
  * for standard input) is copied once into an anonymous temporary file, so
  * that the readers can learn its size, seek in it and read its start twice,
  * as they do with a regular file. */
+/* Where a copy reads from: a stream, or gzip data through zlib. */
+typedef struct spool_source {
+    FILE *f;                   /* a stream (closed at the end unless it is stdin) */
+    gzFile gz;                 /* or gzip data */
+} spool_source;
+
 typedef struct vio_input {
     const char *path;          /* as given, for messages */
-    FILE *f;
-    uint64_t size;
+    FILE *f;                   /* what the readers read: the file, or a copy */
+    uint64_t size;             /* bytes in f (so far, while partial) */
     int stream;                /* 1: copied from a stream, has no directory */
     int gzip;                  /* 1: f holds the inflated content of a gzip file */
+    /* A copy is made only as far as the reader needs (input_fill): a raw
+     * volume of known size never copies more than one byte past it, so
+     * /dev/zero, or a gzip bomb named like a raw volume, ends there. */
+    int partial;               /* 1: `more` may still hold bytes for f */
+    spool_source more;
 } vio_input;
 
 /* The most a stream or an inflated gzip file may hold: the largest float
  * volume, plus room for a header and for compressed data that came out
  * larger than its input, and never more than this machine's memory (the
- * samples must fit there in the end; a gzip bomb stops here, not when the
- * disk is full). */
+ * samples must fit there in the end). */
 static uint64_t spool_limit(void)
 {
     uint64_t cap = (uint64_t)WCAST_MAX_VOXELS * 4u + (1u << 26);
@@ -237,106 +247,127 @@ static const char *gz_message(gzFile gz, int *code)
     return m ? m : "zlib error";
 }
 
-/* Where spool() reads: a stream, or the gzip data of an open file. */
-typedef struct spool_source {
-    FILE *f;
-    gzFile gz;
-} spool_source;
+static void close_source(spool_source *src)
+{
+    if (src->gz) gzclose(src->gz);
+    if (src->f && src->f != stdin) fclose(src->f);
+    src->gz = NULL;
+    src->f = NULL;
+}
 
-/* Copies everything from src into an unlinked temporary file, which
- * becomes in->f; `what` names the data in messages ("stream", "gzip
- * data"). */
-static int spool(spool_source *src, const char *path, const char *what, vio_input *in,
-                 char *msg, size_t msg_size)
+/* Copies from in->more to the end of in->f until in->f holds `need` bytes
+ * (UINT64_MAX: all) or the source ends. */
+static int input_fill(vio_input *in, uint64_t need, char *msg, size_t msg_size)
 {
     enum { CHUNK = 65536 };
-    unsigned char *buf = malloc(CHUNK);
-    FILE *to = tmpfile();
+    const char *what = in->gzip ? "gzip data" : "stream";
     const uint64_t limit = spool_limit();
-    uint64_t total = 0;
-    if (!buf || !to) {
-        int err = errno;
+    unsigned char *buf;
+    int ended = 0;
+    if (!in->partial || in->size >= need) return 0;
+    buf = malloc(CHUNK);
+    if (!buf) return fail(msg, msg_size, "%s: out of memory", in->path);
+    if (fseeko(in->f, 0, SEEK_END) != 0) {
         free(buf);
-        if (to) fclose(to);
-        return fail(msg, msg_size, "%s: cannot make a temporary copy of the %s: %s", path,
-                    what, buf ? strerror(err) : "out of memory");
+        return fail(msg, msg_size, "%s: cannot copy the %s: %s", in->path, what,
+                    strerror(errno));
     }
-    for (;;) {
-        size_t n;
-        if (src->gz) {
-            int got = gzread(src->gz, buf, CHUNK);
+    while (in->size < need) {
+        size_t n, want = need - in->size < CHUNK ? (size_t)(need - in->size) : CHUNK;
+        if (in->more.gz) {
+            int got = gzread(in->more.gz, buf, (unsigned)want), code;
             if (got < 0) {
-                int code;
-                const char *why = gz_message(src->gz, &code);
-                fail(msg, msg_size, "%s: corrupt gzip data (%s)", path, why);
+                fail(msg, msg_size, "%s: corrupt gzip data (%s)", in->path,
+                     gz_message(in->more.gz, &code));
                 goto bad;
             }
             n = (size_t)got;
         } else {
-            n = fread(buf, 1, CHUNK, src->f);
+            n = fread(buf, 1, want, in->more.f);
         }
-        if (n == 0) break;
-        total += n;
-        if (total > limit) {
-            fail(msg, msg_size, "%s: the %s holds more than the largest volume this machine "
-                                "can hold (%llu bytes)",
-                 path, what, (unsigned long long)limit);
+        if (n == 0) {
+            ended = 1;
+            break;
+        }
+        in->size += n;
+        if (in->size > limit) {
+            fail(msg, msg_size,
+                 "%s: the %s holds more than the largest volume this machine can hold "
+                 "(%llu bytes)",
+                 in->path, what, (unsigned long long)limit);
             goto bad;
         }
-        if (fwrite(buf, 1, n, to) != n) {
-            fail(msg, msg_size, "%s: cannot copy the %s to a temporary file: %s", path, what,
-                 strerror(errno));
+        if (fwrite(buf, 1, n, in->f) != n) {
+            fail(msg, msg_size, "%s: cannot copy the %s to a temporary file: %s", in->path,
+                 what, strerror(errno));
             goto bad;
         }
     }
-    if (src->gz) {
+    if (ended && in->more.gz) {
         /* a gzip member cut short reads as its end; zlib says so here */
         int code;
-        const char *why = gz_message(src->gz, &code);
+        const char *why = gz_message(in->more.gz, &code);
         if (code != Z_OK) {
-            fail(msg, msg_size, "%s: %s gzip data (%s)", path,
+            fail(msg, msg_size, "%s: %s gzip data (%s)", in->path,
                  code == Z_BUF_ERROR ? "truncated" : "corrupt", why);
             goto bad;
         }
-    } else if (ferror(src->f)) {
-        fail(msg, msg_size, "%s: read error", path);
+    } else if (ended && ferror(in->more.f)) {
+        fail(msg, msg_size, "%s: read error", in->path);
         goto bad;
     }
-    if (fflush(to) != 0 || fseeko(to, 0, SEEK_SET) != 0) {
-        fail(msg, msg_size, "%s: cannot copy the %s to a temporary file: %s", path, what,
+    if (fflush(in->f) != 0) {
+        fail(msg, msg_size, "%s: cannot copy the %s to a temporary file: %s", in->path, what,
              strerror(errno));
         goto bad;
     }
     free(buf);
-    in->f = to;
-    in->size = total;
+    if (ended) {
+        close_source(&in->more);
+        in->partial = 0;
+    }
     return 0;
 bad:
     free(buf);
-    fclose(to);
     return -1;
 }
 
-static int copy_stream(FILE *from, const char *path, vio_input *in, char *msg,
-                       size_t msg_size)
+/* Starts a copy of `src` as in->f, an unlinked temporary file, with the
+ * first VIO_MAX_HEADER bytes (all it takes to tell a format). Takes src. */
+static int input_copy(vio_input *in, spool_source src, char *msg, size_t msg_size)
 {
-    spool_source src;
-    src.f = from;
-    src.gz = NULL;
-    if (spool(&src, path, "stream", in, msg, msg_size)) return -1;
-    in->stream = 1;
-    return 0;
+    FILE *to = tmpfile();
+    if (!to) {
+        int err = errno;
+        close_source(&src);
+        return fail(msg, msg_size, "%s: cannot make a temporary copy: %s", in->path,
+                    strerror(err));
+    }
+    in->f = to;
+    in->size = 0;
+    in->more = src;
+    in->partial = 1;
+    return input_fill(in, VIO_MAX_HEADER, msg, msg_size);
 }
 
-/* in->f holds gzip data (magic 1f 8b): replaces it by what it inflates to.
- * Concatenated members are read as one, like gunzip does. */
+static void close_input(vio_input *in)
+{
+    if (in->f) fclose(in->f);
+    in->f = NULL;
+    close_source(&in->more);
+    in->partial = 0;
+}
+
+/* in->f holds gzip data (magic 1f 8b): from now on in is what that
+ * inflates to. Concatenated members are read as one, like gunzip does. */
 static int gunzip_input(vio_input *in, char *msg, size_t msg_size)
 {
     spool_source src;
-    vio_input out = *in;
-    int fd, rc;
+    int fd = -1;
+    /* (all of a compressed stream first: zlib reads it from the copy) */
+    if (input_fill(in, UINT64_MAX, msg, msg_size)) return -1;
     /* (zlib reads the descriptor, whose offset stdio's buffering moved) */
-    if ((fd = dup(fileno(in->f))) < 0 || lseek(fd, 0, SEEK_SET) != 0) {
+    if (fflush(in->f) != 0 || (fd = dup(fileno(in->f))) < 0 || lseek(fd, 0, SEEK_SET) != 0) {
         int err = errno;
         if (fd >= 0) close(fd);
         return fail(msg, msg_size, "%s: cannot read the gzip data: %s", in->path,
@@ -348,29 +379,29 @@ static int gunzip_input(vio_input *in, char *msg, size_t msg_size)
         close(fd);
         return fail(msg, msg_size, "%s: out of memory for zlib", in->path);
     }
-    rc = spool(&src, in->path, "gzip data", &out, msg, msg_size);
-    gzclose(src.gz);
-    if (rc) return -1;
-    fclose(in->f);
-    *in = out;
+    fclose(in->f); /* (the descriptor zlib holds keeps the data) */
+    in->f = NULL;
     in->gzip = 1;
-    return 0;
+    return input_copy(in, src, msg, msg_size);
 }
 
 /* Opens path ("-": standard input) into *in; a directory is refused. */
 static int open_input(const char *path, vio_input *in, char *msg, size_t msg_size)
 {
     struct stat st;
+    spool_source src;
     FILE *f;
-    int rc;
     memset(in, 0, sizeof *in);
     in->path = path;
+    src.gz = NULL;
     if (strcmp(path, "-") == 0) {
         /* Waiting for someone to type a volume would look like a hang. */
         if (isatty(STDIN_FILENO))
             return fail(msg, msg_size, "-: standard input is a terminal; pipe a volume into it");
         in->path = "standard input";
-        return copy_stream(stdin, in->path, in, msg, msg_size);
+        in->stream = 1;
+        src.f = stdin;
+        return input_copy(in, src, msg, msg_size);
     }
     f = fopen(path, "rb");
     if (!f) return fail(msg, msg_size, "%s: cannot open: %s", path, strerror(errno));
@@ -392,15 +423,9 @@ static int open_input(const char *path, vio_input *in, char *msg, size_t msg_siz
         fclose(f);
         return fail(msg, msg_size, "%s: is a terminal, not a volume", path);
     }
-    rc = copy_stream(f, path, in, msg, msg_size);
-    fclose(f);
-    return rc;
-}
-
-static void close_input(vio_input *in)
-{
-    if (in->f) fclose(in->f);
-    in->f = NULL;
+    in->stream = 1;
+    src.f = f;
+    return input_copy(in, src, msg, msg_size);
 }
 
 /* Opens a header's detached data file; messages name both files, as
@@ -689,7 +714,7 @@ static int dims_from_name(const char *path, uint32_t dims[3], uint32_t *type)
     return found;
 }
 
-static int read_raw(const vio_input *in, const vio_hints *h, vio_volume *out, char *msg,
+static int read_raw(vio_input *in, const vio_hints *h, vio_volume *out, char *msg,
                     size_t msg_size)
 {
     const char *path = in->path;
@@ -706,8 +731,14 @@ static int read_raw(const vio_input *in, const vio_hints *h, vio_volume *out, ch
                     path);
     if (!type) type = WCAST_SAMPLE_UINT8; /* no type anywhere: bytes */
     if (vio_check_dims(path, dims, type, &bytes, msg, msg_size)) return -1;
+    /* (a copy goes one byte past the size, enough to say it is too long) */
+    if (input_fill(in, (uint64_t)bytes + 1u, msg, msg_size)) return -1;
     if (in->size != bytes) {
         const char *what = in->gzip ? "the inflated data" : in->stream ? "stream" : "file";
+        if (in->partial)
+            return fail(msg, msg_size, "%s: size mismatch: %s has more than the %zu bytes "
+                                       "%ux%ux%u %s needs",
+                        path, what, bytes, dims[0], dims[1], dims[2], vio_type_name(type));
         return fail(msg, msg_size, "%s: %s: %s has %llu bytes, %ux%ux%u %s needs %zu", path,
                     in->size < bytes ? "truncated" : "size mismatch", what,
                     (unsigned long long)in->size, dims[0], dims[1], dims[2],
@@ -795,7 +826,7 @@ static int skip_lines(FILE *f, uint64_t offset, uint64_t lines, uint64_t *new_of
     return 0;
 }
 
-static int read_nrrd(const vio_input *in, vio_volume *out, char *msg, size_t msg_size)
+static int read_nrrd(vio_input *in, vio_volume *out, char *msg, size_t msg_size)
 {
     const char *path = in->path;
     char *head = NULL, *cursor, *end, *line;
@@ -810,9 +841,10 @@ static int read_nrrd(const vio_input *in, vio_volume *out, char *msg, size_t msg
     char *data_file = NULL, *data_path = NULL;
     char where[2 * 1024];
     size_t bytes;
-    vio_input data = {NULL, NULL, 0, 0, 0};
+    vio_input data;
     int rc = -1;
 
+    memset(&data, 0, sizeof data);
     if (read_head(in, &head, &head_len, msg, msg_size)) return -1;
     end = head + head_len;
     cursor = head;
@@ -973,9 +1005,12 @@ static int read_nrrd(const vio_input *in, vio_volume *out, char *msg, size_t msg
     }
     if (data_path) snprintf(where, sizeof where, "%s (data file %s)", path, data_path);
     else snprintf(where, sizeof where, "%s", path);
+    /* (all of a copy: the data may end anywhere, or be compressed) */
     if (data_path) {
         if (open_data_file(path, data_path, &data, msg, msg_size)) goto done;
+        if (input_fill(&data, UINT64_MAX, msg, msg_size)) goto done;
     } else {
+        if (input_fill(in, UINT64_MAX, msg, msg_size)) goto done;
         data = *in;
     }
     if (line_skip && skip_lines(data.f, data_offset, line_skip, &data_offset)) {
@@ -1020,7 +1055,7 @@ static int meta_bool(const char *s, int *v)
     return 0;
 }
 
-static int read_meta(const vio_input *in, vio_volume *out, char *msg, size_t msg_size)
+static int read_meta(vio_input *in, vio_volume *out, char *msg, size_t msg_size)
 {
     const char *path = in->path;
     char *head = NULL, *cursor, *end, *line, *data_file = NULL, *data_path = NULL;
@@ -1032,9 +1067,10 @@ static int read_meta(const vio_input *in, vio_volume *out, char *msg, size_t msg
     int msb = 0, compressed = 0, line_no = 0, local = 0;
     uint32_t dims[3] = {0, 0, 0}, type = 0;
     float spacing[3] = {1.0f, 1.0f, 1.0f}, elem_size[3] = {1.0f, 1.0f, 1.0f};
-    vio_input data = {NULL, NULL, 0, 0, 0};
+    vio_input data;
     int rc = -1;
 
+    memset(&data, 0, sizeof data);
     if (read_head(in, &head, &head_len, msg, msg_size)) return -1;
     end = head + head_len;
     cursor = head;
@@ -1151,9 +1187,12 @@ static int read_meta(const vio_input *in, vio_volume *out, char *msg, size_t msg
     }
     if (data_path) snprintf(where, sizeof where, "%s (data file %s)", path, data_path);
     else snprintf(where, sizeof where, "%s", path);
+    /* (all of a copy: the data may end anywhere, or be compressed) */
     if (data_path) {
         if (open_data_file(path, data_path, &data, msg, msg_size)) goto done;
+        if (input_fill(&data, UINT64_MAX, msg, msg_size)) goto done;
     } else {
+        if (input_fill(in, UINT64_MAX, msg, msg_size)) goto done;
         data = *in;
     }
     if (read_payload(data.f, path, where, data.size, data_offset, header_size, compressed,
@@ -1241,10 +1280,10 @@ static int slc_rle(const unsigned char *in, size_t n, unsigned char *out, size_t
     return 0;
 }
 
-static int read_slc(const vio_input *in, vio_volume *out, char *msg, size_t msg_size)
+static int read_slc(vio_input *in, vio_volume *out, char *msg, size_t msg_size)
 {
     const char *path = in->path;
-    uint64_t file_size = in->size, v[12];
+    uint64_t file_size, v[12];
     unsigned char *file = NULL, *data = NULL;
     slc_cursor c;
     uint32_t dims[3];
@@ -1255,6 +1294,8 @@ static int read_slc(const vio_input *in, vio_volume *out, char *msg, size_t msg_
     static const char *const names[] = {"magic", "x size", "y size", "z size",
                                         "bits per voxel"};
 
+    if (input_fill(in, (uint64_t)WCAST_MAX_VOXELS + (1u << 26) + 1u, msg, msg_size)) return -1;
+    file_size = in->size;
     if (file_size > (uint64_t)WCAST_MAX_VOXELS + (1u << 26) || file_size > SIZE_MAX)
         return fail(msg, msg_size, "%s: file too large for an SLC volume", path);
     file = malloc((size_t)file_size + 1);

@@ -50,9 +50,10 @@ typedef struct vio_volume {
  * by, a MetaImage key or the SLC magic at its start picks those readers. A
  * raw stream needs hints->dims; a detached header's data file is looked up
  * from the current directory. A terminal is refused, not waited on.
- * A gzip file or stream (magic 1f 8b) is inflated the same way first, at
- * most to the machine's memory, and then read by its name without ".gz"
- * or its content. */
+ * A gzip file or stream (magic 1f 8b) is inflated the same way first and
+ * then read by its name without ".gz" or its content. Copies go only as
+ * far as the reader needs: one byte past a raw volume's size, at most the
+ * machine's memory otherwise. */
 int vio_read(const char *path, const vio_hints *hints, vio_volume *out, char *msg,
              size_t msg_size);
 

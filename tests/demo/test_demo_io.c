@@ -502,6 +502,36 @@ static void test_gzip(void)
                    "corrupt gzip data");
     check_gzip_bad(FIX "tiny_5x4x3_uint8.raw", "tiny_6x4x3_uint8.raw.gz", 0, 0,
                    "truncated: the inflated data has 60 bytes");
+    /* endless input stops one byte past what the raw volume needs: 16 MB
+     * of zeros in 16 kB of gzip named as 4^3, and /dev/zero */
+    {
+        char bomb[512];
+        static unsigned char zeros[65536];
+        gzFile gz;
+        int k;
+        vio_hints h4;
+        vio_volume v;
+        snprintf(bomb, sizeof bomb, "%s/bomb_4x4x4_uint8.raw.gz", stream_dir);
+        gz = gzopen(bomb, "wb9");
+        CHECK(gz != NULL, "cannot write %s", bomb);
+        if (gz) {
+            for (k = 0; k < 256; k++) gzwrite(gz, zeros, sizeof zeros);
+            gzclose(gz);
+            CHECK(vio_read(bomb, NULL, &v, msg, sizeof msg) != 0 &&
+                      strstr(msg, "the inflated data has more than the 64 bytes") != NULL,
+                  "gzip bomb: %s", msg);
+            printf("  rejected %-28s %s\n", "gzip bomb", msg);
+            unlink(bomb);
+        }
+        memset(&h4, 0, sizeof h4);
+        h4.dims[0] = h4.dims[1] = h4.dims[2] = 64;
+        if (access("/dev/zero", R_OK) == 0) {
+            CHECK(vio_read("/dev/zero", &h4, &v, msg, sizeof msg) != 0 &&
+                      strstr(msg, "stream has more than the 262144 bytes") != NULL,
+                  "/dev/zero: %s", msg);
+            printf("  rejected %-28s %s\n", "/dev/zero", msg);
+        }
+    }
 }
 
 static void test_streams(void)
