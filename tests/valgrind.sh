@@ -1,7 +1,8 @@
 #!/bin/sh
-# Runs the core unit tests under valgrind memcheck: no invalid access, no
-# uninitialised use, no leak. WCAST_TEST_QUICK=1 asks tests for their small
-# cases (valgrind is ~30x slower).
+# Runs the core unit tests and the demo's reader/PNG test under valgrind
+# memcheck: no invalid access, no uninitialised use, no leak.
+# WCAST_TEST_QUICK=1 asks tests for their small cases (valgrind is ~30x
+# slower).
 set -u
 B=${B:-build}
 if ! command -v valgrind >/dev/null 2>&1; then
@@ -10,7 +11,7 @@ if ! command -v valgrind >/dev/null 2>&1; then
 fi
 export WCAST_TEST_QUICK=1
 pass=0; fail=0
-for t in "$B"/tests/test_*; do
+for t in "$B"/tests/test_* "$B/demo/test_demo_io"; do
     [ -x "$t" ] || continue
     out="$B/$(basename "$t").valgrind"
     if valgrind -q --error-exitcode=99 --leak-check=full --show-leak-kinds=definite,indirect \
