@@ -15,8 +15,9 @@
  * written to a temporary file beside `path` and renamed over it only when
  * complete, so a failure leaves no partial file (and an existing `path`
  * untouched); through symbolic links, beside the file they lead to (the
- * links stay). A pipe or character device (/dev/stdout) is written to
- * directly; a directory or a dangling link is refused. Returns 0, or -1
+ * links stay). A pipe or character device (/dev/stdout), and "-" for
+ * standard output, is written to directly; a directory or a dangling link
+ * is refused. Returns 0, or -1
  * with "path: reason" in msg. */
 int demo_png_write(const char *path, const uint8_t *pixels, uint32_t w, uint32_t h,
                     size_t stride, int channels, char *msg, size_t msg_size);

@@ -60,6 +60,7 @@ static int resolve_target(const char *path, char **file, char *msg, size_t msg_s
 {
     struct stat st;
     *file = NULL;
+    if (strcmp(path, "-") == 0) return 0; /* standard output: a stream */
     if (stat(path, &st) == 0) {
         if (S_ISFIFO(st.st_mode) || S_ISCHR(st.st_mode)) return 0;
         if (S_ISDIR(st.st_mode)) {
@@ -97,6 +98,14 @@ int demo_png_probe(const char *path, char *msg, size_t msg_size)
     if (resolve_target(path, &file, msg, msg_size) != 0) return -1;
     if (!file) {
         /* (a stream: opening a pipe would wait for its reader) */
+        if (strcmp(path, "-") == 0) {
+            int mode = fcntl(STDOUT_FILENO, F_GETFL);
+            if (mode < 0 || (mode & O_ACCMODE) == O_RDONLY) {
+                snprintf(msg, msg_size, "-: standard output is not open for writing");
+                return -1;
+            }
+            return 0;
+        }
         if (access(path, W_OK) != 0) {
             snprintf(msg, msg_size, "%s: %s", path, strerror(errno));
             return -1;
@@ -156,14 +165,17 @@ int demo_png_write(const char *path, const uint8_t *pixels, uint32_t w, uint32_t
     }
     if (resolve_target(path, &file, msg, msg_size) != 0) return -1;
     if (!file) {
-        /* a stream: no O_CREAT, so a pipe gone meanwhile is not made a file */
-        fd = open(path, O_WRONLY);
+        /* a stream: no O_CREAT, so a pipe gone meanwhile is not made a file;
+         * "-" is standard output (a copy of it, which write_png_to closes) */
+        const int to_stdout = strcmp(path, "-") == 0;
+        const char *name = to_stdout ? "standard output" : path;
+        fd = to_stdout ? dup(STDOUT_FILENO) : open(path, O_WRONLY);
         if (fd < 0 || !(f = fdopen(fd, "wb"))) {
-            snprintf(msg, msg_size, "%s: %s", path, strerror(errno));
+            snprintf(msg, msg_size, "%s: %s", name, strerror(errno));
             if (fd >= 0) close(fd);
             return -1;
         }
-        return write_png_to(f, path, pixels, w, h, stride, channels, msg, msg_size);
+        return write_png_to(f, name, pixels, w, h, stride, channels, msg, msg_size);
     }
     fd = create_temp_beside(file, &tmp, msg, msg_size);
     if (fd < 0) {

@@ -240,7 +240,8 @@ int scene_parse_option(scene_settings *s, int argc, char **argv, int *i, char *m
     } else if (strcmp(opt, "--tf") == 0) {
         s->tf = val;
     } else if (strcmp(opt, "--index") == 0) {
-        if (!*val) return fail(msg, msg_size, "--index: expected a file name");
+        if (!*val || strcmp(val, "-") == 0)
+            return fail(msg, msg_size, "--index: expected a file name (it is read and written)");
         s->index_path = val;
     } else if (strcmp(opt, "--shading") == 0) {
         s->shading = 1;

@@ -35,8 +35,8 @@ static void usage(FILE *f)
             "  -o OUT.png           the image (RGBA8, linear values), written to a temporary\n"
             "                       file and renamed, so a failure leaves no partial file\n"
             "                       (through symbolic links onto the file they lead to); a\n"
-            "                       pipe or terminal, such as /dev/stdout, is written to\n"
-            "                       directly (so are --levels-image and --samples-image);\n"
+            "                       pipe or terminal, such as /dev/stdout or -, is written\n"
+            "                       to directly (so are --levels-image and --samples-image);\n"
             "                       with one %%d (e.g. orbit_%%03d.png; %%%% for a percent\n"
             "                       sign) every frame of --repeat is written, frame k to\n"
             "                       the name with k in it: a turntable\n"
@@ -77,6 +77,7 @@ static int same_file(const char *a, const char *b)
 static int same_as_stdout(const char *path)
 {
     struct stat sp, so;
+    if (strcmp(path, "-") == 0) return 1;
     return stat(path, &sp) == 0 && fstat(STDOUT_FILENO, &so) == 0 && sp.st_dev == so.st_dev &&
            sp.st_ino == so.st_ino;
 }

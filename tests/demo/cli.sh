@@ -343,6 +343,13 @@ rm -rf "$T/tt"; mkdir -p "$T/tt/f_2.png"
 reject "turntable frame 2 onto a directory" "is a directory" $S --repeat 4 -o "$T/tt/f_%d.png"
 [ "$(ls "$T/tt")" = "f_2.png" ] && ok || bad "frames left after a failed turntable: $(ls "$T/tt")"
 
+# -o - is standard output
+if "$R" $S -o - >"$T/dash.png" 2>"$T/err"; then ok; else bad "-o -: $(cat "$T/err")"; fi
+same "-o - writes the PNG to standard output" "$T/plain.png" "$T/dash.png"
+[ ! -e ./- ] && ok || bad "-o - made a file named -"
+reject "--stats with -o -" "is standard output" $S --stats -o -
+reject "--index -" "--index: expected a file name" $S --index - $O
+
 # a failing run leaves an existing output file as it was
 echo OLD >"$T/keep.png"
 "$R" $S --volume $F/bad_truncated.nrrd -o "$T/keep.png" 2>/dev/null
