@@ -366,8 +366,9 @@ static int gunzip_input(vio_input *in, char *msg, size_t msg_size)
     int fd = -1;
     /* (all of a compressed stream first: zlib reads it from the copy) */
     if (input_fill(in, UINT64_MAX, msg, msg_size)) return -1;
-    /* (zlib reads the descriptor, whose offset stdio's buffering moved) */
-    if (fflush(in->f) != 0 || (fd = dup(fileno(in->f))) < 0 || lseek(fd, 0, SEEK_SET) != 0) {
+    /* (zlib reads the descriptor, whose offset stdio's buffering moved;
+     * input_fill flushed what it wrote) */
+    if ((fd = dup(fileno(in->f))) < 0 || lseek(fd, 0, SEEK_SET) != 0) {
         int err = errno;
         if (fd >= 0) close(fd);
         return fail(msg, msg_size, "%s: cannot read the gzip data: %s", in->path,
