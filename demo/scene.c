@@ -334,7 +334,8 @@ static void progress_end(progress_state *p)
     if (p->drawn) fputc('\n', stderr);
 }
 
-static void builtin_progress(void *user, float fraction)
+/* progress_draw where no one can cancel (the built-in volume, reading) */
+static void progress_void(void *user, float fraction)
 {
     (void)progress_draw(user, fraction);
 }
@@ -356,7 +357,17 @@ int scene_load(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
     memset(sc, 0, sizeof *sc);
     sc->progress = isatty(2);
     if (s->volume_path) {
-        if (vio_read(s->volume_path, &s->hints, &sc->file, msg, msg_size)) return -1;
+        vio_hints hints = s->hints;
+        progress_state ps = {"reading", 0.0, 0};
+        int got;
+        ps.start = scene_now_ms();
+        if (sc->progress) {
+            hints.progress = progress_void;
+            hints.progress_user = &ps;
+        }
+        got = vio_read(s->volume_path, &hints, &sc->file, msg, msg_size);
+        progress_end(&ps);
+        if (got) return -1;
         sc->format = sc->file.format;
         if (check_hints_for(s, sc->format, msg, msg_size)) {
             vio_free(&sc->file);
@@ -374,7 +385,7 @@ int scene_load(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
         if (!sc->file.data) return fail(msg, msg_size, "out of memory for the built-in volume");
         /* (512^3 takes about 6 s on the 2-core VM: worth a bar) */
         made = wcast_builtin_protein_threads(n, sc->file.data, threads,
-                                             sc->progress ? builtin_progress : NULL, &ps);
+                                             sc->progress ? progress_void : NULL, &ps);
         progress_end(&ps);
         if (!made) {
             free(sc->file.data);

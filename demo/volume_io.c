@@ -220,6 +220,11 @@ typedef struct vio_input {
      * /dev/zero, or a gzip bomb named like a raw volume, ends there. */
     int partial;               /* 1: `more` may still hold bytes for f */
     spool_source more;
+    /* while copying: vio_hints.progress, and what tells the fraction done */
+    void (*progress)(void *user, float fraction);
+    void *progress_user;
+    uint64_t gzip_bytes;       /* a gzip file's compressed size, or 0 */
+    uint64_t expect;           /* the bytes f must end up with, or 0 */
 } vio_input;
 
 /* The most a stream or an inflated gzip file may hold: the largest float
@@ -302,6 +307,14 @@ static int input_fill(vio_input *in, uint64_t need, char *msg, size_t msg_size)
                  what, strerror(errno));
             goto bad;
         }
+        if (in->progress) {
+            double done = -1.0;
+            if (in->more.gz && in->gzip_bytes)
+                done = (double)gzoffset(in->more.gz) / (double)in->gzip_bytes;
+            else if (in->expect)
+                done = (double)in->size / (double)in->expect;
+            if (done >= 0.0) in->progress(in->progress_user, done > 1.0 ? 1.0f : (float)done);
+        }
     }
     if (ended && in->more.gz) {
         /* a gzip member cut short reads as its end; zlib says so here */
@@ -374,6 +387,7 @@ static int gunzip_input(vio_input *in, char *msg, size_t msg_size)
         return fail(msg, msg_size, "%s: cannot read the gzip data: %s", in->path,
                     strerror(err));
     }
+    in->gzip_bytes = in->size; /* (what zlib's offsets count) */
     src.f = NULL;
     src.gz = gzdopen(fd, "rb");
     if (!src.gz) {
@@ -733,6 +747,7 @@ static int read_raw(vio_input *in, const vio_hints *h, vio_volume *out, char *ms
     if (!type) type = WCAST_SAMPLE_UINT8; /* no type anywhere: bytes */
     if (vio_check_dims(path, dims, type, &bytes, msg, msg_size)) return -1;
     /* (a copy goes one byte past the size, enough to say it is too long) */
+    in->expect = bytes;
     if (input_fill(in, (uint64_t)bytes + 1u, msg, msg_size)) return -1;
     if (in->size != bytes) {
         const char *what = in->gzip ? "the inflated data" : in->stream ? "stream" : "file";
@@ -1501,6 +1516,10 @@ int vio_read(const char *path, const vio_hints *hints, vio_volume *out, char *ms
     v.spacing[0] = v.spacing[1] = v.spacing[2] = 1.0f;
     if (!path || !out) return fail(msg, msg_size, "no file given");
     if (open_input(path, &in, msg, msg_size)) return -1;
+    if (hints) {
+        in.progress = hints->progress;
+        in.progress_user = hints->progress_user;
+    }
     if (peek(&in, head, sizeof head, &n) == 0 && n >= 2 && (unsigned char)head[0] == 0x1f &&
         (unsigned char)head[1] == 0x8b) {
         /* gzip: the file inside decides, named without its ".gz" */

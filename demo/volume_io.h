@@ -32,6 +32,11 @@ typedef struct vio_hints {
     uint32_t dims[3];          /* all 0: take them from the file name */
     uint32_t type;             /* WCAST_SAMPLE_*, 0: from the file name */
     int endian;                /* VIO_ENDIAN_*, UNSET: little */
+    /* NULL, or called while a stream is copied or gzip data inflated, with
+     * the fraction done (0..1) where it is known: for a gzip file from its
+     * compressed size, for a raw stream from the size it must have */
+    void (*progress)(void *user, float fraction);
+    void *progress_user;
 } vio_hints;
 
 typedef struct vio_volume {

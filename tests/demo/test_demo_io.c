@@ -534,6 +534,66 @@ static void test_gzip(void)
     }
 }
 
+typedef struct read_progress {
+    int calls, in_order;
+    float last;
+} read_progress;
+
+static void note_progress(void *user, float fraction)
+{
+    read_progress *p = user;
+    p->in_order &= fraction >= p->last && fraction >= 0.0f && fraction <= 1.0f;
+    p->last = fraction;
+    p->calls++;
+}
+
+/* vio_hints.progress: a raw stream of known size reports up to exactly 1;
+ * a gzip file (6 MB inflated, so several chunks) in order within 0..1. */
+static void test_read_progress(void)
+{
+    static uint8_t data[6u << 20];
+    char path[512], gz[512];
+    vio_hints h;
+    vio_volume v;
+    read_progress p = {0, 1, 0.0f};
+    size_t i;
+    FILE *f;
+    for (i = 0; i < sizeof data; i++) data[i] = (uint8_t)(i * 2654435761u >> 24);
+    snprintf(path, sizeof path, "%s/prog_256x256x96_uint8.raw", stream_dir);
+    f = fopen(path, "wb");
+    if (!f || fwrite(data, 1, sizeof data, f) != sizeof data) {
+        if (f) fclose(f);
+        CHECK(0, "cannot write %s", path);
+        return;
+    }
+    fclose(f);
+    memset(&h, 0, sizeof h);
+    h.dims[0] = 256; h.dims[1] = 256; h.dims[2] = 96;
+    h.progress = note_progress;
+    h.progress_user = &p;
+    if (read_fifo(path, "stream", &h, &v) == 0) {
+        CHECK(v.bytes == sizeof data && memcmp(v.data, data, sizeof data) == 0,
+              "raw stream with progress: data");
+        vio_free(&v);
+    } else {
+        CHECK(0, "raw stream with progress: %s", msg);
+    }
+    CHECK(p.calls > 10 && p.in_order && p.last == 1.0f,
+          "raw stream progress: %d calls, in order %d, last %g", p.calls, p.in_order,
+          (double)p.last);
+    if (write_gz(path, "prog_256x256x96_uint8.raw.gz", 0, 0, gz, sizeof gz) == 0) {
+        read_progress q = {0, 1, 0.0f};
+        h.progress_user = &q;
+        if (read_ok(gz, &h, &v)) vio_free(&v);
+        CHECK(q.calls > 10 && q.in_order && q.last > 0.5f,
+              "gzip progress: %d calls, in order %d, last %g", q.calls, q.in_order,
+              (double)q.last);
+        unlink(gz);
+    }
+    unlink(path);
+    printf("  progress while copying a stream (%d calls) and inflating\n", p.calls);
+}
+
 static void test_streams(void)
 {
     vio_hints h;
@@ -650,6 +710,7 @@ static void test_streams(void)
         unlink(fifo);
     }
     test_gzip();
+    test_read_progress();
     alarm(0);
     CHECK(rmdir(stream_dir) == 0, "%s left files behind", stream_dir);
 }
