@@ -31,6 +31,8 @@ const char scene_options_help[] =
     "                       name, else uint8)\n"
     "  --endian E           raw files: little|big (default little)\n"
     "  --spacing SX,SY,SZ   voxel size, overrides the file's (default: file, else 1,1,1)\n"
+    "  --crop X0:X1,Y0:Y1,Z0:Z1  render only voxels X0..X1-1 etc., as if they were the\n"
+    "                       file (the transfer function keeps the whole volume's range)\n"
     "Method:\n"
     "  --wavelet W          none|haar|d4|bl33 (default d4); none = uniform reference\n"
     "  --error-bound E      error bound in data units, >= 0 (default 0)\n"
@@ -107,6 +109,22 @@ static int parse_float(const char *s, float *out)
     return 0;
 }
 
+/* A decimal number of voxels, 0..WCAST_MAX_DIM, at *p (advanced). */
+static int parse_count(const char **p, uint32_t *out)
+{
+    uint32_t v = 0;
+    int digits = 0;
+    while (**p >= '0' && **p <= '9') {
+        v = v * 10u + (uint32_t)(**p - '0');
+        (*p)++;
+        if (v > WCAST_MAX_DIM) return -1;
+        digits++;
+    }
+    if (!digits) return -1;
+    *out = v;
+    return 0;
+}
+
 int scene_parse_floats(const char *s, float *out, int n)
 {
     int k;
@@ -153,7 +171,7 @@ int scene_parse_option(scene_settings *s, int argc, char **argv, int *i, char *m
     static const char *const with_value[] = {
         "--volume", "--dims", "--type", "--endian", "--spacing", "--wavelet", "--error-bound",
         "--rule", "--step", "--size", "--view", "--zoom", "--perspective", "--tf", "--threads",
-        "--index",
+        "--index", "--crop",
     };
     size_t k;
     int takes = 0;
@@ -239,6 +257,20 @@ int scene_parse_option(scene_settings *s, int argc, char **argv, int *i, char *m
                         val);
     } else if (strcmp(opt, "--tf") == 0) {
         s->tf = val;
+    } else if (strcmp(opt, "--crop") == 0) {
+        const char *p = val;
+        int a;
+        for (a = 0; a < 3; a++) {
+            if (parse_count(&p, &s->crop[a][0]) || *p++ != ':' ||
+                parse_count(&p, &s->crop[a][1]) || s->crop[a][0] >= s->crop[a][1] ||
+                *p != (a < 2 ? ',' : '\0'))
+                return fail(msg, msg_size,
+                            "--crop: expected X0:X1,Y0:Y1,Z0:Z1 with each start below its end, "
+                            "got '%s'",
+                            val);
+            p++;
+        }
+        s->have_crop = 1;
     } else if (strcmp(opt, "--index") == 0) {
         if (!*val || strcmp(val, "-") == 0)
             return fail(msg, msg_size, "--index: expected a file name (it is read and written)");
@@ -349,11 +381,72 @@ double scene_now_ms(void)
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
 }
 
-int scene_load(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
+/* The volume's samples as a wcast_volume (borrowed: sc->file keeps them). */
+static int make_volume(scene *sc, const scene_settings *s, wcast_volume **out, char *msg,
+                       size_t msg_size)
 {
     wcast_volume_desc vd;
     wcast_error err;
-    double t0 = scene_now_ms();
+    wcast_volume_desc_init(&vd);
+    vd.sample_type = sc->file.type;
+    memcpy(vd.dims, sc->file.dims, sizeof vd.dims);
+    memcpy(vd.spacing, sc->file.spacing, sizeof vd.spacing);
+    vd.samples = sc->file.data;
+    vd.ownership = WCAST_BORROW;
+    wcast_error_init(&err);
+    if (wcast_volume_create(&vd, out, &err) != WCAST_OK)
+        return fail(msg, msg_size, "%s: %s", volume_name(s), err.message);
+    return 0;
+}
+
+/* --crop: keeps only the box of voxels, as if the file held just that;
+ * *range gets the whole volume's value range, for the transfer function. */
+static int crop_volume(scene *sc, const scene_settings *s, double range[2], char *msg,
+                       size_t msg_size)
+{
+    static const char axis[3] = {'x', 'y', 'z'};
+    const size_t ss = vio_type_size(sc->file.type);
+    size_t nx, ny, nz, y, z;
+    uint8_t *box;
+    const uint8_t *from = sc->file.data;
+    wcast_volume *whole;
+    wcast_volume_info info;
+    int a;
+    for (a = 0; a < 3; a++)
+        if (s->crop[a][1] > sc->file.dims[a])
+            return fail(msg, msg_size,
+                        "--crop: the %c range %u:%u goes past the volume's %u voxels", axis[a],
+                        s->crop[a][0], s->crop[a][1], sc->file.dims[a]);
+    if (make_volume(sc, s, &whole, msg, msg_size)) return -1;
+    wcast_volume_info_init(&info);
+    wcast_volume_get_info(whole, &info, NULL);
+    wcast_volume_destroy(whole);
+    range[0] = info.min_value;
+    range[1] = info.max_value;
+    nx = s->crop[0][1] - s->crop[0][0];
+    ny = s->crop[1][1] - s->crop[1][0];
+    nz = s->crop[2][1] - s->crop[2][0];
+    box = malloc(nx * ny * nz * ss); /* (at most the whole volume's size) */
+    if (!box) return fail(msg, msg_size, "out of memory for the cropped volume");
+    for (z = 0; z < nz; z++)
+        for (y = 0; y < ny; y++) {
+            size_t src = s->crop[0][0] +
+                         (size_t)sc->file.dims[0] *
+                             (s->crop[1][0] + y + (size_t)sc->file.dims[1] * (s->crop[2][0] + z));
+            memcpy(box + (y + ny * z) * nx * ss, from + src * ss, nx * ss);
+        }
+    free(sc->file.data);
+    sc->file.data = box;
+    sc->file.bytes = nx * ny * nz * ss;
+    sc->file.dims[0] = (uint32_t)nx;
+    sc->file.dims[1] = (uint32_t)ny;
+    sc->file.dims[2] = (uint32_t)nz;
+    return 0;
+}
+
+int scene_load(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
+{
+    double t0 = scene_now_ms(), tf_range[2] = {0.0, 0.0};
     memset(sc, 0, sizeof *sc);
     sc->progress = isatty(2);
     if (s->volume_path) {
@@ -399,23 +492,21 @@ int scene_load(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
         sc->format = "builtin";
     }
     if (s->have_spacing) memcpy(sc->file.spacing, s->spacing, sizeof s->spacing);
-    wcast_volume_desc_init(&vd);
-    vd.sample_type = sc->file.type;
-    memcpy(vd.dims, sc->file.dims, sizeof vd.dims);
-    memcpy(vd.spacing, sc->file.spacing, sizeof vd.spacing);
-    vd.samples = sc->file.data;
-    vd.ownership = WCAST_BORROW;
-    wcast_error_init(&err);
-    if (wcast_volume_create(&vd, &sc->volume, &err) != WCAST_OK) {
-        fail(msg, msg_size, "%s: %s", volume_name(s),
-             err.message);
+    if (s->have_crop && crop_volume(sc, s, tf_range, msg, msg_size)) {
+        scene_free(sc);
+        return -1;
+    }
+    if (make_volume(sc, s, &sc->volume, msg, msg_size)) {
         scene_free(sc);
         return -1;
     }
     wcast_volume_info_init(&sc->info);
     wcast_volume_get_info(sc->volume, &sc->info, NULL);
-    if (tf_load(s->tf, sc->info.min_value, sc->info.max_value, &sc->tf, &sc->tf_count, msg,
-                msg_size)) {
+    if (!s->have_crop) {
+        tf_range[0] = sc->info.min_value;
+        tf_range[1] = sc->info.max_value;
+    }
+    if (tf_load(s->tf, tf_range[0], tf_range[1], &sc->tf, &sc->tf_count, msg, msg_size)) {
         scene_free(sc);
         return -1;
     }

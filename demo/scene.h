@@ -22,6 +22,8 @@ typedef struct scene_settings {
     vio_hints hints;           /* --dims, --type, --endian */
     int have_dims, have_type, have_endian, have_spacing;
     float spacing[3];          /* --spacing (overrides the file's) */
+    int have_crop;
+    uint32_t crop[3][2];       /* --crop: voxels [lo, hi) per axis */
     uint32_t wavelet;          /* WCAST_WAVELET_*; NONE: uniform reference */
     float error_bound;
     uint32_t rule;

@@ -404,6 +404,12 @@ int main(int argc, char **argv)
                 vio_type_name(sc.info.sample_type), (double)sc.info.spacing[0],
                 (double)sc.info.spacing[1], (double)sc.info.spacing[2], sc.info.min_value,
                 sc.info.max_value);
+        fprintf(f, "\"crop\":");
+        if (s.have_crop)
+            fprintf(f, "[[%u,%u],[%u,%u],[%u,%u]],", s.crop[0][0], s.crop[0][1], s.crop[1][0],
+                    s.crop[1][1], s.crop[2][0], s.crop[2][1]);
+        else
+            fprintf(f, "null,");
         fprintf(f, "\"wavelet\":\"%s\",\"mode\":\"%s\",\"error_bound\":%g,\"rule\":\"%s\","
                    "\"guard\":%s,\"skip_empty\":%s,\"step\":%g,\"size\":[%u,%u],"
                    "\"view\":[%g,%g],\"zoom\":%g,\"perspective\":%g,\"tf\":",

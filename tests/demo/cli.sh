@@ -53,7 +53,7 @@ O="-o $T/out.png"
 "$R" --help >"$T/help" 2>&1 && ok || bad "--help exit"
 for o in --volume --dims --type --endian --spacing --wavelet --error-bound --rule --no-guard \
          --skip-empty --no-skip-empty --step --size --view --zoom --perspective --tf --shading \
-         --threads --repeat --orbit --stats --levels-image --samples-image --index -o; do
+         --threads --repeat --orbit --stats --levels-image --samples-image --index --crop -o; do
     grep -q -- "$o" "$T/help" && ok || bad "--help does not describe $o"
 done
 
@@ -342,6 +342,29 @@ reject "--orbit not a number" "--orbit: expected degrees" $S --orbit nan $O
 rm -rf "$T/tt"; mkdir -p "$T/tt/f_2.png"
 reject "turntable frame 2 onto a directory" "is a directory" $S --repeat 4 -o "$T/tt/f_%d.png"
 [ "$(ls "$T/tt")" = "f_2.png" ] && ok || bad "frames left after a failed turntable: $(ls "$T/tt")"
+
+# --crop: the box alone, as a file holding just those voxels renders (a TF
+# file of data values, since the presets span the whole volume's range)
+run "--crop the whole volume" $S --crop 0:64,0:64,0:64; cp "$T/out.png" "$T/crop_all.png"
+same "--crop of everything == no crop" "$T/builtin.png" "$T/crop_all.png"
+if command -v python3 >/dev/null 2>&1; then
+    python3 - $F/tiny_5x4x3_uint8.raw "$T/box_3x2x2_uint8.raw" <<'PY'
+import sys
+d = open(sys.argv[1], "rb").read()
+box = bytes(d[x + 5 * (y + 4 * z)] for z in range(1, 3) for y in range(1, 3) for x in range(1, 4))
+open(sys.argv[2], "wb").write(box)
+PY
+    run "--crop 1:4,1:3,1:3 of tiny" $S --volume $F/tiny_5x4x3_uint8.raw --tf $F/good.tf \
+        --crop 1:4,1:3,1:3 --stats
+    cp "$T/out.png" "$T/crop_box.png"
+    grep -q '"crop":\[\[1,4\],\[1,3\],\[1,3\]\]' "$T/stdout" && grep -q '"dims":\[3,2,2\]' "$T/stdout" \
+        && ok || bad "--crop in --stats: $(head -c 300 "$T/stdout")"
+    run "the box as its own file" $S --volume "$T/box_3x2x2_uint8.raw" --tf $F/good.tf
+    same "--crop == a file of the box's voxels" "$T/crop_box.png" "$T/out.png"
+fi
+reject "--crop past the end" "goes past the volume's 64 voxels" $S --crop 0:65,0:64,0:64 $O
+reject "--crop empty" "each start below its end" $S --crop 3:3,0:64,0:64 $O
+reject "--crop malformed" "expected X0:X1,Y0:Y1,Z0:Z1" $S --crop 0:4,0:4 $O
 
 # -o - is standard output
 if "$R" $S -o - >"$T/dash.png" 2>"$T/err"; then ok; else bad "-o -: $(cat "$T/err")"; fi
