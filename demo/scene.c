@@ -506,6 +506,7 @@ int scene_load(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
         tf_range[0] = sc->info.min_value;
         tf_range[1] = sc->info.max_value;
     }
+    memcpy(sc->tf_range, tf_range, sizeof tf_range);
     if (tf_load(s->tf, tf_range[0], tf_range[1], &sc->tf, &sc->tf_count, msg, msg_size)) {
         scene_free(sc);
         return -1;

@@ -63,6 +63,7 @@ typedef struct scene {
     wcast_volume_info info;
     wcast_tf_point *tf;
     uint32_t tf_count;
+    double tf_range[2];        /* the value range a preset spans (the whole volume's) */
     wcast_analysis *analysis;
     wcast_index *index;
     wcast_renderer *renderer;

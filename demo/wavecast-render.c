@@ -419,6 +419,7 @@ int main(int argc, char **argv)
                 s.width, s.height, (double)s.azimuth, (double)s.elevation, (double)s.zoom,
                 (double)s.fov);
         json_string(f, s.tf);
+        fprintf(f, ",\"tf_range\":[%g,%g]", sc.tf_range[0], sc.tf_range[1]);
         fprintf(f, ",\"tf_points\":%u,\"shading\":%s,\"threads\":%u,\"repeat\":%u,"
                    "\"orbit\":%g},",
                 sc.tf_count, s.shading ? "true" : "false",

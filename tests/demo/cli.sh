@@ -362,6 +362,18 @@ PY
     run "the box as its own file" $S --volume "$T/box_3x2x2_uint8.raw" --tf $F/good.tf
     same "--crop == a file of the box's voxels" "$T/crop_box.png" "$T/out.png"
 fi
+if command -v python3 >/dev/null 2>&1; then
+    run "--crop with a preset" $S --crop 0:16,0:16,0:16 --stats; cp "$T/stdout" "$T/c1.json"
+    run "no crop" $S --stats; cp "$T/stdout" "$T/c0.json"
+    python3 - "$T/c0.json" "$T/c1.json" <<'PY' && ok || bad "--crop: the preset's range"
+import json, sys
+whole, box = (json.load(open(p)) for p in sys.argv[1:])
+# the box's own range is narrower, its preset still spans the whole volume's
+assert box["settings"]["tf_range"] == whole["settings"]["value_range"], box["settings"]
+assert box["settings"]["value_range"] != whole["settings"]["value_range"]
+assert box["settings"]["dims"] == [16, 16, 16]
+PY
+fi
 reject "--crop past the end" "goes past the volume's 64 voxels" $S --crop 0:65,0:64,0:64 $O
 reject "--crop empty" "each start below its end" $S --crop 3:3,0:64,0:64 $O
 reject "--crop malformed" "expected X0:X1,Y0:Y1,Z0:Z1" $S --crop 0:4,0:4 $O
