@@ -457,6 +457,24 @@ static int open_data_file(const char *header, const char *data_path, vio_input *
     return fail(msg, msg_size, "%s (data file %s): %s", header, data_path, why + skip);
 }
 
+/* Where a header format's data is: *data is the detached file data_path
+ * (opened here; the caller closes it) or, when that is NULL, in itself;
+ * either way all of it, since the data may end anywhere or be compressed.
+ * `where` names it for messages. */
+static int open_payload(vio_input *in, const char *data_path, vio_input *data, char *where,
+                        size_t where_size, char *msg, size_t msg_size)
+{
+    if (!data_path) {
+        snprintf(where, where_size, "%s", in->path);
+        if (input_fill(in, UINT64_MAX, msg, msg_size)) return -1;
+        *data = *in;
+        return 0;
+    }
+    snprintf(where, where_size, "%s (data file %s)", in->path, data_path);
+    if (open_data_file(in->path, data_path, data, msg, msg_size)) return -1;
+    return input_fill(data, UINT64_MAX, msg, msg_size);
+}
+
 /* Reads up to VIO_MAX_HEADER bytes of the input's start, NUL-terminated;
  * *len gets the count read. */
 static int read_head(const vio_input *in, char **head, size_t *len, char *msg,
@@ -1019,16 +1037,7 @@ static int read_nrrd(vio_input *in, vio_volume *out, char *msg, size_t msg_size)
     } else {
         data_offset = (uint64_t)(cursor - head);
     }
-    if (data_path) snprintf(where, sizeof where, "%s (data file %s)", path, data_path);
-    else snprintf(where, sizeof where, "%s", path);
-    /* (all of a copy: the data may end anywhere, or be compressed) */
-    if (data_path) {
-        if (open_data_file(path, data_path, &data, msg, msg_size)) goto done;
-        if (input_fill(&data, UINT64_MAX, msg, msg_size)) goto done;
-    } else {
-        if (input_fill(in, UINT64_MAX, msg, msg_size)) goto done;
-        data = *in;
-    }
+    if (open_payload(in, data_path, &data, where, sizeof where, msg, msg_size)) goto done;
     if (line_skip && skip_lines(data.f, data_offset, line_skip, &data_offset)) {
         fail(msg, msg_size, "%s: truncated: fewer than %llu lines to skip",
              where, (unsigned long long)line_skip);
@@ -1201,16 +1210,7 @@ static int read_meta(vio_input *in, vio_volume *out, char *msg, size_t msg_size)
             goto done;
         }
     }
-    if (data_path) snprintf(where, sizeof where, "%s (data file %s)", path, data_path);
-    else snprintf(where, sizeof where, "%s", path);
-    /* (all of a copy: the data may end anywhere, or be compressed) */
-    if (data_path) {
-        if (open_data_file(path, data_path, &data, msg, msg_size)) goto done;
-        if (input_fill(&data, UINT64_MAX, msg, msg_size)) goto done;
-    } else {
-        if (input_fill(in, UINT64_MAX, msg, msg_size)) goto done;
-        data = *in;
-    }
+    if (open_payload(in, data_path, &data, where, sizeof where, msg, msg_size)) goto done;
     if (read_payload(data.f, path, where, data.size, data_offset, header_size, compressed,
                      "HeaderSize -1 cannot be used with compressed data", bytes, &out->data,
                      msg, msg_size))
