@@ -45,6 +45,9 @@ static void usage(FILE *f)
             "                       (without %%d) and the counters are the first frame's\n"
             "                       (the others run without counters, as an application's)\n"
             "  --orbit DEG          azimuth step per frame of --repeat, -360..360 (default 3)\n"
+            "  --info               read the volume and print one JSON object on stdout: its\n"
+            "                       format, dims, type, spacing, value range, fingerprint;\n"
+            "                       renders nothing (no -o)\n"
             "  --stats              print one JSON object on stdout: settings, rays, samples,\n"
             "                       samples per level, level histogram, analysis/index/render\n"
             "                       milliseconds (render: median and minimum over --repeat)\n"
@@ -107,6 +110,29 @@ static void json_u64_array(FILE *f, const uint64_t *v, int n)
     fputc('[', f);
     for (k = 0; k < n; k++) fprintf(f, "%s%llu", k ? "," : "", (unsigned long long)v[k]);
     fputc(']', f);
+}
+
+/* --info: what was read, as one JSON object. */
+static void print_info(FILE *f, const scene_settings *s, const scene *sc)
+{
+    fprintf(f, "{\"volume\":");
+    if (s->volume_path) json_string(f, s->volume_path);
+    else fprintf(f, "null");
+    fprintf(f, ",\"format\":\"%s\",\"dims\":[%u,%u,%u],\"type\":\"%s\","
+               "\"spacing\":[%g,%g,%g],\"value_range\":[%g,%g],\"voxels\":%llu,"
+               "\"bytes\":%zu,\"fingerprint\":\"%016llx\",\"crop\":",
+            sc->format, sc->info.dims[0], sc->info.dims[1], sc->info.dims[2],
+            vio_type_name(sc->info.sample_type), (double)sc->info.spacing[0],
+            (double)sc->info.spacing[1], (double)sc->info.spacing[2], sc->info.min_value,
+            sc->info.max_value,
+            (unsigned long long)sc->info.dims[0] * sc->info.dims[1] * sc->info.dims[2],
+            sc->file.bytes, (unsigned long long)sc->info.fingerprint);
+    if (s->have_crop)
+        fprintf(f, "[[%u,%u],[%u,%u],[%u,%u]]", s->crop[0][0], s->crop[0][1], s->crop[1][0],
+                s->crop[1][1], s->crop[2][0], s->crop[2][1]);
+    else
+        fprintf(f, "null");
+    fprintf(f, ",\"analysis_levels\":%u}\n", scene_analysis_levels(sc->info.dims));
 }
 
 typedef struct outputs {
@@ -181,7 +207,7 @@ int main(int argc, char **argv)
     wcast_counters first;
     uint32_t samples_max = 0, level_scale = 1, k;
     const char *written[2] = {NULL, NULL};
-    int i, rc = 1;
+    int i, rc = 1, info_only = 0;
     size_t pixels;
 
     scene_settings_init(&s);
@@ -197,6 +223,8 @@ int main(int argc, char **argv)
             return 0;
         } else if (strcmp(argv[i], "--stats") == 0) {
             o.stats = 1;
+        } else if (strcmp(argv[i], "--info") == 0) {
+            info_only = 1;
         } else if (strcmp(argv[i], "-o") == 0 || strcmp(argv[i], "--repeat") == 0 ||
                    strcmp(argv[i], "--orbit") == 0 || strcmp(argv[i], "--levels-image") == 0 ||
                    strcmp(argv[i], "--samples-image") == 0) {
@@ -226,6 +254,24 @@ int main(int argc, char **argv)
             fprintf(stderr, "wavecast-render: unknown option '%s' (see --help)\n", argv[i]);
             return 2;
         }
+    }
+    if (info_only) {
+        if (o.out || o.levels || o.samples || o.stats || s.index_path) {
+            fprintf(stderr, "wavecast-render: --info reads the volume and renders nothing: it "
+                            "takes no -o, --stats, images or --index\n");
+            return 2;
+        }
+        if (scene_check_settings(&s, msg, sizeof msg)) {
+            fprintf(stderr, "wavecast-render: %s\n", msg);
+            return 2;
+        }
+        if (scene_load(&sc, &s, msg, sizeof msg)) {
+            fprintf(stderr, "wavecast-render: %s\n", msg);
+            return 1;
+        }
+        print_info(stdout, &s, &sc);
+        scene_free(&sc);
+        return fflush(stdout) != 0 || ferror(stdout) ? 1 : 0;
     }
     if (!o.out) {
         fprintf(stderr, "wavecast-render: no output: give -o OUT.png (see --help)\n");

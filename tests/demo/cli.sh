@@ -53,7 +53,7 @@ O="-o $T/out.png"
 "$R" --help >"$T/help" 2>&1 && ok || bad "--help exit"
 for o in --volume --dims --type --endian --spacing --wavelet --error-bound --rule --no-guard \
          --skip-empty --no-skip-empty --step --size --view --zoom --perspective --tf --shading \
-         --threads --repeat --orbit --stats --levels-image --samples-image --index --crop -o; do
+         --threads --repeat --orbit --stats --levels-image --samples-image --index --crop --info -o; do
     grep -q -- "$o" "$T/help" && ok || bad "--help does not describe $o"
 done
 
@@ -377,6 +377,27 @@ fi
 reject "--crop past the end" "goes past the volume's 64 voxels" $S --crop 0:65,0:64,0:64 $O
 reject "--crop empty" "each start below its end" $S --crop 3:3,0:64,0:64 $O
 reject "--crop malformed" "expected X0:X1,Y0:Y1,Z0:Z1" $S --crop 0:4,0:4 $O
+
+# --info: the volume's facts as JSON, nothing rendered; the same samples in
+# two formats have the same fingerprint, a crop its own dims
+if command -v python3 >/dev/null 2>&1; then
+    rm -f "$T/out.png"
+    "$R" --info --volume $F/tiny.mhd >"$T/i1.json" 2>"$T/err" &&
+        "$R" --info --volume $F/tiny_5x4x3_uint16.raw >"$T/i2.json" 2>>"$T/err" &&
+        "$R" --info --volume $F/tiny_5x4x3_uint16.raw --crop 1:3,0:4,0:3 >"$T/i3.json" 2>>"$T/err" &&
+        python3 - "$T/i1.json" "$T/i2.json" "$T/i3.json" <<'PY' && ok || bad "--info: $(cat "$T/err")"
+import json, sys
+mhd, raw, box = (json.load(open(p)) for p in sys.argv[1:])
+assert mhd["format"] == "metaimage" and raw["format"] == "raw", (mhd, raw)
+assert mhd["dims"] == raw["dims"] == [5, 4, 3] and mhd["type"] == raw["type"] == "uint16"
+assert mhd["fingerprint"] == raw["fingerprint"] and mhd["spacing"] == [2, 2, 4]
+assert box["dims"] == [2, 4, 3] and box["crop"] == [[1, 3], [0, 4], [0, 3]]
+assert box["fingerprint"] != raw["fingerprint"] and raw["bytes"] == 120
+PY
+    [ ! -e "$T/out.png" ] || bad "--info wrote an image"
+fi
+reject "--info with -o" "renders nothing" --info $O
+reject "--info of a missing file" "cannot open" --info --volume $F/no_such.raw
 
 # -o - is standard output
 if "$R" $S -o - >"$T/dash.png" 2>"$T/err"; then ok; else bad "-o -: $(cat "$T/err")"; fi
