@@ -525,6 +525,12 @@ uint32_t scene_analysis_levels(const uint32_t dims[3])
     return levels;
 }
 
+uint32_t scene_level_scale(const scene *sc)
+{
+    uint32_t levels = sc->index ? scene_analysis_levels(sc->info.dims) : 1u;
+    return levels ? levels : 1u;
+}
+
 /* Takes the new index: the renderer points at the old one, so it goes too. */
 static void scene_set_index(scene *sc, const scene_settings *s, wcast_index *idx, double ms)
 {

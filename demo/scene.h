@@ -105,6 +105,10 @@ void scene_free(scene *sc);
  * also when the index came from a file and there is no analysis. */
 uint32_t scene_analysis_levels(const uint32_t dims[3]);
 
+/* The top of the levels image's colour ramp: the analysis' level count
+ * (at least 1) when there is an index, else 1. */
+uint32_t scene_level_scale(const scene *sc);
+
 /* Milliseconds from a monotonic clock. */
 double scene_now_ms(void);
 

@@ -381,8 +381,7 @@ int main(int argc, char **argv)
     }
     if (o.frames && o.repeat > 1 && sc.progress) fputc('\n', stderr);
     /* the analysis' level count, also when --index loaded the index */
-    if (sc.index) level_scale = scene_analysis_levels(sc.info.dims);
-    if (level_scale == 0) level_scale = 1;
+    level_scale = scene_level_scale(&sc);
     if (o.levels) {
         uint32_t hh;
         diag_rgb = falsecolor_levels(levels, samples, s.width, s.height, level_scale, &hh);

@@ -303,9 +303,8 @@ static int viewer_render(viewer *v, uint32_t w, uint32_t h, char *msg, size_t ms
         free(rgb);
     } else {
         uint32_t smax = 0;
-        uint32_t level_scale = v->sc.index ? scene_analysis_levels(v->sc.info.dims) : 1;
+        uint32_t level_scale = scene_level_scale(&v->sc);
         uint8_t *rgb;
-        if (level_scale == 0) level_scale = 1;
         rgb = v->view == VIEW_LEVELS
                   ? falsecolor_levels(levels, samples, w, h, level_scale, &shown_h)
                   : falsecolor_samples(samples, w, h, &smax, &shown_h);
