@@ -48,6 +48,11 @@
 #define SHADE_DIFFUSE 0.65f
 #define SHADE_SPECULAR 0.35f
 #define SPECULAR_SQUARINGS 5
+/* Below this squared cosine the specular term (at most 2^-64) is dropped:
+ * squaring further would make subnormal floats, and each vector operation
+ * with one costs a microcode assist of about a hundred cycles (neghip shaded
+ * 150x150 with skipping: 17 % of the frame). */
+#define SPECULAR_FLOOR 0.0625f
 
 /* Longest ray, in grid points: keeps (float)i exact (2^24). */
 #define MAX_RAY_POINTS (1ll << 24)
@@ -587,10 +592,16 @@ static inline shade_terms headlight(const ray_in *ray, float gx, float gy, float
     shade_terms t;
     int q;
     if (g2 > 0.0f) {
-        diffuse = (gx * ray->light[0] + gy * ray->light[1] + gz * ray->light[2]) / sqrtf(g2);
-        diffuse = clampf(fabsf(diffuse), 0.0f, 1.0f);
-        specular = diffuse;
-        for (q = 0; q < SPECULAR_SQUARINGS; q++) specular *= specular;
+        /* From the squared cosine: the specular power needs no square root
+         * and one squaring fewer, and the diffuse root runs beside it (the
+         * packets' longest chain, shaded frames 15-20 % faster). */
+        float dot = gx * ray->light[0] + gy * ray->light[1] + gz * ray->light[2];
+        float cos2 = clampf(dot * dot / g2, 0.0f, 1.0f);
+        diffuse = sqrtf(cos2);
+        if (cos2 > SPECULAR_FLOOR) {
+            specular = cos2;
+            for (q = 1; q < SPECULAR_SQUARINGS; q++) specular *= specular;
+        }
     }
     t.scale = SHADE_AMBIENT + SHADE_DIFFUSE * diffuse;
     t.add = SHADE_SPECULAR * specular * alpha;
@@ -1233,18 +1244,18 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_headli
     __m256 *add)
 {
     const __m256 fone = _mm256_set1_ps(1.0f);
-    __m256 g2, dot, diffuse, specular, lit_g;
+    __m256 g2, dot, cos2, diffuse, specular, lit_g;
     int q;
     g2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(gx, gx), _mm256_mul_ps(gy, gy)), _mm256_mul_ps(gz, gz));
     lit_g = _mm256_cmp_ps(g2, _mm256_setzero_ps(), _CMP_GT_OQ);
     dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(gx, light[0]), _mm256_mul_ps(gy, light[1])),
                         _mm256_mul_ps(gz, light[2]));
-    diffuse = _mm256_div_ps(dot, _mm256_sqrt_ps(g2));
-    diffuse = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), diffuse);
+    cos2 = _mm256_div_ps(_mm256_mul_ps(dot, dot), g2);
     /* clampf: NaN becomes 0, as max/min give their second operand then */
-    diffuse = _mm256_min_ps(_mm256_max_ps(diffuse, _mm256_setzero_ps()), fone);
-    specular = diffuse;
-    WCAST__UNROLL for (q = 0; q < SPECULAR_SQUARINGS; q++) specular = _mm256_mul_ps(specular, specular);
+    cos2 = _mm256_min_ps(_mm256_max_ps(cos2, _mm256_setzero_ps()), fone);
+    diffuse = _mm256_sqrt_ps(cos2);
+    specular = _mm256_and_ps(cos2, _mm256_cmp_ps(cos2, _mm256_set1_ps(SPECULAR_FLOOR), _CMP_GT_OQ));
+    WCAST__UNROLL for (q = 1; q < SPECULAR_SQUARINGS; q++) specular = _mm256_mul_ps(specular, specular);
     diffuse = _mm256_blendv_ps(fone, diffuse, lit_g);
     specular = _mm256_blendv_ps(_mm256_setzero_ps(), specular, lit_g);
     *scale = _mm256_add_ps(_mm256_set1_ps(SHADE_AMBIENT), _mm256_mul_ps(_mm256_set1_ps(SHADE_DIFFUSE), diffuse));
