@@ -177,7 +177,9 @@ def main():
     ap.add_argument("--driver", required=True, help="the wavecast_frames program")
     ap.add_argument("--frames", type=int, default=30, help="frames per orbit (3 degrees each)")
     ap.add_argument("--quick", action="store_true", help="5 frames, neghip only: a smoke run")
-    ap.add_argument("--repeat", type=int, default=2,
+    # (3: on this shared machine one run in three of a case can be slowed by
+    # half by other guests; the fastest of 3 medians was stable over runs)
+    ap.add_argument("--repeat", type=int, default=3,
                     help="runs of each case per renderer; the fastest median counts")
     ap.add_argument("--source", help="what the driver was built from, for the report "
                     "(default: this tree's commit and whether lib/ has uncommitted changes)")
@@ -347,8 +349,18 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
                % (vtk.vtkVersion.GetVTKVersion(), window_class))
     out.append("- wavecast %s (%s), %s, the project's CFLAGS (default `-O2 -g`)." %
                (driver_version, args.source or source_description(), compiler_description()))
-    out.append("- Command: `make bench-vtk` (bench/vtk/vtk.mk; `VTK_BENCH_ARGS=\"--frames N --repeat R\"` "
-               "to change the run; `--quick` for a smoke run).")
+    run_args = []
+    if args.frames != 30:
+        run_args.append("--frames %d" % args.frames)
+    if args.repeat != 3:
+        run_args.append("--repeat %d" % args.repeat)
+    if args.quick:
+        run_args.append("--quick")
+    if args.only:
+        run_args.append("--only %s" % args.only)
+    command = "make bench-vtk" + (' VTK_BENCH_ARGS="%s"' % " ".join(run_args) if run_args else "")
+    out.append("- Command: `%s` (bench/vtk/vtk.mk; `VTK_BENCH_ARGS=\"--frames N --repeat R\"` "
+               "to change the run; `--quick` for a smoke run)." % command)
     out.append("- Scene (bench/vtk/scene.py): orthographic orbit, azimuth from %g deg in %g-degree "
                "steps, elevation %g deg, zoom %g; %d frames per case, times are the **median per "
                "frame** after one untimed warm-up frame; sample distance %g voxel for both "
