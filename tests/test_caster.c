@@ -32,6 +32,7 @@
 #include "check.h"
 #include "internal.h"
 
+#include <fenv.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -968,6 +969,75 @@ static wcast_index *make_patchy_index(const wcast_volume *vol)
  * partly (odd widths), lanes that terminate early or step by different
  * levels, and small or flat volumes (two voxels on an axis, or too few for
  * packets). */
+/* No loop may make subnormal floats: on x86 every vector operation with a
+ * subnormal result costs a microcode assist of about a hundred cycles (the
+ * specular power once squared small cosines into them: a fifth of a shaded
+ * frame). The underflow flag, raised by any such result, must stay clear
+ * over wcast_render_image (threads = 1 renders on this thread), for every
+ * loop variant, mode, shading and sample type. (Not the renderer's set-up:
+ * pow() may underflow to 0 there, once per table entry.) */
+static void test_no_subnormals(const wcast_volume *vol, const wcast_volume *vol_f32,
+                               const wcast_volume *vol_i16, const wcast_tf_point *tf_f32,
+                               const wcast_tf_point *tf_i16)
+{
+#ifdef FE_UNDERFLOW
+    const wcast_volume *vols[3];
+    const wcast_tf_point *tfs[3];
+    wcast_index *patchy = make_patchy_index(vol);
+    uint32_t isa, v, mode, raised = 0, cases = 0;
+    uint8_t *rgba = (uint8_t *)malloc(96 * 80 * 4);
+    vols[0] = vol;
+    vols[1] = vol_f32;
+    vols[2] = vol_i16;
+    tfs[0] = tf_protein;
+    tfs[1] = tf_f32;
+    tfs[2] = tf_i16;
+    CHECK(patchy && rgba, "index and image");
+    for (isa = 0; patchy && rgba && isa <= wcast__caster_best_isa(); isa++)
+        for (v = 0; v < 3; v++)
+            for (mode = 0; mode < 8; mode++) {
+                wcast_render_options ro;
+                wcast_renderer *r = NULL;
+                wcast_camera cam = orbit(vols[v], 30.0f + 17.0f * (float)mode, 20, 1.4f, 0);
+                wcast_frame fr;
+                wcast_image_options io;
+                wcast_error err;
+                wcast_status st;
+                if ((mode & 4) && v > 0) continue; /* the index belongs to vol */
+                default_options(&ro);
+                ro.tf_points = tfs[v];
+                ro.mode = (mode & 4) ? WCAST_MODE_ADAPTIVE : WCAST_MODE_UNIFORM;
+                ro.skip_empty = (mode >> 1) & 1;
+                ro.shading = mode & 1;
+                wcast_error_init(&err);
+                st = wcast_renderer_create(vols[v], (mode & 4) ? patchy : NULL, &ro, &r, &err);
+                CHECK(st == WCAST_OK, "renderer: %s", err.message);
+                if (st != WCAST_OK) continue;
+                r->isa = isa;
+                wcast_frame_init(&fr, 96, 80, rgba);
+                wcast_image_options_init(&io);
+                io.threads = 1;
+                feclearexcept(FE_ALL_EXCEPT);
+                st = wcast_render_image(r, &cam, &fr, &io, NULL, &err);
+                if (fetestexcept(FE_UNDERFLOW)) {
+                    raised++;
+                    printf("  underflow: isa %u, volume %u, mode %u\n", (unsigned)isa, (unsigned)v,
+                           (unsigned)mode);
+                }
+                CHECK(st == WCAST_OK, "render: %s", err.message);
+                cases++;
+                wcast_renderer_destroy(r);
+            }
+    CHECK(raised == 0, "%u of %u renders made subnormal floats", (unsigned)raised, (unsigned)cases);
+    CHECK(cases >= 14, "%u renders checked", (unsigned)cases);
+    wcast_index_destroy(patchy);
+    free(rgba);
+#else
+    (void)vol, (void)vol_f32, (void)vol_i16, (void)tf_f32, (void)tf_i16;
+    printf("  (no FE_UNDERFLOW here: subnormal check skipped)\n");
+#endif
+}
+
 static void test_isa_variants(const wcast_volume *vol, const wcast_volume *vol_f32,
                               const wcast_volume *vol_i16, const wcast_tf_point *tf_f32,
                               const wcast_tf_point *tf_i16)
@@ -2196,6 +2266,7 @@ int main(void)
     test_adaptive_hand_made(vol);
     test_adaptive_skip_loop(vol);
     test_isa_variants(vol, vol_f32, vol_i16, tf_f32, tf_i16);
+    test_no_subnormals(vol, vol_f32, vol_i16, tf_f32, tf_i16);
     test_occupancy_bounds(vol, vol_f32, tf_f32);
     test_opacity_units();
     test_tiny_range();
