@@ -1342,6 +1342,105 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
     return inner;
 }
 
+/* packet_shade_u8 for the other sample types, the same arithmetic: 16-bit
+ * samples read each neighbour pair (x, x + 1) as the 32-bit word at x (the
+ * word at c - 1 gives c - 1, the one at c + 1 gives c + 2; all inside the
+ * volume for an inner cell), floats one sample per gather. Before, these
+ * types shaded lane by lane, 4.5 times an unshaded frame's cost on a
+ * uint16 CT scan. */
+#define DEFINE_PACKET_SHADE_WIDE(SUFFIX, TYPE, PAIR)                                       \
+    WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_shade_##SUFFIX( \
+        const TYPE *v, const march_ctx *m, const __m256 light[3], __m256i cell, __m256i cx, \
+        __m256i cy, __m256i cz, __m256 fx, __m256 fy, __m256 fz, const __m256 k[8],         \
+        const __m256i *xwords, __m256 alpha, __m256i lit, __m256 *scale, __m256 *add)       \
+    {                                                                                      \
+        const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1);           \
+        const __m256i sy = _mm256_set1_epi32((int32_t)m->stride_y);                        \
+        const __m256i sz = _mm256_set1_epi32((int32_t)m->stride_z);                        \
+        const __m256 fone = _mm256_set1_ps(1.0f);                                          \
+        const __m256i rows[4] = {zero, sy, sz, _mm256_add_epi32(sy, sz)};                  \
+        __m256i inner = lit;                                                               \
+        __m256 ux, uy, uz, lo, hi, plo, phi, dx[4], d[4], gx, gy, gz;                      \
+        int q;                                                                             \
+        (void)xwords;                                                                      \
+        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cx, zero));                     \
+        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(                                \
+                    _mm256_set1_epi32((int32_t)m->inner_cells[0]), _mm256_sub_epi32(cx, one))); \
+        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cy, zero));                     \
+        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(                                \
+                    _mm256_set1_epi32((int32_t)m->inner_cells[1]), _mm256_sub_epi32(cy, one))); \
+        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cz, zero));                     \
+        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(                                \
+                    _mm256_set1_epi32((int32_t)m->inner_cells[2]), _mm256_sub_epi32(cz, one))); \
+        if (_mm256_testz_si256(inner, inner)) return inner;                                \
+        ux = _mm256_sub_ps(fone, fx);                                                      \
+        uy = _mm256_sub_ps(fone, fy);                                                      \
+        uz = _mm256_sub_ps(fone, fz);                                                      \
+        /* along x at the corners (y, z) = 00, 10, 01, 11: c - 1 and c + 2 */              \
+        WCAST__UNROLL for (q = 0; q < 4; q++) {                                            \
+            PAIR(v, _mm256_add_epi32(cell, _mm256_sub_epi32(rows[q], one)), inner, &lo, &hi); \
+            PAIR(v, _mm256_add_epi32(cell, _mm256_add_epi32(rows[q], one)), inner, &plo, &phi); \
+            dx[q] = PACKET_LERP_DIFF(ux, fx, k[2 * q + 1], lo, phi, k[2 * q]);             \
+        }                                                                                  \
+        gx = PACKET_BILERP(dx, uy, fy, uz, fz);                                            \
+        /* along y at the corners (x, z) = 00, 10, 01, 11: rows y - 1 and y + 2 */         \
+        WCAST__UNROLL for (q = 0; q < 2; q++) {                                            \
+            const __m256i at = q ? sz : zero;                                              \
+            PAIR(v, _mm256_add_epi32(cell, _mm256_sub_epi32(at, sy)), inner, &lo, &hi);     \
+            PAIR(v, _mm256_add_epi32(cell, _mm256_add_epi32(at, _mm256_add_epi32(sy, sy))), inner, \
+                 &plo, &phi);                                                              \
+            d[2 * q] = PACKET_LERP_DIFF(uy, fy, k[4 * q + 2], lo, plo, k[4 * q]);          \
+            d[2 * q + 1] = PACKET_LERP_DIFF(uy, fy, k[4 * q + 3], hi, phi, k[4 * q + 1]);  \
+        }                                                                                  \
+        gy = PACKET_BILERP(d, ux, fx, uz, fz);                                             \
+        /* along z at the corners (x, y) = 00, 10, 01, 11: rows z - 1 and z + 2 */         \
+        WCAST__UNROLL for (q = 0; q < 2; q++) {                                            \
+            const __m256i at = q ? sy : zero;                                              \
+            PAIR(v, _mm256_add_epi32(cell, _mm256_sub_epi32(at, sz)), inner, &lo, &hi);     \
+            PAIR(v, _mm256_add_epi32(cell, _mm256_add_epi32(at, _mm256_add_epi32(sz, sz))), inner, \
+                 &plo, &phi);                                                              \
+            d[2 * q] = PACKET_LERP_DIFF(uz, fz, k[q * 2 + 4], lo, plo, k[q * 2]);          \
+            d[2 * q + 1] = PACKET_LERP_DIFF(uz, fz, k[q * 2 + 5], hi, phi, k[q * 2 + 1]);  \
+        }                                                                                  \
+        gz = PACKET_BILERP(d, ux, fx, uy, fy);                                             \
+        packet_headlight(light, _mm256_mul_ps(gx, _mm256_set1_ps(m->gradient_scale[0])),   \
+                         _mm256_mul_ps(gy, _mm256_set1_ps(m->gradient_scale[1])),          \
+                         _mm256_mul_ps(gz, _mm256_set1_ps(m->gradient_scale[2])), alpha,   \
+                         scale, add);                                                      \
+        return inner;                                                                      \
+    }
+/* u (k_near - minus) + f (plus - k_far), as the scalar shade forms it */
+#define PACKET_LERP_DIFF(U, F, KNEAR, MINUS, PLUS, KFAR)                                   \
+    _mm256_add_ps(_mm256_mul_ps((U), _mm256_sub_ps((KNEAR), (MINUS))),                     \
+                  _mm256_mul_ps((F), _mm256_sub_ps((PLUS), (KFAR))))
+/* (d0 u1 + d1 f1) u2 + (d2 u1 + d3 f1) f2 */
+#define PACKET_BILERP(D, U1, F1, U2, F2)                                                   \
+    _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps((D)[0], (U1)), _mm256_mul_ps((D)[1], (F1))), (U2)), \
+                  _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps((D)[2], (U1)), _mm256_mul_ps((D)[3], (F1))), (F2)))
+/* The samples at offsets o and o + 1 of the lanes in `on` (0 elsewhere). */
+#define DEFINE_PACKET_PAIR16(SUFFIX, TYPE, LOW, HIGH)                                      \
+    WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_pair_##SUFFIX( \
+        const TYPE *v, __m256i o, __m256i on, __m256 *lo, __m256 *hi)                      \
+    {                                                                                      \
+        __m256i w = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(),                    \
+                                                (const int *)(const void *)v, o, on, 2);   \
+        *lo = _mm256_cvtepi32_ps(LOW(w));                                                  \
+        *hi = _mm256_cvtepi32_ps(HIGH(w));                                                 \
+    }
+DEFINE_PACKET_PAIR16(i16, int16_t, PACKET_LOW_I16, PACKET_HIGH_I16)
+DEFINE_PACKET_PAIR16(u16, uint16_t, PACKET_LOW_U16, PACKET_HIGH_U16)
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_pair_f32(
+    const float *v, __m256i o, __m256i on, __m256 *lo, __m256 *hi)
+{
+    const __m256 onf = _mm256_castsi256_ps(on);
+    *lo = _mm256_mask_i32gather_ps(_mm256_setzero_ps(), v, o, onf, 4);
+    *hi = _mm256_mask_i32gather_ps(_mm256_setzero_ps(), v, _mm256_add_epi32(o, _mm256_set1_epi32(1)),
+                                   onf, 4);
+}
+DEFINE_PACKET_SHADE_WIDE(i16, int16_t, packet_pair_i16)
+DEFINE_PACKET_SHADE_WIDE(u16, uint16_t, packet_pair_u16)
+DEFINE_PACKET_SHADE_WIDE(f32, float, packet_pair_f32)
+
 /* value_at_u8 for eight lanes: the point clamped into the box, its cell
  * and fractions as cell_of forms them, the trilinear value. *ok: the lanes
  * of `want` it computed (packet_corners_u8 needs cells >= 2). */
@@ -1412,19 +1511,19 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_apply_
     *b = _mm256_blendv_ps(*b, _mm256_add_ps(_mm256_mul_ps(*b, scale), add), sel);
 }
 
-/* Other sample types shade lane by lane. */
+/* Inner cells shade eight lanes at once in every sample type; cells next
+ * to the volume's faces too for bytes, and lane by lane for the others
+ * (few samples). */
 #define PACKET_SHADE_u8 packet_shade_u8
+#define PACKET_SHADE_i16 packet_shade_i16
+#define PACKET_SHADE_u16 packet_shade_u16
+#define PACKET_SHADE_f32 packet_shade_f32
 #define PACKET_SHADE_CLAMPED_u8 packet_shade_clamped_u8
-#define PACKET_SHADE_OTHER(v, m, light, cell, cx, cy, cz, fx, fy, fz, k, xw, alpha, lit, scale, add) \
-    ((void)(v), (void)(scale), (void)(add), _mm256_setzero_si256())
 #define PACKET_SHADE_CLAMPED_OTHER(v, m, light, cx, cy, cz, fx, fy, fz, alpha, lit, scale, add) \
     ((void)(v), (void)(scale), (void)(add), _mm256_setzero_si256())
 #define PACKET_SHADE_CLAMPED_i16 PACKET_SHADE_CLAMPED_OTHER
 #define PACKET_SHADE_CLAMPED_u16 PACKET_SHADE_CLAMPED_OTHER
 #define PACKET_SHADE_CLAMPED_f32 PACKET_SHADE_CLAMPED_OTHER
-#define PACKET_SHADE_i16 PACKET_SHADE_OTHER
-#define PACKET_SHADE_u16 PACKET_SHADE_OTHER
-#define PACKET_SHADE_f32 PACKET_SHADE_OTHER
 
 /* Splits 8 int64 values into the two 4-lane halves. */
 

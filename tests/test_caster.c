@@ -1047,22 +1047,35 @@ static void test_isa_variants(const wcast_volume *vol, const wcast_volume *vol_f
                                      {0, 90, 1, 0},    {-60, -35, 2.5f, 0}, {30, 20, 1, 35},
                                      {123, 71, 3, 60}, {45, 45, 0.7f, 20}};
     wcast_index *ix = make_constant_index(vol, 1), *patchy = make_patchy_index(vol);
-    const wcast_volume *vols[3];
-    const wcast_tf_point *tfs[3];
+    const wcast_volume *vols[4];
+    const wcast_tf_point *tfs[4];
+    /* the fourth sample type, CT-like: every type has its own packet shading */
+    uint16_t *u16 = (uint16_t *)malloc(sizeof(uint16_t) * vol->voxels);
+    wcast_volume *vol_u16 = NULL;
+    wcast_tf_point tf_u16[TF_PROTEIN_COUNT];
     uint32_t mode, v, k, differ = 0, cases = 0;
+    size_t n;
+    CHECK(u16 != NULL, "u16 samples");
+    for (n = 0; u16 && n < vol->voxels; n++) u16[n] = (uint16_t)(builtin_voxels[n] * 200u + 7u);
+    tf_rescaled(tf_u16, 200.0, 7.0);
+    if (u16) vol_u16 = make_volume(WCAST_SAMPLE_UINT16, N64, N64, N64, u16, NULL);
     vols[0] = vol;
     vols[1] = vol_f32;
     vols[2] = vol_i16;
+    vols[3] = vol_u16;
     tfs[0] = tf_protein;
     tfs[1] = tf_f32;
     tfs[2] = tf_i16;
+    tfs[3] = tf_u16;
     if (wcast__caster_best_isa() == 0) {
         printf("  (this CPU has no AVX2: only the baseline loops exist here)\n");
         wcast_index_destroy(ix);
         wcast_index_destroy(patchy);
+        wcast_volume_destroy(vol_u16);
+        free(u16);
         return;
     }
-    for (v = 0; v < 3; v++)
+    for (v = 0; v < (vol_u16 ? 4u : 3u); v++)
         for (mode = 0; mode < 8; mode++)
             for (k = 0; k < (quick ? 2u : sizeof views / sizeof views[0]); k++) {
                 wcast_render_options ro;
@@ -1084,6 +1097,8 @@ static void test_isa_variants(const wcast_volume *vol, const wcast_volume *vol_f
           (unsigned)cases);
     wcast_index_destroy(ix);
     wcast_index_destroy(patchy);
+    wcast_volume_destroy(vol_u16);
+    free(u16);
     {
         /* Small and flat volumes: 2 voxels on an axis, odd sizes, and one too
          * small for packets (the AVX2 scalar loops then). */
