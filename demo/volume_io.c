@@ -458,21 +458,41 @@ static int open_data_file(const char *header, const char *data_path, vio_input *
 }
 
 /* Where a header format's data is: *data is the detached file data_path
- * (opened here; the caller closes it) or, when that is NULL, in itself;
- * either way all of it, since the data may end anywhere or be compressed.
+ * (opened here; the caller closes it) or, when that is NULL, in itself,
+ * copied (when a stream) as far as the payload can reach: `bytes` samples'
+ * bytes `skip` bytes after data_offset. Raw data is copied one byte past
+ * them, so that an endless stream after a header (`cat x.nhdr /dev/zero`)
+ * stops there with a size mismatch instead of filling the disk;
+ * compressed data as far as zlib's worst case for that many bytes can
+ * take; data found by its end (skip -1) or after skipped lines, all of it.
  * `where` names it for messages. */
-static int open_payload(vio_input *in, const char *data_path, vio_input *data, char *where,
+static int open_payload(vio_input *in, const char *data_path, uint64_t data_offset, int64_t skip,
+                        int compressed, size_t bytes, vio_input *data, char *where,
                         size_t where_size, char *msg, size_t msg_size)
 {
+    uint64_t need = UINT64_MAX, start = data_offset + (skip > 0 ? (uint64_t)skip : 0u);
+    if (skip >= 0 && start >= data_offset) {
+        /* (deflate's stored blocks add 5 bytes per 64 kB; a gzip or zlib
+         * wrapper and its trailer, a few dozen) */
+        uint64_t room = compressed ? (uint64_t)bytes + (uint64_t)bytes / 1024u + 65536u
+                                   : (uint64_t)bytes + 1u;
+        if (room <= UINT64_MAX - start) need = start + room;
+    }
     if (!data_path) {
         snprintf(where, where_size, "%s", in->path);
-        if (input_fill(in, UINT64_MAX, msg, msg_size)) return -1;
+        if (input_fill(in, need, msg, msg_size)) return -1;
         *data = *in;
-        return 0;
+    } else {
+        snprintf(where, where_size, "%s (data file %s)", in->path, data_path);
+        if (open_data_file(in->path, data_path, data, msg, msg_size)) return -1;
+        if (input_fill(data, need, msg, msg_size)) return -1;
     }
-    snprintf(where, where_size, "%s (data file %s)", in->path, data_path);
-    if (open_data_file(in->path, data_path, data, msg, msg_size)) return -1;
-    return input_fill(data, UINT64_MAX, msg, msg_size);
+    if (!compressed && need != UINT64_MAX && data->partial && data->size >= need)
+        return fail(msg, msg_size,
+                    "%s: size mismatch: the stream has more than the %zu data bytes after "
+                    "offset %llu that the header needs",
+                    where, bytes, (unsigned long long)start);
+    return 0;
 }
 
 /* Reads up to VIO_MAX_HEADER bytes of the input's start, NUL-terminated;
@@ -1037,7 +1057,9 @@ static int read_nrrd(vio_input *in, vio_volume *out, char *msg, size_t msg_size)
     } else {
         data_offset = (uint64_t)(cursor - head);
     }
-    if (open_payload(in, data_path, &data, where, sizeof where, msg, msg_size)) goto done;
+    if (open_payload(in, data_path, data_offset, line_skip ? -1 : byte_skip, gzip, bytes, &data,
+                     where, sizeof where, msg, msg_size))
+        goto done;
     if (line_skip && skip_lines(data.f, data_offset, line_skip, &data_offset)) {
         fail(msg, msg_size, "%s: truncated: fewer than %llu lines to skip",
              where, (unsigned long long)line_skip);
@@ -1210,7 +1232,9 @@ static int read_meta(vio_input *in, vio_volume *out, char *msg, size_t msg_size)
             goto done;
         }
     }
-    if (open_payload(in, data_path, &data, where, sizeof where, msg, msg_size)) goto done;
+    if (open_payload(in, data_path, data_offset, header_size, compressed, bytes, &data, where,
+                     sizeof where, msg, msg_size))
+        goto done;
     if (read_payload(data.f, path, where, data.size, data_offset, header_size, compressed,
                      "HeaderSize -1 cannot be used with compressed data", bytes, &out->data,
                      msg, msg_size))

@@ -36,6 +36,7 @@
 #include "volume_io.h"
 
 #include <dirent.h>
+#include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -534,6 +535,83 @@ static void test_gzip(void)
     }
 }
 
+/* A header followed by an endless stream (a writer that never stops, like
+ * `cat x.nhdr /dev/zero`): the copy stops one byte past the payload the
+ * header gives, with a size mismatch, instead of filling the disk. Also for
+ * a compressed payload (zlib's worst case for its size bounds the copy)
+ * and data that skips lines, which needs all of it: the writer then stops
+ * after 8 MB, and that much is read. */
+static pid_t endless_writer(const char *fifo, const char *header, size_t limit)
+{
+    pid_t child;
+    fflush(NULL);
+    child = fork();
+    if (child == 0) {
+        static char zeros[65536];
+        size_t sent = 0;
+        int out;
+        alarm(20);
+        signal(SIGPIPE, SIG_IGN); /* a write after the reader closed fails instead */
+        out = open(fifo, O_WRONLY);
+        if (out < 0 || write(out, header, strlen(header)) != (ssize_t)strlen(header)) _exit(1);
+        while (limit == 0 || sent < limit) {
+            if (write(out, zeros, sizeof zeros) != (ssize_t)sizeof zeros) _exit(0);
+            sent += sizeof zeros;
+        }
+        _exit(0);
+    }
+    return child;
+}
+
+static void check_endless(const char *what, const char *header, size_t limit, const char *word)
+{
+    char fifo[512];
+    pid_t child;
+    int status = 0, rc;
+    vio_volume v;
+    snprintf(fifo, sizeof fifo, "%s/endless", stream_dir);
+    unlink(fifo);
+    if (mkfifo(fifo, 0600) != 0) {
+        CHECK(0, "mkfifo %s failed", fifo);
+        return;
+    }
+    child = endless_writer(fifo, header, limit);
+    msg[0] = '\0';
+    memset(&v, 0, sizeof v);
+    rc = vio_read(fifo, NULL, &v, msg, sizeof msg);
+    CHECK(rc != 0 && strstr(msg, word) != NULL, "%s: should say '%s': %s", what, word, msg);
+    printf("  rejected %-28s %s\n", what, msg);
+    if (rc == 0) vio_free(&v);
+    /* (reading ended: the writer gets EPIPE, or has stopped at its limit) */
+    CHECK(child > 0 && waitpid(child, &status, 0) == child && WIFEXITED(status) &&
+              WEXITSTATUS(status) == 0,
+          "%s: the writer did not end", what);
+    unlink(fifo);
+}
+
+static void test_endless_streams(void)
+{
+    check_endless("NRRD + endless zeros",
+                  "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\n", 0,
+                  "stream has more than the 64 data bytes after offset");
+    check_endless("NRRD byte skip + endless",
+                  "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 4 4\nendian: little\n"
+                  "encoding: raw\nbyte skip: 10\n\n", 0,
+                  "stream has more than the 128 data bytes after offset");
+    check_endless("MetaImage + endless zeros",
+                  "ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\nElementType = MET_UCHAR\n"
+                  "ElementDataFile = LOCAL\n", 0,
+                  "stream has more than the 64 data bytes after offset");
+    /* zeros are no zlib stream: the copy ends, and inflating says so */
+    check_endless("MetaImage zlib + endless",
+                  "ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\nElementType = MET_UCHAR\n"
+                  "CompressedData = True\nElementDataFile = LOCAL\n", 0,
+                  "corrupt compressed data");
+    check_endless("NRRD line skip + 8 MB",
+                  "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n"
+                  "line skip: 1\n\n", 8u << 20, "truncated: fewer than 1 lines to skip");
+}
+
 typedef struct read_progress {
     int calls, in_order;
     float last;
@@ -710,6 +788,7 @@ static void test_streams(void)
         unlink(fifo);
     }
     test_gzip();
+    test_endless_streams();
     test_read_progress();
     alarm(0);
     CHECK(rmdir(stream_dir) == 0, "%s left files behind", stream_dir);
