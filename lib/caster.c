@@ -1262,6 +1262,23 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_headli
     *add = _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(SHADE_SPECULAR), specular), alpha);
 }
 
+/* The lanes of `lit` whose cell has a voxel of neighbours on every side
+ * (1 <= c <= inner_cells on each axis): the shading's fast case. */
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_inner_cells(
+    const march_ctx *m, __m256i lit, __m256i cx, __m256i cy, __m256i cz)
+{
+    const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1);
+    const __m256i c[3] = {cx, cy, cz};
+    __m256i inner = lit;
+    int a;
+    WCAST__UNROLL for (a = 0; a < 3; a++) {
+        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(c[a], zero));
+        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(_mm256_set1_epi32((int32_t)m->inner_cells[a]),
+                                                           _mm256_sub_epi32(c[a], one)));
+    }
+    return inner;
+}
+
 /* Headlight shading of eight byte samples at once: the scalar shade_* and
  * headlight, operation for operation, for the lit lanes whose cell has a
  * voxel of neighbours on every side (returned as a lane mask; the others go
@@ -1282,18 +1299,10 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
     const __m256i sy = _mm256_set1_epi32((int32_t)m->stride_y);
     const __m256i sz = _mm256_set1_epi32((int32_t)m->stride_z);
     const __m256 fone = _mm256_set1_ps(1.0f);
-    __m256i inner = lit, w;
+    const __m256i inner = packet_inner_cells(m, lit, cx, cy, cz);
+    __m256i w;
     __m256 ux, uy, uz, d0, d1, d2, d3, gx, gy, gz;
     int q;
-    inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cx, zero));
-    inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(_mm256_set1_epi32((int32_t)m->inner_cells[0]),
-                                                       _mm256_sub_epi32(cx, one)));
-    inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cy, zero));
-    inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(_mm256_set1_epi32((int32_t)m->inner_cells[1]),
-                                                       _mm256_sub_epi32(cy, one)));
-    inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cz, zero));
-    inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(_mm256_set1_epi32((int32_t)m->inner_cells[2]),
-                                                       _mm256_sub_epi32(cz, one)));
     if (_mm256_testz_si256(inner, inner)) return inner;
 #define GATHER_AT(OFFSET) _mm256_mask_i32gather_epi32(zero, base, _mm256_add_epi32(cell, (OFFSET)), inner, 1)
 #define BYTE0(x) _mm256_cvtepi32_ps(_mm256_and_si256((x), low))
@@ -1359,19 +1368,10 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
         const __m256i sz = _mm256_set1_epi32((int32_t)m->stride_z);                        \
         const __m256 fone = _mm256_set1_ps(1.0f);                                          \
         const __m256i rows[4] = {zero, sy, sz, _mm256_add_epi32(sy, sz)};                  \
-        __m256i inner = lit;                                                               \
+        const __m256i inner = packet_inner_cells(m, lit, cx, cy, cz);                      \
         __m256 ux, uy, uz, lo, hi, plo, phi, dx[4], d[4], gx, gy, gz;                      \
         int q;                                                                             \
         (void)xwords;                                                                      \
-        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cx, zero));                     \
-        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(                                \
-                    _mm256_set1_epi32((int32_t)m->inner_cells[0]), _mm256_sub_epi32(cx, one))); \
-        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cy, zero));                     \
-        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(                                \
-                    _mm256_set1_epi32((int32_t)m->inner_cells[1]), _mm256_sub_epi32(cy, one))); \
-        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(cz, zero));                     \
-        inner = _mm256_and_si256(inner, _mm256_cmpgt_epi32(                                \
-                    _mm256_set1_epi32((int32_t)m->inner_cells[2]), _mm256_sub_epi32(cz, one))); \
         if (_mm256_testz_si256(inner, inner)) return inner;                                \
         ux = _mm256_sub_ps(fone, fx);                                                      \
         uy = _mm256_sub_ps(fone, fy);                                                      \
