@@ -1320,21 +1320,97 @@ static int slc_rle(const unsigned char *in, size_t n, unsigned char *out, size_t
     return 0;
 }
 
+/* The header up to the icon: magic, dims and bits into v[0..4], the voxel
+ * sizes, then unit, source, modification, compression and the icon's size
+ * into v[5..10]; c is left after the 'X' that starts the icon. */
+static int slc_header(slc_cursor *c, const char *path, uint64_t v[11], float spacing[3],
+                      char *msg, size_t msg_size)
+{
+    static const char *const names[] = {"magic", "x size", "y size", "z size",
+                                        "bits per voxel"};
+    char tok[64];
+    int i;
+    for (i = 0; i < 5; i++) {
+        if (slc_uint(c, UINT32_MAX, &v[i])) {
+            if (i == 0) return fail(msg, msg_size, "%s: not an SLC file (no magic number)", path);
+            return fail(msg, msg_size, "%s: SLC header: bad or missing %s", path, names[i]);
+        }
+    }
+    if (v[0] != 11111)
+        return fail(msg, msg_size, "%s: not an SLC file (magic %llu, expected 11111)", path,
+                    (unsigned long long)v[0]);
+    if (v[4] != 8)
+        return fail(msg, msg_size, "%s: SLC with %llu bits per voxel not supported (8 only)",
+                    path, (unsigned long long)v[4]);
+    for (i = 0; i < 3; i++) {
+        double sp;
+        const char *p = tok;
+        if (!slc_token(c, tok) || parse_double(&p, &sp) || *p || !(sp > 0.0) || !(sp < 1e30))
+            return fail(msg, msg_size, "%s: SLC header: bad voxel size %d", path, i);
+        spacing[i] = (float)sp;
+    }
+    /* unit type, data source, data modification, compression, icon w, icon h */
+    for (i = 5; i < 11; i++)
+        if (slc_uint(c, UINT32_MAX, &v[i]))
+            return fail(msg, msg_size, "%s: SLC header: truncated or bad number", path);
+    if (v[8] > 1)
+        return fail(msg, msg_size, "%s: SLC compression %llu unknown (0 = none, 1 = RLE)", path,
+                    (unsigned long long)v[8]);
+    slc_skip_space(c);
+    if (c->p >= c->end || *c->p != 'X')
+        return fail(msg, msg_size, "%s: SLC header: missing 'X' before the icon", path);
+    c->p++;
+    return 0;
+}
+
+/* How much of a stream an SLC file can take, from its header (in the first
+ * VIO_MAX_HEADER bytes, which input_copy holds): the header, the icon, and
+ * per slice its bytes, or with RLE a count and at most 2 bytes per voxel
+ * (runs of one), then a little trailing space. A stream that holds more
+ * is refused there, so an endless one stops (it used to be copied up to
+ * the largest volume). 0: no bound (the header is bad; the full read says
+ * why). */
+static uint64_t slc_stream_bound(vio_input *in)
+{
+    unsigned char head[VIO_MAX_HEADER];
+    size_t n;
+    uint64_t v[11], plane, slices;
+    float spacing[3];
+    char ignored[8];
+    slc_cursor c;
+    int i;
+    if (fseeko(in->f, 0, SEEK_SET) != 0) return 0;
+    n = fread(head, 1, sizeof head, in->f);
+    c.p = head;
+    c.end = head + n;
+    if (slc_header(&c, in->path, v, spacing, ignored, sizeof ignored)) return 0;
+    for (i = 1; i <= 3; i++)
+        if (v[i] < 1 || v[i] > WCAST_MAX_DIM) return 0;
+    if (v[9] > 4096 || v[10] > 4096) return 0;
+    plane = v[1] * v[2];
+    slices = v[8] ? v[3] * (2u * plane + 64u) : v[3] * plane;
+    return (uint64_t)(c.p - head) + 3u * v[9] * v[10] + slices + 4096u;
+}
+
 static int read_slc(vio_input *in, vio_volume *out, char *msg, size_t msg_size)
 {
     const char *path = in->path;
-    uint64_t file_size, v[12];
+    uint64_t file_size, v[12], bound = in->partial ? slc_stream_bound(in) : 0;
     unsigned char *file = NULL, *data = NULL;
     slc_cursor c;
     uint32_t dims[3];
     float spacing[3];
     size_t bytes, plane, z;
-    char tok[64];
     int i, rc = -1;
-    static const char *const names[] = {"magic", "x size", "y size", "z size",
-                                        "bits per voxel"};
 
-    if (input_fill(in, (uint64_t)WCAST_MAX_VOXELS + (1u << 26) + 1u, msg, msg_size)) return -1;
+    if (input_fill(in, bound ? bound + 1u : (uint64_t)WCAST_MAX_VOXELS + (1u << 26) + 1u, msg,
+                   msg_size))
+        return -1;
+    if (bound && in->partial && in->size > bound)
+        return fail(msg, msg_size,
+                    "%s: size mismatch: the stream holds more than the %llu bytes an SLC "
+                    "volume of this header can take",
+                    path, (unsigned long long)bound);
     file_size = in->size;
     if (file_size > (uint64_t)WCAST_MAX_VOXELS + (1u << 26) || file_size > SIZE_MAX)
         return fail(msg, msg_size, "%s: file too large for an SLC volume", path);
@@ -1347,51 +1423,7 @@ static int read_slc(vio_input *in, vio_volume *out, char *msg, size_t msg_size)
     }
     c.p = file;
     c.end = file + file_size;
-
-    for (i = 0; i < 5; i++) {
-        if (slc_uint(&c, UINT32_MAX, &v[i])) {
-            if (i == 0) fail(msg, msg_size, "%s: not an SLC file (no magic number)", path);
-            else fail(msg, msg_size, "%s: SLC header: bad or missing %s", path, names[i]);
-            goto done;
-        }
-    }
-    if (v[0] != 11111) {
-        fail(msg, msg_size, "%s: not an SLC file (magic %llu, expected 11111)", path,
-             (unsigned long long)v[0]);
-        goto done;
-    }
-    if (v[4] != 8) {
-        fail(msg, msg_size, "%s: SLC with %llu bits per voxel not supported (8 only)", path,
-             (unsigned long long)v[4]);
-        goto done;
-    }
-    for (i = 0; i < 3; i++) {
-        double s;
-        const char *p = tok;
-        if (!slc_token(&c, tok) || parse_double(&p, &s) || *p || !(s > 0.0) || !(s < 1e30)) {
-            fail(msg, msg_size, "%s: SLC header: bad voxel size %d", path, i);
-            goto done;
-        }
-        spacing[i] = (float)s;
-    }
-    /* unit type, data source, data modification, compression, icon w, icon h */
-    for (i = 5; i < 11; i++) {
-        if (slc_uint(&c, UINT32_MAX, &v[i])) {
-            fail(msg, msg_size, "%s: SLC header: truncated or bad number", path);
-            goto done;
-        }
-    }
-    if (v[8] > 1) {
-        fail(msg, msg_size, "%s: SLC compression %llu unknown (0 = none, 1 = RLE)", path,
-             (unsigned long long)v[8]);
-        goto done;
-    }
-    slc_skip_space(&c);
-    if (c.p >= c.end || *c.p != 'X') {
-        fail(msg, msg_size, "%s: SLC header: missing 'X' before the icon", path);
-        goto done;
-    }
-    c.p++;
+    if (slc_header(&c, path, v, spacing, msg, msg_size)) goto done;
     if (v[9] > 4096 || v[10] > 4096 ||
         (uint64_t)(c.end - c.p) < 3u * v[9] * v[10]) {
         fail(msg, msg_size, "%s: truncated: icon of %llux%llu does not fit", path,

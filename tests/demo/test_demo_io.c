@@ -538,9 +538,9 @@ static void test_gzip(void)
 /* A header followed by an endless stream (a writer that never stops, like
  * `cat x.nhdr /dev/zero`): the copy stops one byte past the payload the
  * header gives, with a size mismatch, instead of filling the disk. Also for
- * a compressed payload (zlib's worst case for its size bounds the copy)
- * and data that skips lines, which needs all of it: the writer then stops
- * after 8 MB, and that much is read. */
+ * a compressed payload (zlib's worst case for its size bounds the copy),
+ * SLC (what its header's dims can take), and data that skips lines, which
+ * needs all of it: the writer then stops after 8 MB, and that much is read. */
 static pid_t endless_writer(const char *fifo, const char *header, size_t limit)
 {
     pid_t child;
@@ -607,6 +607,12 @@ static void test_endless_streams(void)
                   "ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\nElementType = MET_UCHAR\n"
                   "CompressedData = True\nElementDataFile = LOCAL\n", 0,
                   "corrupt compressed data");
+    /* 33 header bytes, no icon, 4 slices of 16 voxels (RLE: 2 * 16 + 64 each),
+     * 4096 of trailing space */
+    check_endless("SLC + endless zeros", "11111 4 4 4 8\n1 1 1\n0 0 0 0 0 0\nX", 0,
+                  "stream holds more than the 4193 bytes an SLC volume");
+    check_endless("SLC RLE + endless zeros", "11111 4 4 4 8\n1 1 1\n0 0 0 1 0 0\nX", 0,
+                  "stream holds more than the 4513 bytes an SLC volume");
     check_endless("NRRD line skip + 8 MB",
                   "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n"
                   "line skip: 1\n\n", 8u << 20, "truncated: fewer than 1 lines to skip");
