@@ -51,7 +51,7 @@
 /* Below this squared cosine the specular term (at most 2^-64) is dropped:
  * squaring further would make subnormal floats, and each vector operation
  * with one costs a microcode assist of about a hundred cycles (neghip shaded
- * 150x150 with skipping: 17 % of the frame). */
+ * 150x150 with skipping: 18 % of the frame). */
 #define SPECULAR_FLOOR 0.0625f
 
 /* Longest ray, in grid points: keeps (float)i exact (2^24). */
@@ -593,8 +593,8 @@ static inline shade_terms headlight(const ray_in *ray, float gx, float gy, float
     int q;
     if (g2 > 0.0f) {
         /* From the squared cosine: the specular power needs no square root
-         * and one squaring fewer, and the diffuse root runs beside it (the
-         * packets' longest chain, shaded frames 15-20 % faster). */
+         * and one squaring fewer, and the diffuse root runs beside it (a
+         * shorter dependency chain in the packets: shaded frames 3 % faster). */
         float dot = gx * ray->light[0] + gy * ray->light[1] + gz * ray->light[2];
         float cos2 = clampf(dot * dot / g2, 0.0f, 1.0f);
         diffuse = sqrtf(cos2);
