@@ -96,6 +96,8 @@ static const wcast_tf_point tf_protein[] = {
     {60.0f, 0.2f, 0.6f, 1.0f, 0.3f},     {120.0f, 1.0f, 0.8f, 0.2f, 0.6f},
     {255.0f, 1.0f, 0.2f, 0.1f, 1.0f}};
 #define TF_PROTEIN_COUNT 5u
+/* uint8, float32, int16, uint16: the volumes main builds from the same data */
+#define SAMPLE_TYPES 4u
 
 /* The same function rescaled to data range [lo, hi] (for int16/float). */
 static void tf_rescaled(wcast_tf_point out[TF_PROTEIN_COUNT], double scale, double offset)
@@ -441,8 +443,9 @@ static void check_skip_lossless(const char *what, const wcast_volume *vol,
                                 const wcast_render_options *base, const wcast_camera *cam);
 
 static void test_reference(const wcast_volume *vol, const wcast_volume *vol_f32,
-                           const wcast_volume *vol_i16, const wcast_tf_point *tf_f32,
-                           const wcast_tf_point *tf_i16)
+                           const wcast_volume *vol_i16, const wcast_volume *vol_u16,
+                           const wcast_tf_point *tf_f32, const wcast_tf_point *tf_i16,
+                           const wcast_tf_point *tf_u16)
 {
     wcast_render_options ro;
     wcast_camera ortho = orbit(vol, 30.0f, 20.0f, 1.6f, 0.0f);
@@ -476,23 +479,13 @@ static void test_reference(const wcast_volume *vol, const wcast_volume *vol_f32,
     ro.shading = 1;
     check_against_reference("shaded ortho i16", vol_i16, NULL, &ro, &ortho, 40, 40, 3);
 
-    {
-        /* uint16, CT-like range: the fourth sample type. */
-        uint16_t *u16 = (uint16_t *)malloc(sizeof(uint16_t) * vol->voxels);
-        wcast_tf_point tf_u16[TF_PROTEIN_COUNT];
-        wcast_volume *vol_u16;
-        for (i = 0; i < vol->voxels; i++) u16[i] = (uint16_t)(builtin_voxels[i] * 200u + 7u);
-        tf_rescaled(tf_u16, 200.0, 7.0);
-        vol_u16 = make_volume(WCAST_SAMPLE_UINT16, N64, N64, N64, u16, NULL);
-        default_options(&ro);
-        ro.tf_points = tf_u16;
-        check_against_reference("uniform ortho u16", vol_u16, NULL, &ro, &ortho, 40, 40, 3);
-        ro.skip_empty = 1;
-        check_against_reference("skip persp u16", vol_u16, NULL, &ro, &persp, 40, 40, 3);
-        check_skip_lossless("skip u16", vol_u16, &ro, &persp);
-        wcast_volume_destroy(vol_u16);
-        free(u16);
-    }
+    /* uint16, CT-like range: the fourth sample type. */
+    default_options(&ro);
+    ro.tf_points = tf_u16;
+    check_against_reference("uniform ortho u16", vol_u16, NULL, &ro, &ortho, 40, 40, 3);
+    ro.skip_empty = 1;
+    check_against_reference("skip persp u16", vol_u16, NULL, &ro, &persp, 40, 40, 3);
+    check_skip_lossless("skip u16", vol_u16, &ro, &persp);
 
     /* Adaptive with a varied hand-made index (levels 0..3 by 4^3 blocks). */
     for (i = 0; i < vol->voxels; i++) {
@@ -974,27 +967,18 @@ static wcast_index *make_patchy_index(const wcast_volume *vol)
  * specular power once squared small cosines into them: a fifth of a shaded
  * frame). The underflow flag, raised by any such result, must stay clear
  * over wcast_render_image (threads = 1 renders on this thread), for every
- * loop variant, mode, shading and sample type. (Not the renderer's set-up:
+ * loop variant, mode, shading and sample type (vols[0]: the bytes). (Not the renderer's set-up:
  * pow() may underflow to 0 there, once per table entry.) */
-static void test_no_subnormals(const wcast_volume *vol, const wcast_volume *vol_f32,
-                               const wcast_volume *vol_i16, const wcast_tf_point *tf_f32,
-                               const wcast_tf_point *tf_i16)
+static void test_no_subnormals(const wcast_volume *const vols[SAMPLE_TYPES],
+                               const wcast_tf_point *const tfs[SAMPLE_TYPES])
 {
 #ifdef FE_UNDERFLOW
-    const wcast_volume *vols[3];
-    const wcast_tf_point *tfs[3];
-    wcast_index *patchy = make_patchy_index(vol);
+    wcast_index *patchy = make_patchy_index(vols[0]);
     uint32_t isa, v, mode, raised = 0, cases = 0;
     uint8_t *rgba = (uint8_t *)malloc(96 * 80 * 4);
-    vols[0] = vol;
-    vols[1] = vol_f32;
-    vols[2] = vol_i16;
-    tfs[0] = tf_protein;
-    tfs[1] = tf_f32;
-    tfs[2] = tf_i16;
     CHECK(patchy && rgba, "index and image");
     for (isa = 0; patchy && rgba && isa <= wcast__caster_best_isa(); isa++)
-        for (v = 0; v < 3; v++)
+        for (v = 0; v < SAMPLE_TYPES; v++)
             for (mode = 0; mode < 8; mode++) {
                 wcast_render_options ro;
                 wcast_renderer *r = NULL;
@@ -1033,49 +1017,28 @@ static void test_no_subnormals(const wcast_volume *vol, const wcast_volume *vol_
     wcast_index_destroy(patchy);
     free(rgba);
 #else
-    (void)vol, (void)vol_f32, (void)vol_i16, (void)tf_f32, (void)tf_i16;
+    (void)vols, (void)tfs;
     printf("  (no FE_UNDERFLOW here: subnormal check skipped)\n");
 #endif
 }
 
-static void test_isa_variants(const wcast_volume *vol, const wcast_volume *vol_f32,
-                              const wcast_volume *vol_i16, const wcast_tf_point *tf_f32,
-                              const wcast_tf_point *tf_i16)
+static void test_isa_variants(const wcast_volume *const vols[SAMPLE_TYPES],
+                              const wcast_tf_point *const tfs[SAMPLE_TYPES])
 {
     static const float views[][4] = {/* azimuth, elevation, zoom, fov */
                                      {30, 20, 1, 0},   {0, 0, 1, 0},    {90, 0, 1.3f, 0},
                                      {0, 90, 1, 0},    {-60, -35, 2.5f, 0}, {30, 20, 1, 35},
                                      {123, 71, 3, 60}, {45, 45, 0.7f, 20}};
+    const wcast_volume *vol = vols[0];
     wcast_index *ix = make_constant_index(vol, 1), *patchy = make_patchy_index(vol);
-    const wcast_volume *vols[4];
-    const wcast_tf_point *tfs[4];
-    /* the fourth sample type, CT-like: every type has its own packet shading */
-    uint16_t *u16 = (uint16_t *)malloc(sizeof(uint16_t) * vol->voxels);
-    wcast_volume *vol_u16 = NULL;
-    wcast_tf_point tf_u16[TF_PROTEIN_COUNT];
     uint32_t mode, v, k, differ = 0, cases = 0;
-    size_t n;
-    CHECK(u16 != NULL, "u16 samples");
-    for (n = 0; u16 && n < vol->voxels; n++) u16[n] = (uint16_t)(builtin_voxels[n] * 200u + 7u);
-    tf_rescaled(tf_u16, 200.0, 7.0);
-    if (u16) vol_u16 = make_volume(WCAST_SAMPLE_UINT16, N64, N64, N64, u16, NULL);
-    vols[0] = vol;
-    vols[1] = vol_f32;
-    vols[2] = vol_i16;
-    vols[3] = vol_u16;
-    tfs[0] = tf_protein;
-    tfs[1] = tf_f32;
-    tfs[2] = tf_i16;
-    tfs[3] = tf_u16;
     if (wcast__caster_best_isa() == 0) {
         printf("  (this CPU has no AVX2: only the baseline loops exist here)\n");
         wcast_index_destroy(ix);
         wcast_index_destroy(patchy);
-        wcast_volume_destroy(vol_u16);
-        free(u16);
         return;
     }
-    for (v = 0; v < (vol_u16 ? 4u : 3u); v++)
+    for (v = 0; v < SAMPLE_TYPES; v++)
         for (mode = 0; mode < 8; mode++)
             for (k = 0; k < (quick ? 2u : sizeof views / sizeof views[0]); k++) {
                 wcast_render_options ro;
@@ -1097,8 +1060,6 @@ static void test_isa_variants(const wcast_volume *vol, const wcast_volume *vol_f
           (unsigned)cases);
     wcast_index_destroy(ix);
     wcast_index_destroy(patchy);
-    wcast_volume_destroy(vol_u16);
-    free(u16);
     {
         /* Small and flat volumes: 2 voxels on an axis, odd sizes, and one too
          * small for packets (the AVX2 scalar loops then). */
@@ -2248,40 +2209,52 @@ static void test_real_index(const wcast_volume *vol)
 
 int main(void)
 {
-    wcast_volume *vol, *vol_f32, *vol_i16;
+    wcast_volume *vol, *vol_f32, *vol_i16, *vol_u16;
     float *f32 = (float *)malloc(sizeof(float) * N64 * N64 * N64);
     int16_t *i16 = (int16_t *)malloc(sizeof(int16_t) * N64 * N64 * N64);
+    uint16_t *u16 = (uint16_t *)malloc(sizeof(uint16_t) * N64 * N64 * N64);
     const float aniso[3] = {1.0f, 0.8f, 1.25f};
-    wcast_tf_point tf_f32[TF_PROTEIN_COUNT], tf_i16[TF_PROTEIN_COUNT];
+    wcast_tf_point tf_f32[TF_PROTEIN_COUNT], tf_i16[TF_PROTEIN_COUNT], tf_u16[TF_PROTEIN_COUNT];
     size_t i;
 
     quick = getenv("WCAST_TEST_QUICK") && atoi(getenv("WCAST_TEST_QUICK")) == 1;
     CHECK(wcast_builtin_protein(N64, builtin_voxels), "built-in volume");
-    /* The same data as float (scaled, offset, non-integer) and as int16
-     * (CT-like negative offset), with anisotropic spacing for variety. */
+    /* The same data as float (scaled, offset, non-integer, with anisotropic
+     * spacing for variety), as int16 (CT-like negative offset) and as
+     * uint16 (CT-like range). */
+    CHECK(f32 && i16 && u16, "samples");
+    if (!f32 || !i16 || !u16) return check_summary("test_caster");
     for (i = 0; i < N64 * N64 * N64; i++) {
         f32[i] = (float)(builtin_voxels[i] * 0.037 - 3.0);
         i16[i] = (int16_t)(builtin_voxels[i] * 8 - 1024);
+        u16[i] = (uint16_t)(builtin_voxels[i] * 200u + 7u);
     }
     tf_rescaled(tf_f32, 0.037, -3.0);
     tf_rescaled(tf_i16, 8.0, -1024.0);
+    tf_rescaled(tf_u16, 200.0, 7.0);
     vol = make_volume(WCAST_SAMPLE_UINT8, N64, N64, N64, builtin_voxels, NULL);
     vol_f32 = make_volume(WCAST_SAMPLE_FLOAT32, N64, N64, N64, f32, aniso);
     vol_i16 = make_volume(WCAST_SAMPLE_INT16, N64, N64, N64, i16, NULL);
-    CHECK(vol && vol_f32 && vol_i16, "volumes");
-    if (!vol || !vol_f32 || !vol_i16) return check_summary("test_caster");
+    vol_u16 = make_volume(WCAST_SAMPLE_UINT16, N64, N64, N64, u16, NULL);
+    CHECK(vol && vol_f32 && vol_i16 && vol_u16, "volumes");
+    if (!vol || !vol_f32 || !vol_i16 || !vol_u16) return check_summary("test_caster");
 
     if (getenv("WCAST_WRITE_GOLDEN")) {
         golden(vol, "golden_ortho_64.ppm", 0, 0.0f, 0);
         golden(vol, "golden_persp_shaded_64.ppm", 1, 35.0f, 0);
         return check_summary("test_caster");
     }
-    test_reference(vol, vol_f32, vol_i16, tf_f32, tf_i16);
+    test_reference(vol, vol_f32, vol_i16, vol_u16, tf_f32, tf_i16, tf_u16);
     test_skipping(vol, vol_f32, vol_i16, tf_f32, tf_i16);
     test_adaptive_hand_made(vol);
     test_adaptive_skip_loop(vol);
-    test_isa_variants(vol, vol_f32, vol_i16, tf_f32, tf_i16);
-    test_no_subnormals(vol, vol_f32, vol_i16, tf_f32, tf_i16);
+    {
+        /* every sample type, each with its transfer function */
+        const wcast_volume *const typed[SAMPLE_TYPES] = {vol, vol_f32, vol_i16, vol_u16};
+        const wcast_tf_point *const typed_tf[SAMPLE_TYPES] = {tf_protein, tf_f32, tf_i16, tf_u16};
+        test_isa_variants(typed, typed_tf);
+        test_no_subnormals(typed, typed_tf);
+    }
     test_occupancy_bounds(vol, vol_f32, tf_f32);
     test_opacity_units();
     test_tiny_range();
@@ -2303,7 +2276,9 @@ int main(void)
     wcast_volume_destroy(vol);
     wcast_volume_destroy(vol_f32);
     wcast_volume_destroy(vol_i16);
+    wcast_volume_destroy(vol_u16);
     free(f32);
     free(i16);
+    free(u16);
     return check_summary("test_caster");
 }
