@@ -2135,18 +2135,15 @@ typedef struct packet_shade_state {
                     }                                                                      \
                 }                                                                          \
                 }                                                                          \
-                /* Lanes without a sample composite zeros: no change, bit for bit. */    \
+                /* Lanes without a sample composite with weight 0 (their table  */   \
+                /* entries are finite, so + 0 * x: no change, bit for bit).      */   \
                 {                                                                          \
-                    __m256 mask = _mm256_castsi256_ps(work);                               \
-                    r = _mm256_and_ps(r, mask);                                            \
-                    g = _mm256_and_ps(g, mask);                                            \
-                    b = _mm256_and_ps(b, mask);                                            \
-                    alpha = _mm256_and_ps(alpha, mask);                                    \
+                    const __m256 weight = _mm256_and_ps(tr, _mm256_castsi256_ps(work));    \
+                    cr = _mm256_add_ps(cr, _mm256_mul_ps(weight, r));                      \
+                    cg = _mm256_add_ps(cg, _mm256_mul_ps(weight, g));                      \
+                    cb = _mm256_add_ps(cb, _mm256_mul_ps(weight, b));                      \
+                    tr = _mm256_sub_ps(tr, _mm256_mul_ps(weight, alpha));                  \
                 }                                                                          \
-                cr = _mm256_add_ps(cr, _mm256_mul_ps(tr, r));                              \
-                cg = _mm256_add_ps(cg, _mm256_mul_ps(tr, g));                              \
-                cb = _mm256_add_ps(cb, _mm256_mul_ps(tr, b));                              \
-                tr = _mm256_sub_ps(tr, _mm256_mul_ps(tr, alpha));                          \
                 samples = _mm256_sub_epi32(samples, work);                                 \
                 if (ADAPTIVE && p_leveled) {                                               \
                     /* Per level, counted in vectors without branches. */                 \
