@@ -1085,26 +1085,35 @@ WCAST__AVX2_ATTR static inline __m256i packet_coord(__m256i base, __m256i step, 
     return _mm256_add_epi64(base, _mm256_add_epi64(low, _mm256_slli_epi64(high, 32)));
 }
 
-/* The corners of the lanes' cells (x + 2y + 4z) as floats. Rows (y, z) =
- * 00, 10, 01, 11 start at c, c + sy, c + sz, c + sy + sz, and x, x + 1 sit
- * side by side: one 32-bit gather per row fetches both. */
-WCAST__AVX2_ATTR static inline void packet_corners_u8(const uint8_t *v, __m256i c, __m256i sy,
-                                                       __m256i sz, __m256 k[8])
+/* The rows of the lanes' cells: rows (y, z) = 00, 10, 01, 11 start at c,
+ * c + sy, c + sz, c + sy + sz, and x, x + 1 sit side by side, so one 32-bit
+ * gather per row fetches both (as its top two bytes). */
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_row_words_u8(
+    const uint8_t *v, __m256i c, __m256i sy, __m256i sz, __m256i words[4])
 {
     /* The word at c - 2 ends with bytes c, c + 1, so it never reads past the
      * last voxel; the caller sees that c >= 2. */
     const int *base = (const int *)(const void *)v;
-    const __m256i low = _mm256_set1_epi32(0xff);
     __m256i row[4];
     int q;
     row[0] = _mm256_sub_epi32(c, _mm256_set1_epi32(2));
     row[1] = _mm256_add_epi32(row[0], sy);
     row[2] = _mm256_add_epi32(row[0], sz);
     row[3] = _mm256_add_epi32(row[1], sz);
+    WCAST__UNROLL for (q = 0; q < 4; q++) words[q] = _mm256_i32gather_epi32(base, row[q], 1);
+}
+
+/* The corners of the lanes' cells (x + 2y + 4z) as floats. */
+WCAST__AVX2_ATTR static inline void packet_corners_u8(const uint8_t *v, __m256i c, __m256i sy,
+                                                       __m256i sz, __m256 k[8])
+{
+    const __m256i low = _mm256_set1_epi32(0xff);
+    __m256i w[4];
+    int q;
+    packet_row_words_u8(v, c, sy, sz, w);
     WCAST__UNROLL for (q = 0; q < 4; q++) {
-        __m256i w = _mm256_i32gather_epi32(base, row[q], 1);
-        k[2 * q] = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(w, 16), low));
-        k[2 * q + 1] = _mm256_cvtepi32_ps(_mm256_srli_epi32(w, 24));
+        k[2 * q] = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(w[q], 16), low));
+        k[2 * q + 1] = _mm256_cvtepi32_ps(_mm256_srli_epi32(w[q], 24));
     }
 }
 
@@ -1239,21 +1248,15 @@ WCAST__AVX2_ATTR static inline __m256 packet_value_u8(const uint8_t *v, __m256i 
                                                       __m256i sz, __m256i pairs, __m256 fy,
                                                       __m256 fz)
 {
-    const int *base = (const int *)(const void *)v;
     const __m256i spread = _mm256_setr_epi8(2, -128, 3, -128, 6, -128, 7, -128, 10, -128, 11, -128,
                                             14, -128, 15, -128, 2, -128, 3, -128, 6, -128, 7, -128,
                                             10, -128, 11, -128, 14, -128, 15, -128);
-    __m256i row[4];
+    __m256i w[4];
     __m256 x[4];
     int q;
-    row[0] = _mm256_sub_epi32(c, _mm256_set1_epi32(2));
-    row[1] = _mm256_add_epi32(row[0], sy);
-    row[2] = _mm256_add_epi32(row[0], sz);
-    row[3] = _mm256_add_epi32(row[1], sz);
-    WCAST__UNROLL for (q = 0; q < 4; q++) {
-        __m256i w = _mm256_i32gather_epi32(base, row[q], 1);
-        x[q] = _mm256_cvtepi32_ps(_mm256_madd_epi16(_mm256_shuffle_epi8(w, spread), pairs));
-    }
+    packet_row_words_u8(v, c, sy, sz, w);
+    WCAST__UNROLL for (q = 0; q < 4; q++)
+        x[q] = _mm256_cvtepi32_ps(_mm256_madd_epi16(_mm256_shuffle_epi8(w[q], spread), pairs));
     return packet_yz(x[0], x[1], x[2], x[3], fy, fz, _mm256_set1_ps(XWEIGHT_SCALE));
 }
 
