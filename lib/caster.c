@@ -452,14 +452,16 @@ typedef struct march_ctx {
  * int64, so grid point i is base + i*step exactly, however it is reached. */
 #define FIXED_SHIFT 32
 #define FIXED_ONE ((int64_t)1 << FIXED_SHIFT)
-/* uint8 volumes interpolate along x with weights of XWEIGHT_BITS bits, the
- * position's fraction truncated: k0 (2^14 - w) + k1 w is then an exact
- * integer below 2^24, which the unshaded packets get from one vpshufb and
- * one vpmaddwd per row instead of two conversions and three float
- * operations (neghip 512x512, one thread, unshaded: the reference, skipping
- * and D4 E = 10 each about 9 % faster). A value moves by at most
- * 255 / 2^14 (0.016) against the float fraction. Other sample types
- * interpolate with the float fraction. */
+/* Integer samples (uint8, int16, uint16) interpolate along x with weights
+ * of XWEIGHT_BITS bits, the position's fraction truncated: k0 (2^14 - w) +
+ * k1 w is then an exact integer (below 2^24 for bytes, 2^30 for 16 bits),
+ * which the packets get from one vpmaddwd per row instead of two
+ * conversions and three float operations (neghip 512x512, one thread,
+ * unshaded: the reference, skipping and D4 E = 10 each about 9 % faster;
+ * the walnut's uint16 6-9 %). The scalar loop forms the same integer and
+ * rounds it to float once. A value moves by at most its cell's x
+ * difference / 2^14 (0.016 for bytes) against the float fraction. float32
+ * samples interpolate with the float fraction. */
 #define XWEIGHT_BITS 14
 #define XWEIGHT_ONE (1u << XWEIGHT_BITS)
 #define XWEIGHT_SHIFT (FIXED_SHIFT - XWEIGHT_BITS)
@@ -799,14 +801,7 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         {                                                                                  \
             const TYPE *c = vox + cell;                                                    \
             float gx = 1.0f - fx, gy = 1.0f - fy, gz = 1.0f - fz;                          \
-            float x00, x10, x01, x11, xf = fx, xg = gx; /* the x weights */              \
-            if (XWEIGHTS_##SUFFIX) {                                                       \
-                /* (px - cx 2^32 reaches 2^32 only on a top face, clamped) */             \
-                uint32_t w = CLAMP ? (uint32_t)((px - ((uint64_t)cx << FIXED_SHIFT)) >> XWEIGHT_SHIFT) \
-                                   : (uint32_t)px >> XWEIGHT_SHIFT;                        \
-                xf = (float)w;                                                             \
-                xg = (float)(XWEIGHT_ONE - w);                                             \
-            }                                                                              \
+            float x00, x10, x01, x11;                                                      \
             k0 = TO_FLOAT_##SUFFIX(c[0]);                                                  \
             k1 = TO_FLOAT_##SUFFIX(c[nx]);                                                 \
             k2 = TO_FLOAT_##SUFFIX(c[ny]);                                                 \
@@ -815,10 +810,22 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
             k5 = TO_FLOAT_##SUFFIX(c[nz + nx]);                                            \
             k6 = TO_FLOAT_##SUFFIX(c[nz + ny]);                                            \
             k7 = TO_FLOAT_##SUFFIX(c[nz + ny + nx]);                                       \
-            x00 = k0 * xg + k1 * xf;                                                       \
-            x10 = k2 * xg + k3 * xf;                                                       \
-            x01 = k4 * xg + k5 * xf;                                                       \
-            x11 = k6 * xg + k7 * xf;                                                       \
+            if (XWEIGHTS_##SUFFIX) {                                                       \
+                /* integer x sums, rounded once (px - cx 2^32 reaches 2^32 only */        \
+                /* on a top face, clamped)                                       */        \
+                const int32_t w = (int32_t)(CLAMP ? (uint32_t)((px - ((uint64_t)cx << FIXED_SHIFT)) >> XWEIGHT_SHIFT) \
+                                                  : (uint32_t)px >> XWEIGHT_SHIFT);        \
+                const int32_t u = (int32_t)XWEIGHT_ONE - w;                                \
+                x00 = (float)((int32_t)c[0] * u + (int32_t)c[nx] * w);                     \
+                x10 = (float)((int32_t)c[ny] * u + (int32_t)c[ny + nx] * w);               \
+                x01 = (float)((int32_t)c[nz] * u + (int32_t)c[nz + nx] * w);               \
+                x11 = (float)((int32_t)c[nz + ny] * u + (int32_t)c[nz + ny + nx] * w);     \
+            } else {                                                                       \
+                x00 = k0 * gx + k1 * fx;                                                   \
+                x10 = k2 * gx + k3 * fx;                                                   \
+                x01 = k4 * gx + k5 * fx;                                                   \
+                x11 = k6 * gx + k7 * fx;                                                   \
+            }                                                                              \
             value = (x00 * gy + x10 * fy) * gz + (x01 * gy + x11 * fy) * fz;               \
             if (XWEIGHTS_##SUFFIX) value *= XWEIGHT_SCALE;                                 \
         }                                                                                  \
@@ -937,8 +944,8 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
 /* Sample to float in the loop: bytes through a 256-entry table (a load is
  * cheaper than an integer conversion), wider types by conversion. */
 #define XWEIGHTS_u8 1
-#define XWEIGHTS_i16 0
-#define XWEIGHTS_u16 0
+#define XWEIGHTS_i16 1
+#define XWEIGHTS_u16 1
 #define XWEIGHTS_f32 0
 #define TO_FLOAT_u8(x) (byte_value[(x)])
 #define TO_FLOAT_i16(x) ((void)byte_value, (float)(x))
@@ -1085,6 +1092,29 @@ WCAST__AVX2_ATTR static inline __m256i packet_coord(__m256i base, __m256i step, 
     return _mm256_add_epi64(base, _mm256_add_epi64(low, _mm256_slli_epi64(high, 32)));
 }
 
+/* The y and z steps of the scalar trilinear formula from the four rows'
+ * x interpolations, scaled (integer samples: by 2^-14, the x weights' sum). */
+WCAST__AVX2_ATTR static inline __m256 packet_yz(__m256 x00, __m256 x10, __m256 x01, __m256 x11,
+                                                __m256 fy, __m256 fz, __m256 scale)
+{
+    const __m256 one = _mm256_set1_ps(1.0f);
+    __m256 gy = _mm256_sub_ps(one, fy), gz = _mm256_sub_ps(one, fz);
+    __m256 y0 = _mm256_add_ps(_mm256_mul_ps(x00, gy), _mm256_mul_ps(x10, fy));
+    __m256 y1 = _mm256_add_ps(_mm256_mul_ps(x01, gy), _mm256_mul_ps(x11, fy));
+    return _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(y0, gz), _mm256_mul_ps(y1, fz)), scale);
+}
+
+/* Where the rows (y, z) = 00, 10, 01, 11 of the lanes' cells start: c,
+ * c + sy, c + sz, c + sy + sz. */
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_row_starts(
+    __m256i c, __m256i sy, __m256i sz, __m256i row[4])
+{
+    row[0] = c;
+    row[1] = _mm256_add_epi32(c, sy);
+    row[2] = _mm256_add_epi32(c, sz);
+    row[3] = _mm256_add_epi32(row[1], sz);
+}
+
 /* The rows of the lanes' cells: rows (y, z) = 00, 10, 01, 11 start at c,
  * c + sy, c + sz, c + sy + sz, and x, x + 1 sit side by side, so one 32-bit
  * gather per row fetches both (as its top two bytes). */
@@ -1096,10 +1126,7 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_row_wo
     const int *base = (const int *)(const void *)v;
     __m256i row[4];
     int q;
-    row[0] = _mm256_sub_epi32(c, _mm256_set1_epi32(2));
-    row[1] = _mm256_add_epi32(row[0], sy);
-    row[2] = _mm256_add_epi32(row[0], sz);
-    row[3] = _mm256_add_epi32(row[1], sz);
+    packet_row_starts(_mm256_sub_epi32(c, _mm256_set1_epi32(2)), sy, sz, row);
     WCAST__UNROLL for (q = 0; q < 4; q++) words[q] = _mm256_i32gather_epi32(base, row[q], 1);
 }
 
@@ -1117,30 +1144,59 @@ WCAST__AVX2_ATTR static inline void packet_corners_u8(const uint8_t *v, __m256i 
     }
 }
 
-#define DEFINE_PACKET_CORNERS16(SUFFIX, TYPE, LOW, HIGH)                                   \
+/* 16-bit samples: the word at sample c holds c (low half) and c + 1, so
+ * each row's gather is already the pair its x sum multiplies. */
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_row_words16(
+    const void *v, __m256i c, __m256i sy, __m256i sz, __m256i words[4])
+{
+    const int *base = (const int *)v;
+    __m256i row[4];
+    int q;
+    packet_row_starts(c, sy, sz, row);
+    WCAST__UNROLL for (q = 0; q < 4; q++) words[q] = _mm256_i32gather_epi32(base, row[q], 2);
+}
+
+#define DEFINE_PACKET_CORNERS16(SUFFIX, TYPE, LOW, HIGH, SIGNED_PAIRS, OFFSET)              \
+    WCAST__AVX2_ATTR static inline void packet_corners_words_##SUFFIX(const __m256i w[4],  \
+                                                                      __m256 k[8])         \
+    {                                                                                      \
+        int q;                                                                             \
+        WCAST__UNROLL for (q = 0; q < 4; q++) {                                            \
+            k[2 * q] = _mm256_cvtepi32_ps(LOW(w[q]));                                      \
+            k[2 * q + 1] = _mm256_cvtepi32_ps(HIGH(w[q]));                                 \
+        }                                                                                  \
+    }                                                                                      \
     WCAST__AVX2_ATTR static inline void packet_corners_##SUFFIX(                           \
         const TYPE *v, __m256i c, __m256i sy, __m256i sz, __m256 k[8])                     \
     {                                                                                      \
-        /* 16-bit samples: the word at sample c holds c (low half) and c + 1. */          \
-        const int *base = (const int *)(const void *)v;                                    \
-        __m256i row[4];                                                                    \
+        __m256i w[4];                                                                      \
+        packet_row_words16(v, c, sy, sz, w);                                               \
+        packet_corners_words_##SUFFIX(w, k);                                               \
+    }                                                                                      \
+    /* The trilinear value from the rows' words: one vpmaddwd per row gives   */         \
+    /* k0 (2^14 - w) + k1 w exactly (below 2^30), the scalar loop's integer   */         \
+    /* sums; uint16 pairs are made signed first and the offset added back.    */         \
+    WCAST__AVX2_ATTR static inline __m256 packet_value_words_##SUFFIX(const __m256i w[4],  \
+                                                                      __m256i pairs,       \
+                                                                      __m256 fy, __m256 fz) \
+    {                                                                                      \
+        __m256 x[4];                                                                       \
         int q;                                                                             \
-        row[0] = c;                                                                        \
-        row[1] = _mm256_add_epi32(c, sy);                                                  \
-        row[2] = _mm256_add_epi32(c, sz);                                                  \
-        row[3] = _mm256_add_epi32(row[1], sz);                                             \
-        WCAST__UNROLL for (q = 0; q < 4; q++) {                                            \
-            __m256i w = _mm256_i32gather_epi32(base, row[q], 2);                           \
-            k[2 * q] = _mm256_cvtepi32_ps(LOW(w));                                         \
-            k[2 * q + 1] = _mm256_cvtepi32_ps(HIGH(w));                                    \
-        }                                                                                  \
+        WCAST__UNROLL for (q = 0; q < 4; q++)                                              \
+            x[q] = _mm256_cvtepi32_ps(_mm256_add_epi32(                                    \
+                _mm256_madd_epi16(SIGNED_PAIRS(w[q]), pairs), _mm256_set1_epi32(OFFSET))); \
+        return packet_yz(x[0], x[1], x[2], x[3], fy, fz, _mm256_set1_ps(XWEIGHT_SCALE));  \
     }
 #define PACKET_LOW_I16(w) _mm256_srai_epi32(_mm256_slli_epi32((w), 16), 16)
 #define PACKET_HIGH_I16(w) _mm256_srai_epi32((w), 16)
 #define PACKET_LOW_U16(w) _mm256_and_si256((w), _mm256_set1_epi32(0xffff))
 #define PACKET_HIGH_U16(w) _mm256_srli_epi32((w), 16)
-DEFINE_PACKET_CORNERS16(i16, int16_t, PACKET_LOW_I16, PACKET_HIGH_I16)
-DEFINE_PACKET_CORNERS16(u16, uint16_t, PACKET_LOW_U16, PACKET_HIGH_U16)
+#define PACKET_SIGNED_I16(w) (w)
+/* (u - 2^15 for both halves; the weights sum to 2^14, so + 2^29 after) */
+#define PACKET_SIGNED_U16(w) _mm256_xor_si256((w), _mm256_set1_epi32((int32_t)0x80008000u))
+DEFINE_PACKET_CORNERS16(i16, int16_t, PACKET_LOW_I16, PACKET_HIGH_I16, PACKET_SIGNED_I16, 0)
+DEFINE_PACKET_CORNERS16(u16, uint16_t, PACKET_LOW_U16, PACKET_HIGH_U16, PACKET_SIGNED_U16,
+                        (int32_t)1 << 29)
 
 WCAST__AVX2_ATTR static inline void packet_corners_f32(const float *v, __m256i c, __m256i sy,
                                                         __m256i sz, __m256 k[8])
@@ -1148,10 +1204,7 @@ WCAST__AVX2_ATTR static inline void packet_corners_f32(const float *v, __m256i c
     const __m256i one = _mm256_set1_epi32(1);
     __m256i row[4];
     int q;
-    row[0] = c;
-    row[1] = _mm256_add_epi32(c, sy);
-    row[2] = _mm256_add_epi32(c, sz);
-    row[3] = _mm256_add_epi32(row[1], sz);
+    packet_row_starts(c, sy, sz, row);
     WCAST__UNROLL for (q = 0; q < 4; q++) {
         k[2 * q] = _mm256_i32gather_ps(v, row[q], 4);
         k[2 * q + 1] = _mm256_i32gather_ps(v, _mm256_add_epi32(row[q], one), 4);
@@ -1176,10 +1229,7 @@ WCAST__AVX2_ATTR static inline void packet_corners_wide_u8(const uint8_t *v, __m
     const __m256i low = _mm256_set1_epi32(0xff);
     __m256i row[4];
     int q;
-    row[0] = _mm256_sub_epi32(c, _mm256_set1_epi32(1));
-    row[1] = _mm256_add_epi32(row[0], sy);
-    row[2] = _mm256_add_epi32(row[0], sz);
-    row[3] = _mm256_add_epi32(row[1], sz);
+    packet_row_starts(_mm256_sub_epi32(c, _mm256_set1_epi32(1)), sy, sz, row);
     WCAST__UNROLL for (q = 0; q < 4; q++) {
         __m256i w = _mm256_i32gather_epi32(base, row[q], 1);
         words[q] = w;
@@ -1201,21 +1251,9 @@ WCAST__AVX2_ATTR static inline void packet_corners_wide_u8(const uint8_t *v, __m
 #define PACKET_GATHER_OK_u16(c) 1
 #define PACKET_GATHER_OK_f32(c) 1
 
-/* The y and z steps of the scalar trilinear formula from the four rows'
- * x interpolations, scaled (uint8: the x weights' 2^14). */
-WCAST__AVX2_ATTR static inline __m256 packet_yz(__m256 x00, __m256 x10, __m256 x01, __m256 x11,
-                                                __m256 fy, __m256 fz, __m256 scale)
-{
-    const __m256 one = _mm256_set1_ps(1.0f);
-    __m256 gy = _mm256_sub_ps(one, fy), gz = _mm256_sub_ps(one, fz);
-    __m256 y0 = _mm256_add_ps(_mm256_mul_ps(x00, gy), _mm256_mul_ps(x10, fy));
-    __m256 y1 = _mm256_add_ps(_mm256_mul_ps(x01, gy), _mm256_mul_ps(x11, fy));
-    return _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(y0, gz), _mm256_mul_ps(y1, fz)), scale);
-}
-
-/* uint8's x weights w = the 32.32 fraction >> 18, 2^14 on a top face
- * (the point's voxel one past its clamped cell, fraction 0), as the
- * 16-bit pairs (2^14 - w, w) of each lane. */
+/* The x weights of integer samples: w = the 32.32 fraction >> 18, 2^14 on
+ * a top face (the point's voxel one past its clamped cell, fraction 0), as
+ * the 16-bit pairs (2^14 - w, w) of each lane. */
 WCAST__AVX2_ATTR static inline __m256i packet_xweight_pairs(__m256i frac_x, __m256i vx, __m256i cx)
 {
     __m256i w = _mm256_add_epi32(_mm256_srli_epi32(frac_x, XWEIGHT_SHIFT),
@@ -1629,6 +1667,20 @@ typedef struct packet_shade_state {
 /* The n queued rays, eight lanes at a time: every lane marches its ray
  * (counters and colour in its ray_out, samples per level added to
  * per_level). */
+/* Which sample types the packets read as 16-bit pairs (packet_row_words16). */
+#define WORDS16_u8 0
+#define WORDS16_i16 1
+#define WORDS16_u16 1
+#define WORDS16_f32 0
+#define PACKET_CORNERS_WORDS_i16 packet_corners_words_i16
+#define PACKET_CORNERS_WORDS_u16 packet_corners_words_u16
+#define PACKET_CORNERS_WORDS_u8(w, k) ((void)(w), (void)(k))
+#define PACKET_CORNERS_WORDS_f32(w, k) ((void)(w), (void)(k))
+#define PACKET_VALUE_WORDS_i16 packet_value_words_i16
+#define PACKET_VALUE_WORDS_u16 packet_value_words_u16
+#define PACKET_VALUE_WORDS_u8(w, pairs, fy, fz) ((void)(w), (void)(pairs), (void)(fy), (void)(fz), _mm256_setzero_ps())
+#define PACKET_VALUE_WORDS_f32 PACKET_VALUE_WORDS_u8
+
 #define DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING) \
     ATTR static void packet_##ISA##_##SUFFIX##_##VARIANT(const march_ctx *m,               \
                                                             const ray_in *rays,            \
@@ -1958,10 +2010,17 @@ typedef struct packet_shade_state {
                 __m256i xwords[4];                                                         \
                 (void)xwords;                                                              \
                 (void)wide;                                                                \
-                __m256i xpairs = zero; /* uint8: the x weights */                          \
+                __m256i xpairs = zero; /* integer samples: the x weights */                \
                 (void)xpairs;                                                              \
                 if (XWEIGHTS_##SUFFIX) xpairs = packet_xweight_pairs(lo_x, vx, cx);        \
-                if (!SHADING && XWEIGHTS_##SUFFIX && PACKET_GATHER_OK_##SUFFIX(cell)) {    \
+                if (WORDS16_##SUFFIX) {                                                    \
+                    /* 16-bit: the rows' words give the x sums, and the corners */         \
+                    /* when shading needs them                                   */        \
+                    __m256i words16[4];                                                    \
+                    packet_row_words16(vox, cell, vsy, vsz, words16);                      \
+                    if (SHADING) PACKET_CORNERS_WORDS_##SUFFIX(words16, k);                \
+                    value = PACKET_VALUE_WORDS_##SUFFIX(words16, xpairs, fy, fz);          \
+                } else if (!SHADING && XWEIGHTS_##SUFFIX && PACKET_GATHER_OK_##SUFFIX(cell)) { \
                     /* (the corners are not needed: rows straight to x sums) */            \
                     value = packet_value_u8((const uint8_t *)(const void *)vox, cell, vsy, vsz, \
                                             xpairs, fy, fz);                               \
