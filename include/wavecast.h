@@ -397,12 +397,12 @@ WCAST_API void wcast_render_options_init(wcast_render_options *opts);
 
 /* Builds the renderer: transfer-function tables (one opacity-corrected table
  * per step level, so no pow() per sample) and, if asked, the empty-block
- * map. Samples are trilinear; for UINT8, INT16 and UINT16 volumes the x
- * weights are the position's fraction truncated to 14 bits (a value moves
- * by at most 2^-14 of its cell's x difference, 0.016 for bytes), so SIMD
- * interpolates along x in integers. `index` is required for ADAPTIVE and ignored for UNIFORM (may be
+ * map. `index` is required for ADAPTIVE and ignored for UNIFORM (may be
  * NULL); it must belong to `volume`. The volume (and index) must outlive
- * the renderer. */
+ * the renderer. Samples are trilinear; for UINT8, INT16 and UINT16 volumes
+ * the x weights are the position's fraction truncated to 14 bits (a value
+ * moves by at most 2^-14 of its cell's x difference, 0.016 for bytes), so
+ * SIMD interpolates along x in integers. */
 WCAST_API wcast_status wcast_renderer_create(const wcast_volume *volume,
                                              const wcast_index *index,
                                              const wcast_render_options *opts,

@@ -941,12 +941,13 @@ static void ray_fast_range(const march_ctx *m, const ray_in *ray, int64_t *first
         out->beyond = terminated ? 0 : i - n;                                              \
     }
 
-/* Sample to float in the loop: bytes through a 256-entry table (a load is
- * cheaper than an integer conversion), wider types by conversion. */
+/* Which sample types take the 14-bit x weights (XWEIGHT_BITS). */
 #define XWEIGHTS_u8 1
 #define XWEIGHTS_i16 1
 #define XWEIGHTS_u16 1
 #define XWEIGHTS_f32 0
+/* Sample to float in the loop: bytes through a 256-entry table (a load is
+ * cheaper than an integer conversion), wider types by conversion. */
 #define TO_FLOAT_u8(x) (byte_value[(x)])
 #define TO_FLOAT_i16(x) ((void)byte_value, (float)(x))
 #define TO_FLOAT_u16(x) ((void)byte_value, (float)(x))
@@ -1664,9 +1665,6 @@ typedef struct packet_shade_state {
     int wide;
 } packet_shade_state;
 
-/* The n queued rays, eight lanes at a time: every lane marches its ray
- * (counters and colour in its ray_out, samples per level added to
- * per_level). */
 /* Which sample types the packets read as 16-bit pairs (packet_row_words16). */
 #define WORDS16_u8 0
 #define WORDS16_i16 1
@@ -1681,6 +1679,9 @@ typedef struct packet_shade_state {
 #define PACKET_VALUE_WORDS_u8(w, pairs, fy, fz) ((void)(w), (void)(pairs), (void)(fy), (void)(fz), _mm256_setzero_ps())
 #define PACKET_VALUE_WORDS_f32 PACKET_VALUE_WORDS_u8
 
+/* The n queued rays, eight lanes at a time: every lane marches its ray
+ * (counters and colour in its ray_out, samples per level added to
+ * per_level). */
 #define DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING) \
     ATTR static void packet_##ISA##_##SUFFIX##_##VARIANT(const march_ctx *m,               \
                                                             const ray_in *rays,            \
