@@ -116,6 +116,18 @@ static void default_options(wcast_render_options *ro)
     ro->tf_point_count = TF_PROTEIN_COUNT;
 }
 
+/* default_options for loop variant `mode` (bit 2: adaptive, bit 1:
+ * skipping, bit 0: shading) with transfer function tf (tf_protein's points,
+ * rescaled for the sample type). */
+static void variant_options(wcast_render_options *ro, const wcast_tf_point *tf, unsigned mode)
+{
+    default_options(ro);
+    ro->tf_points = tf;
+    ro->mode = (mode & 4) ? WCAST_MODE_ADAPTIVE : WCAST_MODE_UNIFORM;
+    ro->skip_empty = (mode >> 1) & 1;
+    ro->shading = mode & 1;
+}
+
 typedef struct image {
     uint32_t w, h;
     uint8_t *rgba;
@@ -988,11 +1000,7 @@ static void test_no_subnormals(const wcast_volume *const vols[SAMPLE_TYPES],
                 wcast_error err;
                 wcast_status st;
                 if ((mode & 4) && v > 0) continue; /* the index belongs to vol */
-                default_options(&ro);
-                ro.tf_points = tfs[v];
-                ro.mode = (mode & 4) ? WCAST_MODE_ADAPTIVE : WCAST_MODE_UNIFORM;
-                ro.skip_empty = (mode >> 1) & 1;
-                ro.shading = mode & 1;
+                variant_options(&ro, tfs[v], (unsigned)mode);
                 wcast_error_init(&err);
                 st = wcast_renderer_create(vols[v], (mode & 4) ? patchy : NULL, &ro, &r, &err);
                 CHECK(st == WCAST_OK, "renderer: %s", err.message);
@@ -1044,11 +1052,7 @@ static void test_isa_variants(const wcast_volume *const vols[SAMPLE_TYPES],
                 wcast_render_options ro;
                 wcast_camera cam = orbit(vols[v], views[k][0], views[k][1], views[k][2], views[k][3]);
                 if ((mode & 4) && v > 0) continue; /* the indexes belong to vol */
-                default_options(&ro);
-                ro.tf_points = tfs[v];
-                ro.mode = (mode & 4) ? WCAST_MODE_ADAPTIVE : WCAST_MODE_UNIFORM;
-                ro.skip_empty = (mode >> 1) & 1;
-                ro.shading = mode & 1;
+                variant_options(&ro, tfs[v], (unsigned)mode);
                 /* every other case terminates rays early */
                 if (k & 1) ro.early_termination = 0.6f;
                 cases++;
@@ -1083,10 +1087,7 @@ static void test_isa_variants(const wcast_volume *const vols[SAMPLE_TYPES],
                 for (k = 0; k < sizeof views / sizeof views[0]; k++) {
                     wcast_render_options ro;
                     wcast_camera cam = orbit(small, views[k][0], views[k][1], views[k][2], views[k][3]);
-                    default_options(&ro);
-                    ro.mode = (mode & 4) ? WCAST_MODE_ADAPTIVE : WCAST_MODE_UNIFORM;
-                    ro.skip_empty = (mode >> 1) & 1;
-                    ro.shading = mode & 1;
+                    variant_options(&ro, tf_protein, (unsigned)mode);
                     cases++;
                     if (!isa_same(small, (mode & 4) ? six : NULL, &ro, &cam, 21, 17)) differ++;
                 }
