@@ -23,6 +23,9 @@
 
 #include <math.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #define ZERO_TOLERANCE_RELATIVE 1e-9
 
@@ -107,18 +110,22 @@ static void compute_covers(wcast_analysis *an, const wcast__filter *f, int axis,
     }
 }
 
+/* Cells handled together: a constant trip count, which -O2 vectorises. */
+#define CELL_LANES 8
+
 /* cell_max[j] from the 7 detail blocks of level j in the working array,
  * which holds the data times `scale` (see wcast_analysis_create). In
  * double, so a huge volume's normalised detail can only round to +inf
- * (rough), never to NaN. `best` is scratch for cell_dims[j][0] doubles. */
+ * (rough). A NaN (impossible from finite samples, kept defensive) counts as
+ * +inf, rough too, which keeps every step a plain maximum. */
 static void collect_cell_max(wcast_analysis *an, uint32_t j, const float *data, const size_t ext[3],
                              const double phi[WCAST_LEVEL_COUNT], const double psi[WCAST_LEVEL_COUNT],
-                             double scale, double *best)
+                             double scale)
 {
     const uint32_t *h = an->cell_dims[j];
     size_t offset[8];
     double peak[8];
-    uint32_t o, x, y, z;
+    uint32_t o, x, y, z, i;
     float *out = an->cell_max[j];
     double level_max = 0.0;
     for (o = 1; o < 8; o++) {
@@ -130,29 +137,58 @@ static void collect_cell_max(wcast_analysis *an, uint32_t j, const float *data, 
         for (y = 0; y < h[1]; y++) {
             const float *row = data + ext[0] * (y + ext[1] * (size_t)z);
             float *dst = out + (size_t)h[0] * (y + (size_t)h[1] * z);
-            /* one orientation at a time over the row (simple loops that
-             * vectorise), into the double accumulator `best` */
-            for (x = 0; x < h[0]; x++) best[x] = 0.0;
-            for (o = 1; o < 8; o++) {
-                const float *src = row + offset[o];
-                const double p = peak[o];
-                for (x = 0; x < h[0]; x++) {
-                    double v = fabs((double)src[x]) * p;
-                    best[x] = (v > best[x] || v != v) ? v : best[x]; /* a NaN sticks: rough */
+            double row_max[CELL_LANES] = {0}, row_best = 0.0;
+            for (x = 0; x + CELL_LANES <= h[0]; x += CELL_LANES) {
+                double best[CELL_LANES] = {0};
+                for (o = 1; o < 8; o++) {
+                    const float *src = row + offset[o] + x;
+                    const double p = peak[o];
+                    for (i = 0; i < CELL_LANES; i++) {
+                        double v = fabs((double)src[i]) * p;
+                        v = v == v ? v : HUGE_VAL;
+                        best[i] = v > best[i] ? v : best[i];
+                    }
+                }
+                for (i = 0; i < CELL_LANES; i++) {
+                    dst[x + i] = (float)best[i];
+                    row_max[i] = best[i] > row_max[i] ? best[i] : row_max[i];
                 }
             }
-            {
-                float row_best = 0.0f;
-                for (x = 0; x < h[0]; x++) {
-                    double b = best[x];
-                    dst[x] = (float)b;
-                    row_best = (dst[x] > row_best || dst[x] != dst[x]) ? dst[x] : row_best;
-                    level_max = (b > level_max || b != b) ? b : level_max;
+            for (; x < h[0]; x++) {
+                double best = 0.0;
+                for (o = 1; o < 8; o++) {
+                    double v = fabs((double)row[offset[o] + x]) * peak[o];
+                    v = v == v ? v : HUGE_VAL;
+                    best = v > best ? v : best;
                 }
-                an->row_max[j][y + (size_t)h[1] * z] = row_best;
+                dst[x] = (float)best;
+                row_best = best > row_best ? best : row_best;
             }
+            for (i = 0; i < CELL_LANES; i++) row_best = row_max[i] > row_best ? row_max[i] : row_best;
+            /* rounding to float is monotone: the largest float of the row */
+            an->row_max[j][y + (size_t)h[1] * z] = (float)row_best;
+            level_max = row_best > level_max ? row_best : level_max;
         }
     an->max_detail[j] = level_max;
+}
+
+/* dst[x] = src[x] * scale; SSE2 eight at a time (GCC 12 does not
+ * vectorise the byte to float conversion itself). */
+static void bytes_to_floats(const uint8_t *src, size_t n, float scale, float *dst)
+{
+    size_t x = 0;
+#if defined(__SSE2__)
+    const __m128i zero = _mm_setzero_si128();
+    const __m128 s = _mm_set1_ps(scale);
+    for (; x + 8 <= n; x += 8) {
+        __m128i words = _mm_unpacklo_epi8(_mm_loadl_epi64((const __m128i *)(const void *)(src + x)), zero);
+        __m128 lo = _mm_cvtepi32_ps(_mm_unpacklo_epi16(words, zero));
+        __m128 hi = _mm_cvtepi32_ps(_mm_unpackhi_epi16(words, zero));
+        _mm_storeu_ps(dst + x, _mm_mul_ps(lo, s));
+        _mm_storeu_ps(dst + x + 4, _mm_mul_ps(hi, s));
+    }
+#endif
+    for (; x < n; x++) dst[x] = (float)src[x] * scale;
 }
 
 wcast_status wcast_analysis_create(const wcast_volume *volume, const wcast_analysis_options *opts,
@@ -243,11 +279,9 @@ wcast_status wcast_analysis_create(const wcast_volume *volume, const wcast_analy
          * by 2^1.5 per level, which would overflow float for data near
          * FLT_MAX, and the scaling is exact, so ordinary data gives the
          * same bits as unscaled. */
-        float byte_value[256]; /* uint8 samples by lookup: the same values */
-        if (volume->sample_type == WCAST_SAMPLE_UINT8) {
-            int b;
-            for (b = 0; b < 256; b++) byte_value[b] = (float)((double)(float)b * scale);
-        }
+        /* uint8: max|value| <= 255 makes scale 2^-8 .. 1, so the float
+         * product is exact, the same value as the double one below */
+        const float byte_scale = (float)scale;
         for (z = 0; z < an->dims[2]; z++)
             for (y = 0; y < an->dims[1]; y++) {
                 float *row = work + ext[0] * (y + ext[1] * (size_t)z);
@@ -255,7 +289,7 @@ wcast_status wcast_analysis_create(const wcast_volume *volume, const wcast_analy
                 uint32_t x;
                 if (volume->sample_type == WCAST_SAMPLE_UINT8) {
                     const uint8_t *src = (const uint8_t *)volume->samples + first;
-                    for (x = 0; x < an->dims[0]; x++) row[x] = byte_value[src[x]];
+                    bytes_to_floats(src, an->dims[0], byte_scale, row);
                     continue;
                 }
                 wcast__volume_to_float(volume, first, an->dims[0], row);
@@ -275,7 +309,7 @@ wcast_status wcast_analysis_create(const wcast_volume *volume, const wcast_analy
                     goto cancelled;
                 wcast__dwt3d_pass(&filter, WCAST__BOUNDARY_SYMMETRIC, work, ext, cur, axis, scratch);
             }
-            collect_cell_max(an, j, work, ext, phi, psi, scale, scratch);
+            collect_cell_max(an, j, work, ext, phi, psi, scale);
             work_done += level_cells;
         }
         for (a = 0; a < 3; a++) {

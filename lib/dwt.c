@@ -23,6 +23,9 @@
 #include "internal.h"
 
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 /* Widest reach of a filter past its 2k anchor, either side, plus one. */
 #define DWT_PAD (WCAST__MAX_TAPS + 2)
@@ -125,6 +128,51 @@ static void union_taps_get(const wcast__filter *f, union_taps *u)
  * lane loops have a constant trip count, which -O2 vectorises. */
 #define DWT_LANES 8
 
+#if defined(__SSE2__)
+/* The same sums in SSE2, eight outputs of each filter held in eight
+ * registers across the whole tap loop (the lane arrays above live in memory
+ * when the tap count is not a constant, and each tap then loads and stores
+ * every accumulator). Each lane still adds its taps in order, as mul then
+ * add (C99 mode: no contraction), so the results are bit for bit those of
+ * the portable loops. */
+typedef struct dwt_acc8 {
+    __m128d lo[4], hi[4];
+} dwt_acc8;
+
+static inline void acc8_zero(dwt_acc8 *a)
+{
+    int i;
+    for (i = 0; i < 4; i++) a->lo[i] = a->hi[i] = _mm_setzero_pd();
+}
+
+static inline void acc8_tap(dwt_acc8 *a, double cl, double ch, __m128d v0, __m128d v1, __m128d v2,
+                            __m128d v3)
+{
+    const __m128d l = _mm_set1_pd(cl), h = _mm_set1_pd(ch);
+    a->lo[0] = _mm_add_pd(a->lo[0], _mm_mul_pd(l, v0));
+    a->lo[1] = _mm_add_pd(a->lo[1], _mm_mul_pd(l, v1));
+    a->lo[2] = _mm_add_pd(a->lo[2], _mm_mul_pd(l, v2));
+    a->lo[3] = _mm_add_pd(a->lo[3], _mm_mul_pd(l, v3));
+    a->hi[0] = _mm_add_pd(a->hi[0], _mm_mul_pd(h, v0));
+    a->hi[1] = _mm_add_pd(a->hi[1], _mm_mul_pd(h, v1));
+    a->hi[2] = _mm_add_pd(a->hi[2], _mm_mul_pd(h, v2));
+    a->hi[3] = _mm_add_pd(a->hi[3], _mm_mul_pd(h, v3));
+}
+
+static inline void store4_ps(float *dst, __m128d a, __m128d b)
+{
+    _mm_storeu_ps(dst, _mm_movelh_ps(_mm_cvtpd_ps(a), _mm_cvtpd_ps(b)));
+}
+
+static inline void acc8_store(const dwt_acc8 *a, float *lo, float *hi)
+{
+    store4_ps(lo, a->lo[0], a->lo[1]);
+    store4_ps(lo + 4, a->lo[2], a->lo[3]);
+    store4_ps(hi, a->hi[0], a->hi[1]);
+    store4_ps(hi + 4, a->hi[2], a->hi[3]);
+}
+#endif
+
 /* x pass over `lines` contiguous lines of n floats, `pitch` apart. The
  * extended line is split once into its even and odd samples (as double),
  * through a mirror table made once per pass, so every union tap reads a
@@ -146,7 +194,20 @@ static void analyse_lines(const union_taps *u, uint32_t boundary, float *data, s
             even[m] = (double)x[even_at[m]];
             odd[m] = (double)x[odd_at[m]];
         }
-        for (k = 0; k + DWT_LANES <= h; k += DWT_LANES) {
+        k = 0;
+#if defined(__SSE2__)
+        for (; k + DWT_LANES <= h; k += DWT_LANES) {
+            dwt_acc8 acc;
+            acc8_zero(&acc);
+            for (t = 0; t < u->count; t++) {
+                const double *src = ((t & 1u) ? odd : even) + (t >> 1) + k;
+                acc8_tap(&acc, u->lo[t], u->hi[t], _mm_loadu_pd(src), _mm_loadu_pd(src + 2),
+                         _mm_loadu_pd(src + 4), _mm_loadu_pd(src + 6));
+            }
+            acc8_store(&acc, x + k, x + h + k);
+        }
+#endif
+        for (; k + DWT_LANES <= h; k += DWT_LANES) {
             double lo[DWT_LANES] = {0}, hi[DWT_LANES] = {0};
             for (t = 0; t < u->count; t++) {
                 const double *src = ((t & 1u) ? odd : even) + (t >> 1) + k;
@@ -191,7 +252,21 @@ static void analyse_rows(const union_taps *u, uint32_t boundary, float *base, si
     for (k = 0; k < h; k++) {
         float *out_lo = base + k * stride, *out_hi = base + (h + k) * stride;
         for (t = 0; t < u->count; t++) rows[t] = plane + row_at[2 * k + t];
-        for (w = 0; w + DWT_LANES <= width; w += DWT_LANES) {
+        w = 0;
+#if defined(__SSE2__)
+        for (; w + DWT_LANES <= width; w += DWT_LANES) {
+            dwt_acc8 acc;
+            acc8_zero(&acc);
+            for (t = 0; t < u->count; t++) {
+                const float *r = rows[t] + w;
+                const __m128 a = _mm_loadu_ps(r), b = _mm_loadu_ps(r + 4);
+                acc8_tap(&acc, u->lo[t], u->hi[t], _mm_cvtps_pd(a), _mm_cvtps_pd(_mm_movehl_ps(a, a)),
+                         _mm_cvtps_pd(b), _mm_cvtps_pd(_mm_movehl_ps(b, b)));
+            }
+            acc8_store(&acc, out_lo + w, out_hi + w);
+        }
+#endif
+        for (; w + DWT_LANES <= width; w += DWT_LANES) {
             double lo[DWT_LANES] = {0}, hi[DWT_LANES] = {0};
             for (t = 0; t < u->count; t++) {
                 const float *r = rows[t] + w;
