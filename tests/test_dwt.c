@@ -7,7 +7,8 @@
  *    by fixtures/make_pywt_fixtures.py) in 1D (double) and 3D (float);
  *  - the periodic transform reconstructs perfectly and conserves energy;
  *  - the symmetric in-place 3D transform equals a naive separable
- *    reference for odd and non-power-of-two dims;
+ *    reference for odd and non-power-of-two dims, and each of its 1D
+ *    passes equals wcast__dwt1d line by line, bit for bit;
  *  - constant data gives (normalised) details below the analysis' zero
  *    tolerance for every wavelet and awkward dims;
  *  - the level-count rule.
@@ -424,6 +425,65 @@ static void test_symmetric_reference(uint32_t wavelet, const uint32_t dims[3], u
     free(t3);
 }
 
+/* ---- each 1D pass, bit for bit ------------------------------------------ */
+
+/* One wcast__dwt3d_pass against wcast__dwt1d on every line of the current
+ * sub-cube, the line rounded to float afterwards: the pass (SSE2 blocks of
+ * eight outputs, lane loops, scalar tails) promises the same sums in the
+ * same order, so the floats must be identical, not merely close. Random
+ * non-integer data, dims that leave tails at every width. */
+static void test_pass_bitwise(uint32_t wavelet, const uint32_t dims[3])
+{
+    wcast__filter f;
+    size_t ext[3], total, i, bad = 0;
+    float *data, *expect;
+    double *scratch, *line, *approx, *detail;
+    uint32_t cur[3] = {dims[0], dims[1], dims[2]}, j;
+    wcast__filter_get(wavelet, &f);
+    wcast__dwt3d_extents(dims, ext);
+    total = ext[0] * ext[1] * ext[2];
+    data = (float *)calloc(total, sizeof *data);
+    expect = (float *)calloc(total, sizeof *expect);
+    scratch = (double *)malloc(wcast__dwt3d_scratch_doubles(ext) * sizeof *scratch);
+    line = (double *)malloc(3 * 128 * sizeof *line);
+    approx = line + 128;
+    detail = approx + 128;
+    for (i = 0; i < total; i++) data[i] = (float)(rng_unit() * 2.0 - 0.5);
+    for (j = 1; j <= 2; j++) {
+        int axis, a;
+        for (axis = 0; axis < 3; axis++) {
+            /* the lines the pass filters: along x every (y < cur1, z <
+             * cur2); along y and z the rows up to the previous passes'
+             * even widths (their outputs reach 2h - 1) */
+            size_t x_out = 2 * ((cur[0] + 1) / 2), y_out = 2 * ((cur[1] + 1) / 2);
+            size_t stride = axis == 0 ? 1 : axis == 1 ? ext[0] : ext[0] * ext[1];
+            size_t na = axis == 0 ? cur[1] : x_out, sa = axis == 0 ? ext[0] : 1;
+            size_t nb = axis == 2 ? y_out : cur[2], sb = axis == 2 ? ext[0] : ext[0] * ext[1];
+            size_t n = cur[axis], h = (n + 1) / 2, p, q, m;
+            memcpy(expect, data, total * sizeof *data);
+            for (q = 0; q < nb; q++)
+                for (p = 0; p < na; p++) {
+                    float *base = expect + p * sa + q * sb;
+                    for (m = 0; m < n; m++) line[m] = (double)base[m * stride];
+                    wcast__dwt1d(&f, WCAST__BOUNDARY_SYMMETRIC, line, n, approx, detail);
+                    for (m = 0; m < h; m++) {
+                        base[m * stride] = (float)approx[m];
+                        base[(h + m) * stride] = (float)detail[m];
+                    }
+                }
+            wcast__dwt3d_pass(&f, WCAST__BOUNDARY_SYMMETRIC, data, ext, cur, axis, scratch);
+            for (i = 0; i < total; i++) bad += memcmp(&data[i], &expect[i], sizeof(float)) != 0;
+        }
+        for (a = 0; a < 3; a++) cur[a] = (cur[a] + 1) / 2;
+    }
+    CHECK(bad == 0, "wavelet %u dims %ux%ux%u: %zu floats differ from wcast__dwt1d's", (unsigned)wavelet,
+          (unsigned)dims[0], (unsigned)dims[1], (unsigned)dims[2], bad);
+    free(data);
+    free(expect);
+    free(scratch);
+    free(line);
+}
+
 /* ---- constant data ------------------------------------------------------ */
 
 static void test_constant(uint32_t wavelet, const uint32_t dims[3])
@@ -497,6 +557,8 @@ int main(void)
 {
     static const uint32_t odd_dims[][3] = {{41, 41, 41}, {48, 62, 42}, {5, 7, 3}};
     static const uint32_t ref_dims[][3] = {{5, 7, 3}, {9, 6, 11}, {16, 16, 16}};
+    /* widths past and between the blocks of eight, odd and even */
+    static const uint32_t pass_dims[][3] = {{37, 21, 19}, {64, 40, 33}, {100, 9, 17}};
     uint32_t w;
     size_t i;
     test_taps();
@@ -513,6 +575,7 @@ int main(void)
     for (w = WCAST_WAVELET_HAAR; w <= WCAST_WAVELET_BL33; w++) {
         for (i = 0; i < 3; i++) test_constant(w, odd_dims[i]);
         for (i = 0; i < 3; i++) test_symmetric_reference(w, ref_dims[i], i == 0 ? 1 : 2);
+        for (i = 0; i < 3; i++) test_pass_bitwise(w, pass_dims[i]);
     }
     return check_summary("test_dwt");
 }
