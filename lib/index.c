@@ -198,9 +198,13 @@ const uint8_t *wcast_index_packed(const wcast_index *index, uint64_t *bytes)
  *    bit b of the level at every l divisible by 2^b (the thermometer code's
  *    parity), and |G_l| by popcount gives the histogram; packing reads the
  *    planes a word (64 voxels) at a time.
- * Plane bits past dims[0] in a row's last word are always 0. Memory: the
- * packed index, 2 + 4 planes (about 0.75 bytes per voxel when dims[0] is a
- * multiple of 64) and cell-row buffers, all freed on return. */
+ * A row equal to the row before (most are: the y and z erosions leave the
+ * plane piecewise constant across rows) reuses its x erosion, count and
+ * packed bytes. Plane bits past dims[0] in a row's last word are always 0.
+ * Memory: the packed index, 2 planes (0.25 bytes per voxel when dims[0] is
+ * a multiple of 64; the four digit planes then live in the packed index
+ * itself, see digit_planes; else 4 more planes) and cell-row buffers, all
+ * freed on return. */
 
 typedef uint64_t word_t;
 #define WORD_BITS 64u
@@ -268,6 +272,14 @@ INDEX_INLINE void words_and(word_t *restrict d, const word_t *a, const word_t *b
         d[w + 3] = x3;
     }
     for (; w < n; w++) d[w] = a[w] & b[w];
+}
+
+INDEX_INLINE int words_equal(const word_t *a, const word_t *b, size_t n)
+{
+    word_t diff = 0;
+    size_t w;
+    for (w = 0; w < n; w++) diff |= a[w] ^ b[w];
+    return diff == 0;
 }
 
 /* Sets bits [a, b] (inclusive) of a row. */
@@ -623,8 +635,27 @@ static uint64_t spread16(word_t x)
     return (uint64_t)nibble_spread[x & 0xffu] | (uint64_t)nibble_spread[(x >> 8) & 0xffu] << 32;
 }
 
-/* Writes the packed levels from the binary planes bits[0..digits-1]. */
-static void pack_planes(wcast_index *ix, word_t *const bits[4], size_t digits, size_t words)
+/* Where the level's binary digits live: digit b of voxel row r is the
+ * `words` words at base + r * row_pitch + b * plane_pitch. When rows are
+ * whole words (n0 % 64 == 0) the four digit rows of row r sit in the
+ * packed index itself, exactly over the n0 / 2 bytes that row packs into
+ * (row_pitch 4 words-rows, plane_pitch one), which saves four planes of
+ * memory; otherwise they are planes of their own. */
+typedef struct digit_planes {
+    word_t *base;
+    size_t row_pitch, plane_pitch;
+} digit_planes;
+
+INDEX_INLINE word_t *digit_row(const digit_planes *d, size_t b, size_t r)
+{
+    return d->base + r * d->row_pitch + b * d->plane_pitch;
+}
+
+/* Writes the packed levels from the binary digits 0..digits-1; `tmp` holds
+ * 8 * words words. Each row's digits are copied out first, so packing in
+ * place overwrites only what has been read. */
+static void pack_planes(wcast_index *ix, const digit_planes *dp, size_t digits, size_t words,
+                        word_t *tmp)
 {
     const size_t n0 = ix->dims[0], rows = (size_t)ix->dims[1] * ix->dims[2];
     const union { uint16_t u; uint8_t c[2]; } probe = {1};
@@ -633,16 +664,21 @@ static void pack_planes(wcast_index *ix, word_t *const bits[4], size_t digits, s
     /* ix->packed starts zeroed when n0 % 16 != 0; else every byte is written */
     for (r = 0; r < rows; r++) {
         size_t base = r * n0;
-        const word_t *row[4];
-        for (b = 0; b < digits; b++) row[b] = bits[b] + r * words;
+        word_t *row = tmp + (r & 1) * 4 * words, *before = tmp + (~r & 1) * 4 * words;
+        for (b = 0; b < digits; b++) words_copy(row + b * words, digit_row(dp, b, r), words);
         if (n0 % 16 == 0) { /* 16 voxels -> 8 whole bytes */
             uint8_t *out = ix->packed + base / 2;
+            /* a row whose digits equal the row before's: its bytes too (common) */
+            if (r > 0 && words_equal(row, before, digits * words)) {
+                memcpy(out, out - n0 / 2, n0 / 2);
+                continue;
+            }
             for (x = 0; x < n0; x += WORD_BITS) {
                 word_t d[4];
                 uint32_t level = 0, uniform = 1;
                 size_t chunks = (n0 - x) / 16 < 4 ? (n0 - x) / 16 : 4;
                 for (b = 0; b < digits; b++) {
-                    d[b] = row[b][x / WORD_BITS];
+                    d[b] = row[b * words + x / WORD_BITS];
                     uniform &= d[b] == 0 || d[b] == ~(word_t)0;
                     level |= (uint32_t)(d[b] != 0) << b;
                 }
@@ -664,7 +700,7 @@ static void pack_planes(wcast_index *ix, word_t *const bits[4], size_t digits, s
                 uint32_t level = 0;
                 size_t i = base + x;
                 for (b = 0; b < digits; b++)
-                    level |= (uint32_t)((row[b][x / WORD_BITS] >> (x % WORD_BITS)) & 1u) << b;
+                    level |= (uint32_t)((row[b * words + x / WORD_BITS] >> (x % WORD_BITS)) & 1u) << b;
                 ix->packed[i >> 1] |= (uint8_t)((i & 1) ? level << 4 : level);
             }
         }
@@ -707,7 +743,8 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     wcast_index *ix = NULL;
     const wcast_analysis *an = analysis;
     word_t *smooth = NULL, *work_a = NULL, *row_buf = NULL, *x_rows = NULL, *y_rows = NULL;
-    word_t *g = NULL, *h = NULL, *bits[4] = {NULL, NULL, NULL, NULL};
+    word_t *g = NULL, *h = NULL, *planes = NULL, *pack_tmp = NULL;
+    digit_planes dp = {NULL, 0, 0};
     uint8_t *x_any = NULL, *y_any = NULL;
     axis_lists ly = {NULL, NULL}, lz = {NULL, NULL};
     size_t n0, n1, n2, words = 0, rows, plane_words = 0, i, r, b, digits = 0;
@@ -767,8 +804,20 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
         acc_any = (uint8_t *)wcast__malloc(&alloc, n1);
         if (!smooth || !x_rows || !y_rows || !x_any || !y_any || !flags || !rep || !acc || !acc_any)
             goto no_memory;
-        for (b = 0; b < digits; b++)
-            if (!(bits[b] = (word_t *)wcast__malloc(&alloc, plane_words * sizeof(word_t)))) goto no_memory;
+        pack_tmp = (word_t *)wcast__malloc(&alloc, 8 * words * sizeof(word_t));
+        if (!pack_tmp) goto no_memory;
+        if (n0 % WORD_BITS == 0) { /* in the packed index: 4 digit rows = one packed row */
+            dp.base = (word_t *)(void *)ix->packed;
+            dp.row_pitch = 4 * words;
+            dp.plane_pitch = words;
+        } else {
+            if (plane_words > SIZE_MAX / sizeof(word_t) / digits) goto overflow;
+            planes = (word_t *)wcast__malloc(&alloc, digits * plane_words * sizeof(word_t));
+            if (!planes) goto no_memory;
+            dp.base = planes;
+            dp.row_pitch = words;
+            dp.plane_pitch = plane_words;
+        }
         if (opts->guard) {
             work_a = (word_t *)wcast__malloc(&alloc, plane_words * sizeof(word_t));
             row_buf = (word_t *)wcast__malloc(&alloc, words * sizeof(word_t));
@@ -799,7 +848,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
         if (!left) break; /* nobody passes levels 1..j: no higher level either */
         {
             size_t radius = (size_t)ceil(ldexp((double)opts->guard_step_voxels, (int)j)) + 1, z, w;
-            word_t *toggle[4], *fresh = NULL;
+            size_t toggle[4], fresh = 4; /* digits; 4: none */
             size_t toggles = 0, total = 0;
             if (opts->guard) { /* z into work_a, then y in place */
                 erode_phases(phase, n2, radius);
@@ -809,26 +858,41 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
                     erode_axis(work_a + z * n1 * words, work_a + z * n1 * words, n1, words, words,
                                radius, phase, g, h);
             }
-            for (b = 0; b < 4; b++) {
-                if (!bits[b] || j % (1u << b) != 0) continue;
-                if (j == 1u << b) fresh = bits[b]; /* digit b's first level: written, not toggled */
-                else toggle[toggles++] = bits[b];
+            for (b = 0; b < digits; b++) {
+                if (j % (1u << b) != 0) continue;
+                if (j == 1u << b) fresh = b; /* digit b's first level: written, not toggled */
+                else toggle[toggles++] = b;
             }
             /* x last, a row at a time, straight into the level's binary
-             * digits (G_j toggles digit b when 2^b divides j) */
-            for (r = 0; r < rows; r++) {
-                const word_t *kept = smooth + r * words;
-                if (opts->guard) {
-                    erode_row(work_a + r * words, row_buf, words, n0, radius);
-                    kept = row_buf;
-                }
-                if (fresh) words_copy(fresh + r * words, kept, words);
-                for (w = 0; w < words; w++) {
-                    word_t v = kept[w];
-                    size_t t;
-                    if (!v) continue;
-                    total += v == ~(word_t)0 ? WORD_BITS : word_popcount(v); /* mostly all in */
-                    for (t = 0; t < toggles; t++) toggle[t][r * words + w] ^= v;
+             * digits (G_j toggles digit b when 2^b divides j). Most rows
+             * equal the row before (the y and z erosions leave the plane
+             * piecewise constant across rows), and then so do their x
+             * erosion and its count: row_buf and row_count are reused. */
+            {
+                size_t row_count = 0;
+                for (r = 0; r < rows; r++) {
+                    const word_t *in = (opts->guard ? work_a : smooth) + r * words, *kept = in;
+                    int same = r > 0 && words_equal(in, in - words, words);
+                    if (opts->guard) {
+                        if (!same) erode_row(in, row_buf, words, n0, radius);
+                        kept = row_buf;
+                    }
+                    if (fresh < 4) words_copy(digit_row(&dp, fresh, r), kept, words);
+                    if (!same) {
+                        row_count = 0;
+                        for (w = 0; w < words; w++) {
+                            word_t v = kept[w];
+                            if (v) row_count += v == ~(word_t)0 ? WORD_BITS : word_popcount(v);
+                        }
+                    }
+                    total += row_count;
+                    if (row_count) {
+                        size_t t;
+                        for (t = 0; t < toggles; t++) {
+                            word_t *dst = digit_row(&dp, toggle[t], r);
+                            for (w = 0; w < words; w++) dst[w] ^= kept[w];
+                        }
+                    }
                 }
             }
             count[j] = total;
@@ -844,7 +908,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     /* digits whose first level was reached (the others are 0) */
     for (digits = 0; digits < 4 && reached >= 1u << digits; digits++) continue;
     if (reached == 0 || n0 % 16 != 0) memset(ix->packed, 0, ix->packed_bytes);
-    if (reached > 0) pack_planes(ix, bits, digits, words);
+    if (reached > 0) pack_planes(ix, &dp, digits, words, pack_tmp);
     ix->wavelet = an->wavelet;
     ix->rule = opts->rule;
     ix->guard = opts->guard;
@@ -882,7 +946,8 @@ done:
     wcast__free(&alloc, acc_any);
     wcast__free(&alloc, g);
     wcast__free(&alloc, h);
-    for (b = 0; b < 4; b++) wcast__free(&alloc, bits[b]);
+    wcast__free(&alloc, planes);
+    wcast__free(&alloc, pack_tmp);
     if (st != WCAST_OK) {
         wcast_index_destroy(ix);
         return st;

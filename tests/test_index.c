@@ -374,6 +374,23 @@ static void fill_plate(test_volume *t)
         for (x = 0; x < d[0]; x++) t->values[x + d[0] * (y + (size_t)d[1] * 7)] = 255.0f;
 }
 
+/* Boxes of different values, some across the 64-voxel word boundary:
+ * runs of identical voxel rows (the build reuses a row's erosion, count and
+ * packed bytes when it equals the row before) next to rows that differ. */
+static void fill_boxes(test_volume *t)
+{
+    static const uint32_t box[][7] = {/* x0 x1 y0 y1 z0 z1 value */
+                                      {10, 90, 2, 9, 1, 8, 120}, {60, 70, 0, 12, 0, 10, 250},
+                                      {100, 128, 5, 7, 3, 9, 40}, {0, 20, 8, 12, 6, 10, 180}};
+    uint32_t x, y, z, *d = t->dims, k;
+    t->values = alloc_values(d);
+    for (k = 0; k < sizeof box / sizeof box[0]; k++)
+        for (z = box[k][4]; z < box[k][5] && z < d[2]; z++)
+            for (y = box[k][2]; y < box[k][3] && y < d[1]; y++)
+                for (x = box[k][0]; x < box[k][1] && x < d[0]; x++)
+                    t->values[x + d[0] * (y + (size_t)d[1] * z)] = (float)box[k][6];
+}
+
 static void fill_uniform_noise(test_volume *t)
 {
     size_t i, n = (size_t)t->dims[0] * t->dims[1] * t->dims[2];
@@ -1093,7 +1110,7 @@ static void test_neghip(void)
 
 int main(void)
 {
-    test_volume vols[9] = {
+    test_volume vols[10] = {
         {"random 8^3", {8, 8, 8}, NULL},          {"random 12x10x9", {12, 10, 9}, NULL},
         {"block 16^3", {16, 16, 16}, NULL},       {"plate 16x12x16", {16, 12, 16}, NULL},
         {"noise 8x9x10", {8, 9, 10}, NULL},       {"random 16x8x11", {16, 8, 11}, NULL},
@@ -1107,6 +1124,9 @@ int main(void)
          * and 130 (neither) */
         {"random 144x6x5", {144, 6, 5}, NULL},
         {"random 130x5x6", {130, 5, 6}, NULL},
+        /* whole-word rows (the digits then live in the packed index) that
+         * repeat over y */
+        {"boxes 128x12x10", {128, 12, 10}, NULL},
     };
     size_t i;
     fill_random(&vols[0]);
@@ -1118,7 +1138,8 @@ int main(void)
     fill_random(&vols[6]);
     fill_random(&vols[7]);
     fill_random(&vols[8]);
-    for (i = 0; i < 9; i++) test_against_brute_force(&vols[i]);
+    fill_boxes(&vols[9]);
+    for (i = 0; i < 10; i++) test_against_brute_force(&vols[i]);
     test_packing();
     test_rethreshold_and_monotone(&vols[1]);
     test_rethreshold_and_monotone(&vols[2]);
@@ -1130,7 +1151,7 @@ int main(void)
     test_cancel(&vols[5]);
     test_bad_options(&vols[1]);
     test_neghip();
-    for (i = 0; i < 9; i++) free(vols[i].values);
+    for (i = 0; i < 10; i++) free(vols[i].values);
     CHECK(live_blocks == 0, "%ld blocks leaked", live_blocks);
     return check_summary("test_index");
 }
