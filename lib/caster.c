@@ -1345,10 +1345,6 @@ WCAST__AVX2_ATTR static inline __m256 packet_value_u8(int loads, const uint8_t *
                                                       __m256i sy, __m256i sz, __m256i pairs,
                                                       __m256 fy, __m256 fz)
 {
-    const __m256i spread = _mm256_setr_epi8(2, -128, 3, -128, 6, -128, 7, -128, 10, -128, 11, -128,
-                                            14, -128, 15, -128, 2, -128, 3, -128, 6, -128, 7, -128,
-                                            10, -128, 11, -128, 14, -128, 15, -128);
-    __m256i w[4];
     __m256 x[4];
     int q;
     if (loads) {
@@ -1372,13 +1368,15 @@ WCAST__AVX2_ATTR static inline __m256 packet_value_u8(int loads, const uint8_t *
             pairs8 = _mm_insert_epi16(_mm_insert_epi16(pairs8, two[6], 6), two[7], 7);
             x[q] = _mm256_cvtepi32_ps(_mm256_madd_epi16(_mm256_cvtepu8_epi16(pairs8), pairs));
         }
-        (void)spread;
-        (void)w;
-        return packet_yz(x[0], x[1], x[2], x[3], fy, fz, _mm256_set1_ps(XWEIGHT_SCALE));
+    } else {
+        const __m256i spread = _mm256_setr_epi8(2, -128, 3, -128, 6, -128, 7, -128, 10, -128, 11,
+                                                -128, 14, -128, 15, -128, 2, -128, 3, -128, 6, -128,
+                                                7, -128, 10, -128, 11, -128, 14, -128, 15, -128);
+        __m256i w[4];
+        packet_row_words_u8(loads, v, c, sy, sz, w);
+        WCAST__UNROLL for (q = 0; q < 4; q++)
+            x[q] = _mm256_cvtepi32_ps(_mm256_madd_epi16(_mm256_shuffle_epi8(w[q], spread), pairs));
     }
-    packet_row_words_u8(loads, v, c, sy, sz, w);
-    WCAST__UNROLL for (q = 0; q < 4; q++)
-        x[q] = _mm256_cvtepi32_ps(_mm256_madd_epi16(_mm256_shuffle_epi8(w[q], spread), pairs));
     return packet_yz(x[0], x[1], x[2], x[3], fy, fz, _mm256_set1_ps(XWEIGHT_SCALE));
 }
 
