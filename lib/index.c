@@ -16,6 +16,9 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #ifndef PATH_MAX
 #define PATH_MAX 4096
@@ -475,49 +478,78 @@ static int same_cells(const axis_lists *l, size_t a, size_t b)
            !memcmp(l->cell + l->first[a], l->cell + l->first[b], n * sizeof *l->cell);
 }
 
+/* Bit k of bits[k / 64]: whether cell k of the row is rough, !(cell_max
+ * <= threshold) (so a NaN is rough); bits past n are 0. */
+static void rough_cells(const float *row, size_t n, float threshold, word_t *bits, size_t words)
+{
+    size_t k = 0, w;
+    for (w = 0; w < words; w++) bits[w] = 0;
+#if defined(__SSE2__)
+    {
+        const __m128 t = _mm_set1_ps(threshold);
+        for (; k + 4 <= n; k += 4) /* (four bits never straddle a word) */
+            bits[k / WORD_BITS] |= (word_t)(unsigned)_mm_movemask_ps(_mm_cmpnle_ps(_mm_loadu_ps(row + k), t))
+                                   << (k % WORD_BITS);
+    }
+#endif
+    for (; k < n; k++)
+        if (!(row[k] <= threshold)) bits[k / WORD_BITS] |= (word_t)1 << (k % WORD_BITS);
+}
+
 /* Removes fail_j from the plane `smooth`: cells with !(cell_max <=
  * threshold) are rough. x_rows: c1*c2 rows, y_rows: n1*c2 rows, each
- * `words` words; x_any / y_any flag non-zero rows; flags: c0 bytes;
+ * `words` words; x_any / y_any flag non-zero rows; rough: ceil(c0 / 64) words;
  * rep: n1 entries; acc: n1 rows; acc_any: n1 bytes.
  * Returns non-zero if any bit of `smooth` is left. */
 static int remove_rough(const wcast_analysis *an, uint32_t rule, uint32_t j, float threshold,
                         const axis_lists *ly, const axis_lists *lz, word_t *smooth, size_t words,
                         word_t *x_rows, uint8_t *x_any, word_t *y_rows, uint8_t *y_any,
-                        uint8_t *flags, uint32_t *rep, word_t *acc, uint8_t *acc_any)
+                        word_t *rough, uint32_t *rep, word_t *acc, uint8_t *acc_any)
 {
     const uint32_t *c = an->cell_dims[j];
     const size_t n1 = an->dims[1], n2 = an->dims[2];
     const float *cm = an->cell_max[j];
     size_t k0, k1, k2, v1, v2, w, cell_rows = (size_t)c[1] * c[2];
     int left = 0;
-    /* x: each rough cell ORs its interval into its row. The flags of a
-     * row first (a loop that vectorises), then the rough ones by 8 at a
-     * time, skipping smooth runs. */
+    /* x: each rough cell ORs its interval into its row: the row's rough
+     * cells as bits first (four compares to a movemask), then a run of
+     * rough cells at a time. Where neighbouring cells' intervals chain
+     * (each starts at or after the one before, by at most one past its
+     * end, and ends at or after it: the covers and footprints of every
+     * wavelet here) a run sets the union of its intervals at once. */
+    const size_t rough_words = (c[0] + WORD_BITS - 1) / WORD_BITS;
+    int chained = 1;
+    for (k0 = 0; k0 + 1 < c[0] && chained; k0++) {
+        uint32_t lo, hi, next_lo, next_hi;
+        cell_interval(an, rule, j, 0, (uint32_t)k0, &lo, &hi);
+        cell_interval(an, rule, j, 0, (uint32_t)k0 + 1, &next_lo, &next_hi);
+        chained = next_lo >= lo && next_lo <= hi + 1 && next_hi >= hi;
+    }
     for (k1 = 0; k1 < cell_rows; k1++) {
         const float *row = cm + k1 * c[0];
         word_t *dst = x_rows + k1 * words;
+        size_t pos = 0, start;
         uint8_t any = 0;
         if (an->row_max[j] && an->row_max[j][k1] <= threshold) { /* a smooth row */
             x_any[k1] = 0;
             continue;
         }
         for (k0 = 0; k0 < words; k0++) dst[k0] = 0; /* rows read only when x_any */
-        for (k0 = 0; k0 + 8 <= c[0]; k0 += 8) { /* unrolled for the block vectoriser */
-            size_t q;
-            for (q = 0; q < 8; q++) flags[k0 + q] = (uint8_t)!(row[k0 + q] <= threshold); /* NaN: rough */
-        }
-        for (; k0 < c[0]; k0++) flags[k0] = (uint8_t)!(row[k0] <= threshold);
-        for (k0 = 0; k0 < c[0]; k0 += 8) {
-            uint64_t eight = 0;
-            size_t i, m = c[0] - k0 < 8 ? c[0] - k0 : 8;
-            memcpy(&eight, flags + k0, m);
-            if (!eight) continue;
-            for (i = 0; i < m; i++)
-                if (flags[k0 + i]) {
-                    uint32_t lo, hi;
-                    cell_interval(an, rule, j, 0, (uint32_t)(k0 + i), &lo, &hi);
+        rough_cells(row, c[0], threshold, rough, rough_words);
+        while ((start = row_find(rough, rough_words, c[0], pos, 1)) < c[0]) {
+            uint32_t lo, hi, end_lo, end_hi;
+            size_t k;
+            pos = row_find(rough, rough_words, c[0], start, 0); /* one past the run */
+            if (chained) {
+                cell_interval(an, rule, j, 0, (uint32_t)start, &lo, &hi);
+                cell_interval(an, rule, j, 0, (uint32_t)(pos - 1), &end_lo, &end_hi);
+                row_set_range(dst, lo, end_hi);
+            } else {
+                for (k = start; k < pos; k++) {
+                    cell_interval(an, rule, j, 0, (uint32_t)k, &lo, &hi);
                     row_set_range(dst, lo, hi);
                 }
+            }
             any = 1;
         }
         x_any[k1] = any;
@@ -751,7 +783,8 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
     size_t count[WCAST_LEVEL_COUNT + 1];
     uint32_t top, j, steps, reached = 0;
     float threshold;
-    uint8_t *flags = NULL, *acc_any = NULL;
+    uint8_t *acc_any = NULL;
+    word_t *rough = NULL;
     uint32_t *phase = NULL, *rep = NULL;
     word_t *acc = NULL;
 
@@ -798,11 +831,11 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
         y_rows = (word_t *)wcast__malloc(&alloc, y_count * sizeof(word_t));
         x_any = (uint8_t *)wcast__malloc(&alloc, (size_t)c[1] * c[2]);
         y_any = (uint8_t *)wcast__malloc(&alloc, n1 * c[2]);
-        flags = (uint8_t *)wcast__malloc(&alloc, c[0]);
+        rough = (word_t *)wcast__malloc(&alloc, ((c[0] + WORD_BITS - 1) / WORD_BITS) * sizeof(word_t));
         rep = (uint32_t *)wcast__malloc(&alloc, n1 * sizeof(uint32_t));
         acc = (word_t *)wcast__malloc(&alloc, n1 * words * sizeof(word_t));
         acc_any = (uint8_t *)wcast__malloc(&alloc, n1);
-        if (!smooth || !x_rows || !y_rows || !x_any || !y_any || !flags || !rep || !acc || !acc_any)
+        if (!smooth || !x_rows || !y_rows || !x_any || !y_any || !rough || !rep || !acc || !acc_any)
             goto no_memory;
         pack_tmp = (word_t *)wcast__malloc(&alloc, 8 * words * sizeof(word_t));
         if (!pack_tmp) goto no_memory;
@@ -842,7 +875,7 @@ wcast_status wcast_index_create(const wcast_analysis *analysis, const wcast_inde
             (st = axis_lists_build(an, opts->rule, j, 2, &alloc, &lz, err)) != WCAST_OK)
             goto fail;
         left = remove_rough(an, opts->rule, j, threshold, &ly, &lz, smooth, words, x_rows, x_any,
-                            y_rows, y_any, flags, rep, acc, acc_any);
+                            y_rows, y_any, rough, rep, acc, acc_any);
         axis_lists_free(&alloc, &ly);
         axis_lists_free(&alloc, &lz);
         if (!left) break; /* nobody passes levels 1..j: no higher level either */
@@ -940,7 +973,7 @@ done:
     wcast__free(&alloc, y_rows);
     wcast__free(&alloc, x_any);
     wcast__free(&alloc, y_any);
-    wcast__free(&alloc, flags);
+    wcast__free(&alloc, rough);
     wcast__free(&alloc, rep);
     wcast__free(&alloc, acc);
     wcast__free(&alloc, acc_any);
