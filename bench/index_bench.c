@@ -10,7 +10,8 @@
  *    analysis;
  *  - build: analysis + index with the guard (what a new volume costs);
  *  - re-threshold: wcast_index_create for another E (full rule, guard on)
- *    on an existing analysis, over E = 0, 1, 2, 5, 10, 20;
+ *    on an existing analysis, over E = 0, 1, 2, 5, 10, 20 (and the slowest
+ *    E's own median);
  *  - kept: bytes the library holds besides the volume after the build
  *    (analysis + index, counted by a tracking allocator), per voxel;
  *  - peak: the largest heap the library held during the build (same
@@ -280,6 +281,7 @@ typedef struct row {
     uint32_t wavelet, n;
     int runs;
     timing analysis, index_off, index_on, build, rethreshold;
+    timing rethreshold_each[sizeof rethreshold_e / sizeof rethreshold_e[0]]; /* per E */
     double kept_analysis, kept_index; /* bytes per voxel */
     double heap_peak_mib;             /* largest library heap during a build */
     long rss_base_kib, rss_peak_kib;  /* fresh process; 0 if not measured */
@@ -333,11 +335,27 @@ static void measure_row(row *r, const uint8_t *bytes)
             ix = build_index(an, rethreshold_e[k], 1, &t);
             b = now();
             timing_add(&r->rethreshold, a, b);
+            timing_add(&r->rethreshold_each[k], a, b);
             wcast_index_destroy(ix);
         }
         wcast_analysis_destroy(an);
     }
     wcast_volume_destroy(vol);
+}
+
+/* The E whose re-threshold CPU-time median is the largest, and that median. */
+static double slowest_rethreshold(row *r, float *e)
+{
+    double worst = -1.0;
+    size_t k;
+    for (k = 0; k < sizeof rethreshold_e / sizeof rethreshold_e[0]; k++) {
+        double m = median(r->rethreshold_each[k].cpu, r->rethreshold_each[k].n);
+        if (m > worst) {
+            worst = m;
+            *e = rethreshold_e[k];
+        }
+    }
+    return worst;
 }
 
 /* "cpu / wall" medians, ms */
@@ -354,11 +372,14 @@ static void print_table(FILE *f, row *rows, int count)
     int i;
     fprintf(f, "| wavelet | size | levels | runs | analysis ms | index ms, guard off | "
                "index ms, guard on | build ms (analysis + guarded index) | re-threshold ms | "
+               "re-threshold ms, slowest E | "
                "kept B/voxel (analysis + index) | peak heap MiB | peak RSS MiB above baseline |\n");
-    fprintf(f, "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    fprintf(f, "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (i = 0; i < count; i++) {
         row *r = &rows[i];
         char an[48], off[48], on[48], build[48], re[48], rss[48];
+        float slow_e = 0.0f;
+        double slow = slowest_rethreshold(r, &slow_e);
         fmt_timing(an, sizeof an, &r->analysis);
         fmt_timing(off, sizeof off, &r->index_off);
         fmt_timing(on, sizeof on, &r->index_on);
@@ -370,9 +391,9 @@ static void print_table(FILE *f, row *rows, int count)
                      (double)r->rss_base_kib / 1024.0);
         else
             snprintf(rss, sizeof rss, "not measured");
-        fprintf(f, "| %s | %u^3 | %u | %d | %s | %s | %s | %s | %s | %.3f + %.3f = %.3f | %.1f | %s |\n",
+        fprintf(f, "| %s | %u^3 | %u | %d | %s | %s | %s | %s | %s | %.*f (E = %g) | %.3f + %.3f = %.3f | %.1f | %s |\n",
                 wavelet_name(r->wavelet), (unsigned)r->n, (unsigned)r->levels, r->runs, an, off, on,
-                build, re, r->kept_analysis, r->kept_index, r->kept_analysis + r->kept_index,
+                build, re, slow < 10 ? 2 : 1, slow, (double)slow_e, r->kept_analysis, r->kept_index, r->kept_analysis + r->kept_index,
                 r->heap_peak_mib, rss);
     }
 }
@@ -397,9 +418,14 @@ static void print_targets(FILE *f, row *rows, int count)
             fprintf(f, "- %s 256^3 analysis + index (guard on), one core, <= %.0f ms: %.0f ms, %s\n", w,
                     limit, build, build <= limit ? "met" : "MISSED");
         }
-        if (r->n == 256)
+        if (r->n == 256) {
+            float slow_e = 0.0f;
+            double slow = slowest_rethreshold(r, &slow_e);
             fprintf(f, "- %s 256^3 re-threshold (full rule, guard on) <= 30 ms: %.1f ms, %s\n", w, re,
                     re <= 30.0 ? "met" : "MISSED");
+            fprintf(f, "- %s 256^3 re-threshold for every E of the run (the slowest, E = %g) <= 30 ms: "
+                       "%.1f ms, %s\n", w, (double)slow_e, slow, slow <= 30.0 ? "met" : "MISSED");
+        }
         if (r->n == 256) {
             fprintf(f, "- %s 256^3 index packed bytes = ceil(voxels / 2) = %llu: %llu, %s\n", w,
                     (unsigned long long)half, (unsigned long long)r->packed_bytes,
@@ -542,7 +568,8 @@ int main(int argc, char **argv)
             fprintf(f, "Built-in protein volume (uint8), one thread. Times: medians, "
                        "process CPU ms / wall ms. Index: full rule, E = %g. "
                        "Re-threshold: wcast_index_create on an existing analysis, full rule, "
-                       "guard on, E in {0, 1, 2, 5, 10, 20}. Kept: heap the library holds "
+                       "guard on, E in {0, 1, 2, 5, 10, 20} (the median of all; slowest E: the "
+                       "largest of the six E's own medians, CPU). Kept: heap the library holds "
                        "besides the volume after the build. Peak heap: the library's largest "
                        "heap during analysis + guarded index. Peak RSS: getrusage ru_maxrss in "
                        "a fresh process after the build minus before it (the volume loaded).\n\n",
