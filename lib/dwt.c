@@ -134,7 +134,7 @@ static void union_taps_get(const wcast__filter *f, union_taps *u)
  * when the tap count is not a constant, and each tap then loads and stores
  * every accumulator). Each lane still adds its taps in order, as mul then
  * add (C99 mode: no contraction), so the results are bit for bit those of
- * the portable loops. */
+ * the portable lane loops, which CPUs without SSE2 run instead. */
 typedef struct dwt_acc8 {
     __m128d lo[4], hi[4];
 } dwt_acc8;
@@ -180,7 +180,7 @@ static inline void acc8_store(const dwt_acc8 *a, float *lo, float *hi)
 static void analyse_lines(const union_taps *u, uint32_t boundary, float *data, size_t pitch,
                           size_t lines, size_t n, double *scratch)
 {
-    size_t h = (n + 1) / 2, m, k, line, i;
+    size_t h = (n + 1) / 2, m, k, line;
     size_t span = h + (u->count + 1) / 2; /* entries of each half the outputs read */
     double *even = scratch, *odd = even + span;
     uint32_t *even_at = (uint32_t *)(odd + span), *odd_at = even_at + span, t;
@@ -206,9 +206,10 @@ static void analyse_lines(const union_taps *u, uint32_t boundary, float *data, s
             }
             acc8_store(&acc, x + k, x + h + k);
         }
-#endif
+#else
         for (; k + DWT_LANES <= h; k += DWT_LANES) {
             double lo[DWT_LANES] = {0}, hi[DWT_LANES] = {0};
+            size_t i;
             for (t = 0; t < u->count; t++) {
                 const double *src = ((t & 1u) ? odd : even) + (t >> 1) + k;
                 const double cl = u->lo[t], ch = u->hi[t];
@@ -222,6 +223,7 @@ static void analyse_lines(const union_taps *u, uint32_t boundary, float *data, s
                 x[h + k + i] = (float)hi[i];
             }
         }
+#endif
         for (; k < h; k++) {
             double lo = 0.0, hi = 0.0;
             for (t = 0; t < u->count; t++) {
@@ -265,7 +267,7 @@ static void analyse_rows(const union_taps *u, uint32_t boundary, float *base, si
             }
             acc8_store(&acc, out_lo + w, out_hi + w);
         }
-#endif
+#else
         for (; w + DWT_LANES <= width; w += DWT_LANES) {
             double lo[DWT_LANES] = {0}, hi[DWT_LANES] = {0};
             for (t = 0; t < u->count; t++) {
@@ -282,6 +284,7 @@ static void analyse_rows(const union_taps *u, uint32_t boundary, float *base, si
                 out_hi[w + i] = (float)hi[i];
             }
         }
+#endif
         for (; w < width; w++) {
             double lo = 0.0, hi = 0.0;
             for (t = 0; t < u->count; t++) {
