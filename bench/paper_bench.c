@@ -394,7 +394,9 @@ static uint64_t samples_at(probe_cache *pc, const dataset *ds, uint32_t size, ui
     wcast_renderer *r;
     for (i = 0; i < pc->n[skip]; i++)
         if (pc->p[skip][i].step == step) return pc->p[skip][i].samples;
-    r = make_renderer(ds, NULL, WCAST_MODE_UNIFORM, step, skip);
+    /* (skipping: skip_empty 2, every gap jumped, so the baseline's samples
+     * are only its points in occupied blocks: its fewest) */
+    r = make_renderer(ds, NULL, WCAST_MODE_UNIFORM, step, skip ? 2u : 0u);
     render(r, ds, size, scratch, 0, &c);
     wcast_renderer_destroy(r);
     if (pc->n[skip] < 512) {
@@ -585,7 +587,7 @@ static int baseline_for(bench *b, int dsi, const dataset *ds, probe_cache *pc, i
     row_init(&r, dsi, size, kind);
     r.skip = skip;
     r.step = match_step(pc, ds, size, skip, target, &got, scratch);
-    cand = make_renderer(ds, NULL, WCAST_MODE_UNIFORM, r.step, skip);
+    cand = make_renderer(ds, NULL, WCAST_MODE_UNIFORM, r.step, skip ? 2u : 0u);
     measure_row(b, ds, &r, cand, ref_r, ref_img, conv_img, ref_samples, reps, 0, img, scratch);
     wcast_renderer_destroy(cand);
     return add_row(b, &r);
@@ -1427,7 +1429,11 @@ static void write_report(const bench *b, const dataset *dss, int ds_count, const
                 "- MSE: mean of squared differences over R, G, B (0..255) of all pixels; alpha "
                 "is 255 everywhere over the opaque background. PSNR = 10 log10(255^2 / MSE).\n"
                 "- Baselines at the same samples: `step_voxels` found by bracketed bisection "
-                "(in log step) until the samples are within %.0f %% of the wavelet setting's.\n"
+                "(in log step) until the samples are within %.0f %% of the wavelet setting's. "
+                "The skipping baseline runs with `skip_empty = 2` (every empty gap jumped, so it "
+                "counts only its points in occupied blocks); every other skipping row with 1, "
+                "where the renderer samples the gaps inside a ray's occupied span when the block "
+                "map has few (neghip: uniform rows sample them, adaptive rows jump them).\n"
                 "- Transform ms: `wcast_analysis_create` (median of 3). Re-threshold ms: "
                 "`wcast_index_create` from the existing analysis (median of 5). Index build = "
                 "their sum.\n\n",

@@ -39,6 +39,9 @@ const char scene_options_help[] =
     "  --rule R             full|footprint (default full)\n"
     "  --no-guard           do not shrink levels near rough regions (default: guard on)\n"
     "  --skip-empty         also skip blocks the TF makes transparent (lossless)\n"
+    "  --skip-every-gap     skip them, and jump every empty gap inside the occupied\n"
+    "                       span of a ray too (fewest samples; --skip-empty jumps\n"
+    "                       those gaps only where the library expects it to pay)\n"
     "  --no-skip-empty      do not (default)\n"
     "  --step D             base step in voxels, 1/64..16 (default 0.5)\n"
     "  --index FILE         keep the index in FILE: load it when it was built for\n"
@@ -226,6 +229,8 @@ int scene_parse_option(scene_settings *s, int argc, char **argv, int *i, char *m
         s->guard = 0;
     } else if (strcmp(opt, "--skip-empty") == 0) {
         s->skip_empty = 1;
+    } else if (strcmp(opt, "--skip-every-gap") == 0) {
+        s->skip_empty = 2;
     } else if (strcmp(opt, "--no-skip-empty") == 0) {
         s->skip_empty = 0;
     } else if (strcmp(opt, "--step") == 0) {

@@ -22,7 +22,7 @@ static void usage(FILE *f)
             "                       [--endian little|big] [--spacing SX,SY,SZ]\n"
             "                       [--wavelet none|haar|d4|bl33] [--error-bound E] "
             "[--rule full|footprint] [--no-guard]\n"
-            "                       [--skip-empty | --no-skip-empty] [--step D] [--size WxH]\n"
+            "                       [--skip-empty | --skip-every-gap | --no-skip-empty] [--step D] [--size WxH]\n"
             "                       [--view AZ,EL] [--zoom Z] [--perspective FOV_DEG]\n"
             "                       [--tf FILE|PRESET] [--shading] [--threads N] [--repeat N] "
             "[--orbit DEG] [--stats]\n"
@@ -456,11 +456,12 @@ int main(int argc, char **argv)
         else
             fprintf(f, "null,");
         fprintf(f, "\"wavelet\":\"%s\",\"mode\":\"%s\",\"error_bound\":%g,\"rule\":\"%s\","
-                   "\"guard\":%s,\"skip_empty\":%s,\"step\":%g,\"size\":[%u,%u],"
+                   "\"guard\":%s,\"skip_empty\":%s,\"skip_every_gap\":%s,\"step\":%g,\"size\":[%u,%u],"
                    "\"view\":[%g,%g],\"zoom\":%g,\"perspective\":%g,\"tf\":",
                 scene_wavelet_name(s.wavelet), sc.built_uniform ? "uniform" : "adaptive",
                 (double)s.error_bound, s.rule == WCAST_RULE_FULL ? "full" : "footprint",
-                s.guard ? "true" : "false", s.skip_empty ? "true" : "false", (double)s.step,
+                s.guard ? "true" : "false", s.skip_empty ? "true" : "false",
+                s.skip_empty == 2 ? "true" : "false", (double)s.step,
                 s.width, s.height, (double)s.azimuth, (double)s.elevation, (double)s.zoom,
                 (double)s.fov);
         json_string(f, s.tf);

@@ -386,7 +386,11 @@ typedef struct wcast_render_options {
     uint32_t skip_empty;       /* 1: skip blocks where the TF is transparent (lossless;
                                   the renderer then keeps about 0.27 bytes per voxel:
                                   a block map and its surface pyramid); default 0
-                                  (the paper's method alone) */
+                                  (the paper's method alone). Orthographic rays then
+                                  start and end at the occupied blocks; the empty gaps
+                                  between are jumped only if the map has many (else
+                                  sampled: faster, same pixels, more samples counted).
+                                  2: as 1, but every gap jumped (fewest samples) */
     uint32_t shading;          /* 1: gradient (central differences) headlight shading */
     uint32_t max_level;        /* cap on the step level used, 0..15; default 15 */
     float background[4];       /* RGBA in [0, 1] composited behind; default 0,0,0,1 */

@@ -114,10 +114,13 @@ static wcast_status check_options(const wcast_volume *volume, const wcast_render
         return wcast__fail(err, WCAST_ERR_INVALID,
                            "early_termination %g must be in (0, 1] (1 disables it)",
                            (double)o->early_termination);
-    if (o->skip_empty > 1 || o->shading > 1)
+    if (o->skip_empty > 2)
         return wcast__fail(err, WCAST_ERR_INVALID,
-                           "skip_empty (%u) and shading (%u) are booleans: 0 or 1",
-                           (unsigned)o->skip_empty, (unsigned)o->shading);
+                           "skip_empty (%u) is 0 (off), 1 (on) or 2 (on, every gap jumped)",
+                           (unsigned)o->skip_empty);
+    if (o->shading > 1)
+        return wcast__fail(err, WCAST_ERR_INVALID, "shading (%u) is a boolean: 0 or 1",
+                           (unsigned)o->shading);
     if (o->max_level > WCAST_MAX_LEVEL)
         return wcast__fail(err, WCAST_ERR_INVALID, "max_level %u exceeds %u",
                            (unsigned)o->max_level, (unsigned)WCAST_MAX_LEVEL);
@@ -259,6 +262,46 @@ static void mark_stepping_blocks(wcast_renderer *r)
             }
 }
 
+/* Whether rays cut to the occupancy bounds should still jump the empty
+ * blocks inside their span. A jump saves the points it passes, but the
+ * packet loop that can jump looks up every point's block first, which
+ * costs about a fifth of a plain turn; on the spans the bounds leave, only
+ * a gap of many empty blocks pays for that. The share of empty blocks
+ * between the first and last occupied block of each line of blocks along
+ * x, y and z stands in for the share of empty points in the rays' spans.
+ * One thread, 512x512, the loop that jumps against the one that does not
+ * (Zen 1): neghip with the potential preset (share 0.16) 11 % slower,
+ * with the VTK comparison's transfer function (0.17) 2 % slower, the
+ * built-in 256^3 (0.09) 12 %, headmr (0.03) 13 %, nucleon (0) 11 %; the
+ * walnut, uint16 (0.26), 5 % faster. */
+#define WCAST__JUMPS_PAY_SHARE 0.2
+static int jumps_pay(const wcast_renderer *r)
+{
+    const uint32_t *n = r->block_dims;
+    uint64_t spanned = 0, empty = 0;
+    uint32_t axis;
+    for (axis = 0; axis < 3; axis++) {
+        const uint32_t u = (axis + 1) % 3, w = (axis + 2) % 3;
+        const size_t stride[3] = {1, n[0], (size_t)n[0] * n[1]};
+        uint32_t q[3];
+        for (q[w] = 0; q[w] < n[w]; q[w]++)
+            for (q[u] = 0; q[u] < n[u]; q[u]++) {
+                const uint8_t *line = r->block_empty + q[u] * stride[u] + q[w] * stride[w];
+                uint32_t k, first = n[axis], last = 0, gaps = 0;
+                for (k = 0; k < n[axis]; k++)
+                    if (!(line[k * stride[axis]] & WCAST__BLOCK_DIST_MASK)) {
+                        if (first == n[axis]) first = k;
+                        else gaps += k - last - 1;
+                        last = k;
+                    }
+                if (first == n[axis]) continue;
+                spanned += last - first + 1;
+                empty += gaps;
+            }
+    }
+    return (double)empty >= WCAST__JUMPS_PAY_SHARE * (double)spanned && empty > 0;
+}
+
 static wcast_status build_blocks(wcast_renderer *r, wcast_error *err)
 {
     const wcast_volume *v = r->volume;
@@ -309,6 +352,7 @@ static wcast_status build_blocks(wcast_renderer *r, wcast_error *err)
             distance_pass(r->block_empty, r->block_dims, (int)a, WCAST__BLOCK_DIST_CAP, line);
         wcast__free(&r->alloc, line);
     }
+    r->jump_empty = r->skip_empty == 2 || jumps_pay(r);
     if (r->index) mark_stepping_blocks(r);
     return WCAST_OK;
 }
@@ -441,6 +485,7 @@ typedef struct march_ctx {
     uint32_t inner_cells[3];    /* dims - 3 (or 0): cells c with 1 <= c <= dims - 3, whose
                                    shading neighbours need no clamping, satisfy c - 1 < this */
     int shading;                /* the mode (adaptive, skip_empty) picks the loop */
+    int skip_loop;              /* 1: the loops that look up blocks and jump empty ones */
     const float *byte_value;    /* byte_value[b] == (float)b */
     uint32_t level_max;         /* the renderer's cap on step levels */
     /* Every ray handed to the packet loops has the same step, jump_inv and
@@ -3285,7 +3330,7 @@ static void run_packet(const wcast_renderer *r, const march_ctx *m, const ray_in
 {
 #if WCAST__AVX2
     packet_table[r->isa == 2 ? 2 : r->lane_loads != 0][r->volume->sample_type - 1]
-                [(r->adaptive_loop != 0) * 4 + (r->skip_empty != 0) * 2 + (r->shading != 0)](
+                [(r->adaptive_loop != 0) * 4 + (m->skip_loop != 0) * 2 + (r->shading != 0)](
         m, rays_in, rays_out, n, per_level);
 #else
     (void)r;
@@ -3335,6 +3380,54 @@ static int ray_trim(const wcast_renderer *r, ray_in *ray, double t_in, double t_
     ray->count = last - first + 1;
     if (*trail)
         for (a = 0; a < 3; a++) ray->last[a] = grid_coord(ray->base[a], ray->step[a], ray->count - 1);
+    return 1;
+}
+
+/* Whether grid point i of the ray lies in an empty block, by the loops'
+ * rule (cell = floor of the position, clamped to the last cell; block =
+ * cell / 2). */
+static int point_empty(const wcast_renderer *r, const march_ctx *m, const ray_in *ray, int64_t i)
+{
+    size_t at = 0, scale = 1;
+    int a;
+    for (a = 0; a < 3; a++) {
+        const int32_t v = (int32_t)((uint64_t)grid_coord(ray->base[a], ray->step[a], i) >> FIXED_SHIFT);
+        const int32_t c = v < m->cell_max[a] ? v : m->cell_max[a];
+        at += scale * (size_t)((uint32_t)c >> WCAST__BLOCK_SHIFT);
+        scale *= r->block_dims[a];
+    }
+    return (r->block_empty[at] & WCAST__BLOCK_DIST_MASK) != 0;
+}
+
+/* For rays cut to the bounds that do not jump the gaps inside (march_ctx
+ * skip_loop 0): cuts the cut ray further, to its first and last point in
+ * an occupied block. Those two points depend only on the ray, not on the
+ * bounds (which a tiling changes by its rounding and by which nodes it
+ * bounds whole), so the samples, and the counts, are the same however the
+ * frame is split. Returns 0 if no point is in an occupied block (then all
+ * of the ray is *lead). The bounds are tight, so the two walks are short. */
+static int ray_tighten(const wcast_renderer *r, const march_ctx *m, ray_in *ray, int64_t *lead,
+                       int64_t *trail)
+{
+    int64_t first = 0, last = ray->count - 1;
+    int a;
+    while (first <= last && point_empty(r, m, ray, first)) first++;
+    if (first > last) {
+        *lead += ray->count + *trail;
+        *trail = 0;
+        return 0;
+    }
+    while (point_empty(r, m, ray, last)) last--;
+    *lead += first;
+    *trail += ray->count - 1 - last;
+    if (first > 0) {
+        for (a = 0; a < 3; a++) ray->base[a] += first * ray->step[a];
+        ray->k0 += first;
+    }
+    if (last < ray->count - 1 || first > 0) {
+        ray->count = last - first + 1;
+        for (a = 0; a < 3; a++) ray->last[a] = grid_coord(ray->base[a], ray->step[a], ray->count - 1);
+    }
     return 1;
 }
 
@@ -3403,13 +3496,19 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                            "tile %ux%u at (%u, %u) is empty or not inside the %ux%u frame",
                            (unsigned)tile_width, (unsigned)tile_height, (unsigned)tile_x,
                            (unsigned)tile_y, (unsigned)frame->width, (unsigned)frame->height);
+    wcast__view_setup(camera, renderer->volume, frame->width, frame->height, &view);
+    march_setup(renderer, &m);
+    bounds = renderer->use_bounds && renderer->skip_empty && renderer->occupancy.levels &&
+             view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
+    /* Rays cut to the bounds jump the gaps between only where that pays;
+     * the adaptive loop always looks blocks up (they hold its levels). */
+    m.skip_loop = renderer->skip_empty &&
+                  (!bounds || renderer->jump_empty || renderer->adaptive_loop);
     /* (isa 2 differs only in the packet loops) */
     march = march_table[renderer->isa >= 1 && WCAST__AVX2 ? 1 : 0]
                        [renderer->volume->sample_type - 1]
-                       [(renderer->adaptive_loop != 0) * 4 +
-                        (renderer->skip_empty != 0) * 2 + (renderer->shading != 0)];
-    wcast__view_setup(camera, renderer->volume, frame->width, frame->height, &view);
-    march_setup(renderer, &m);
+                       [(renderer->adaptive_loop != 0) * 4 + (m.skip_loop != 0) * 2 +
+                        (renderer->shading != 0)];
     /* (every orthographic ray takes ray_frame's step, jump_inv and light) */
     m.shared_direction = view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
     ray_frame_setup(renderer, &view, &rays);
@@ -3419,8 +3518,6 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     /* (the packet loops' renderers have AVX2; ray_frame_setup ran) */
     setup4 = packets && view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
     (void)setup4;
-    bounds = renderer->use_bounds && renderer->skip_empty && renderer->occupancy.levels &&
-             view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
     /* Without counters, a ray outside the bounds is only its background
      * pixel: no set-up to count its points (neghip skipping 1 thread:
      * 512x512 4 %, 150x150 2.5 % of the frame). */
@@ -3561,6 +3658,13 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                         res.skipped_empty = 0;
                         continue;
                     }
+                    if (bounds && !m.skip_loop &&
+                        !ray_tighten(renderer, &m, &four[j], &lead4[j], &trail4[j])) {
+                        res.skipped_empty = lead4[j];
+                        finish_ray(frame, xj, y, bg, &res, &c);
+                        res.skipped_empty = 0;
+                        continue;
+                    }
                     lead[queued] = lead4[j];
                     trail[queued] = trail4[j];
                     if (&four[j] != &rays_in[queued]) rays_in[queued] = four[j];
@@ -3590,10 +3694,13 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
             }
             c.rays_hit++;
             lead[queued] = trail[queued] = 0;
-            if (bounds && !ray_trim(renderer, &rays_in[queued], row_in[x - chunk_x], row_out[x - chunk_x],
-                                    &lead[queued], &trail[queued])) {
+            if (bounds && (!ray_trim(renderer, &rays_in[queued], row_in[x - chunk_x],
+                                     row_out[x - chunk_x], &lead[queued], &trail[queued]) ||
+                           (!m.skip_loop && !ray_tighten(renderer, &m, &rays_in[queued],
+                                                         &lead[queued], &trail[queued])))) {
                 res.skipped_empty = lead[queued];
                 finish_ray(frame, x, y, bg, &res, &c);
+                res.skipped_empty = 0;
                 continue;
             }
             if (!packets) {

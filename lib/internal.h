@@ -401,6 +401,11 @@ struct wcast_renderer {
      * through wcast__renderer_use_bounds; the pixels and counters are the same) */
     wcast__occupancy occupancy;
     uint32_t use_bounds;
+    /* skip_empty: 1 if rays cut to the bounds still jump the empty blocks
+     * between (skip_empty 2, or enough of them lie there: caster.c,
+     * jumps_pay); else those rays sample every point of their cut span. Rays
+     * without bounds (perspective, use_bounds 0) always jump. */
+    uint32_t jump_empty;
     /* the threads wcast_render_image keeps between calls (render.c) */
     wcast__pool *pool;
 };

@@ -1118,6 +1118,50 @@ static int bounds_same(const wcast_volume *vol, const wcast_index *ix,
     return same_either_way(&force_bounds, 1, "occupancy bounds", vol, ix, ro, cam, w, h);
 }
 
+/* skip_empty 1 against 2 (every gap jumped): the same pixels; the same
+ * rays and grid points, the counts adding up, and per pixel at least the
+ * samples of 2. With the renderer's jump_empty the same counts too, and
+ * so for views without bounds (perspective); else a cut ray samples the
+ * points from its first to its last in an occupied block, so never fewer
+ * than 2. Returns -1 if any of that fails, 1 if 1 took more samples (gaps
+ * sampled), else 0; *jumped: whether an orthographic view jumped the gaps
+ * by the renderer's choice. */
+static int gaps_same(const wcast_volume *vol, const wcast_index *ix,
+                     const wcast_render_options *ro, const wcast_camera *cam, uint32_t w,
+                     uint32_t h, int *jumped)
+{
+    wcast_render_options every = *ro;
+    wcast_renderer *r = NULL;
+    image a = render(vol, ix, ro, cam, w, h), b;
+    const size_t n = (size_t)w * h;
+    size_t k, fewer = 0;
+    int jumps = -1, chose = 0, ok;
+    every.skip_empty = 2;
+    b = render(vol, ix, &every, cam, w, h);
+    if (wcast_renderer_create(vol, ix, ro, &r, NULL) == WCAST_OK) {
+        chose = r->jump_empty && !r->adaptive_loop &&
+                cam->projection == WCAST_PROJECTION_ORTHOGRAPHIC;
+        jumps = r->jump_empty || r->adaptive_loop ||
+                cam->projection != WCAST_PROJECTION_ORTHOGRAPHIC;
+    }
+    wcast_renderer_destroy(r);
+    ok = jumps >= 0 && a.status == WCAST_OK && b.status == WCAST_OK && same_pixels(&a, &b) &&
+         a.counters.rays == b.counters.rays && a.counters.grid_points == b.counters.grid_points &&
+         counters_add_up(&a.counters) && a.counters.samples >= b.counters.samples;
+    for (k = 0; ok && k < n; k++) fewer += a.samples[k] < b.samples[k];
+    ok = ok && fewer == 0;
+    if (ok && jumps) ok = memcmp(&a.counters, &b.counters, sizeof a.counters) == 0;
+    *jumped = chose;
+    if (!ok && a.status == WCAST_OK && b.status == WCAST_OK)
+        fprintf(stderr, "  skip 1/2: max channel diff %d, samples %llu/%llu, %zu pixels fewer, jumps %d\n",
+                max_channel_diff(&a, &b), (unsigned long long)a.counters.samples,
+                (unsigned long long)b.counters.samples, fewer, jumps);
+    ok = ok ? a.counters.samples > b.counters.samples : -1;
+    image_free(&a);
+    image_free(&b);
+    return ok;
+}
+
 /* Without counters (rays outside the bounds then get no set-up), the same
  * pixels, samples and mean levels as with them. */
 static int uncounted_same(const wcast_volume *vol, const wcast_index *ix,
@@ -1215,11 +1259,14 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
     static const uint32_t shapes[][3] = {{64, 64, 64}, {33, 20, 41}, {5, 2, 7}, {2, 9, 4}, {13, 11, 3}};
     wcast_index *patchy = make_patchy_index(vol);
     uint32_t s, mode, k, isa, cases = 0, differ = 0, bad = 0, occ = 0, empty = 0, checked = 0;
+    uint32_t gaps_differ = 0, gaps_sampled = 0, gaps_jumped = 0;
     uint32_t isas = wcast__caster_best_isa() + 1;
     /* specks: a few bright voxels in a dark volume, and a slab on a face */
     uint8_t *specks = (uint8_t *)calloc((size_t)64 * 64 * 64, 1);
     for (s = 0; s < 40; s++) specks[(s * 7919u) % (64u * 64u * 64u)] = 250;
     for (s = 0; s < 64u * 64u; s++) specks[s] = (uint8_t)(s % 3 ? 0 : 200); /* z = 0 face */
+    /* and on the far face: the rays between them cross a gap the loops jump */
+    for (s = 0; s < 64u * 64u; s++) specks[63u * 64u * 64u + s] = (uint8_t)(s % 5 ? 0 : 220);
     for (s = 0; s < sizeof shapes / sizeof shapes[0] + 2; s++) {
         wcast_volume *own = NULL;
         const wcast_volume *v;
@@ -1256,7 +1303,9 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
                     default_options(&ro);
                     ro.tf_points = tf;
                     ro.mode = (mode & 2) ? WCAST_MODE_ADAPTIVE : WCAST_MODE_UNIFORM;
-                    ro.skip_empty = 1;
+                    /* (2: the cut rays jump every gap, as whole rays do, so the */
+                    /* counts too must be those of the whole rays)               */
+                    ro.skip_empty = 2;
                     ro.shading = mode & 1;
                     if (k % 3 == 1) ro.early_termination = 0.6f;
                     /* every ISA with small nodes bounded whole, then leaf by leaf */
@@ -1268,6 +1317,22 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
                         differ++;
                         fprintf(stderr, "  (volume %u, mode %u, view %u, isa %u)\n", (unsigned)s,
                                 (unsigned)mode, (unsigned)k, (unsigned)isa);
+                    }
+                    ro.skip_empty = 1;
+                    if (isa < isas) {
+                        int jumped = 0, how = gaps_same(v, use, &ro, &cam, w, h, &jumped);
+                        if (how < 0) {
+                            gaps_differ++;
+                            fprintf(stderr, "  gaps: (volume %u, mode %u, view %u, isa %u)\n",
+                                    (unsigned)s, (unsigned)mode, (unsigned)k, (unsigned)isa);
+                        }
+                        gaps_sampled += how == 1;
+                        gaps_jumped += (uint32_t)jumped;
+                    }
+                    if (isa == 0 && !uncounted_same(v, use, &ro, &cam, w, h)) {
+                        differ++;
+                        fprintf(stderr, "  uncounted, skip 1: (volume %u, mode %u, view %u, isa %u)\n",
+                                (unsigned)s, (unsigned)mode, (unsigned)k, (unsigned)isa);
                     }
                     force_isa = -1;
                     if (mode == 0) {
@@ -1286,6 +1351,12 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
     free(specks);
     wcast_index_destroy(patchy);
     CHECK(differ == 0, "occupancy bounds change %u of %u renders", (unsigned)differ, (unsigned)cases);
+    CHECK(gaps_differ == 0, "skip_empty 1 against 2: %u renders differ", (unsigned)gaps_differ);
+    /* Teeth: both ways must occur, gaps sampled (the built-in volume and
+     * the random ones: few gaps) and jumped (the specks: mostly gaps). */
+    CHECK(gaps_sampled > 0 && gaps_jumped > 0,
+          "skip_empty 1: %u renders sampled the gaps, %u jumped them", (unsigned)gaps_sampled,
+          (unsigned)gaps_jumped);
     CHECK(bad == 0, "occupancy bounds miss an occupied point on %u of %u rays", (unsigned)bad,
           (unsigned)checked);
     /* Teeth: the bounds must drop whole rays (the specks leave most rays
@@ -1823,8 +1894,8 @@ static void test_bad_renderer_options(const wcast_volume *vol)
     ro.early_termination = NAN;
     expect_create_fails("ET NaN", vol, NULL, &ro, WCAST_ERR_NOT_FINITE);
     default_options(&ro);
-    ro.skip_empty = 2;
-    expect_create_fails("skip_empty 2", vol, NULL, &ro, WCAST_ERR_INVALID);
+    ro.skip_empty = 3;
+    expect_create_fails("skip_empty 3", vol, NULL, &ro, WCAST_ERR_INVALID);
     default_options(&ro);
     ro.shading = 3;
     expect_create_fails("shading 3", vol, NULL, &ro, WCAST_ERR_INVALID);
