@@ -544,16 +544,22 @@ static int find_baseline(const bench *b, int ds, uint32_t size, int kind, uint64
     return -1;
 }
 
+/* The row's image and counts come from count_r (NULL: cand), its time
+ * from cand. Skipping rows count with skip_empty 2 (every empty gap
+ * jumped): the same pixels as cand's, and samples that are only points in
+ * occupied blocks, as the skipping baseline counts its own; cand (1) may
+ * sample the gaps inside a ray's span, which is faster but would make its
+ * count, and the budgets matched to it, larger than the work that matters. */
 static void measure_row(bench *b, const dataset *ds, row *r, const wcast_renderer *cand,
-                        const wcast_renderer *ref_r, const uint8_t *ref_img,
-                        const uint8_t *conv_img, uint64_t ref_samples, int reps, int size_slot,
-                        uint8_t *img, uint8_t *scratch)
+                        const wcast_renderer *count_r, const wcast_renderer *ref_r,
+                        const uint8_t *ref_img, const uint8_t *conv_img, uint64_t ref_samples,
+                        int reps, int size_slot, uint8_t *img, uint8_t *scratch)
 {
     wcast_counters c;
     size_t pixels = (size_t)r->size * r->size;
     int maxdiff_conv;
     (void)size_slot;
-    render(cand, ds, r->size, img, 0, &c);
+    render(count_r ? count_r : cand, ds, r->size, img, 0, &c);
     r->samples = c.samples;
     r->grid_points = c.grid_points;
     r->skipped_empty = c.skipped_empty;
@@ -588,7 +594,8 @@ static int baseline_for(bench *b, int dsi, const dataset *ds, probe_cache *pc, i
     r.skip = skip;
     r.step = match_step(pc, ds, size, skip, target, &got, scratch);
     cand = make_renderer(ds, NULL, WCAST_MODE_UNIFORM, r.step, skip ? 2u : 0u);
-    measure_row(b, ds, &r, cand, ref_r, ref_img, conv_img, ref_samples, reps, 0, img, scratch);
+    measure_row(b, ds, &r, cand, NULL, ref_r, ref_img, conv_img, ref_samples, reps, 0, img,
+                scratch);
     wcast_renderer_destroy(cand);
     return add_row(b, &r);
 }
@@ -639,7 +646,7 @@ static void run_dataset(bench *b, int dsi, const dataset *ds, const float *error
     for (si = 0; si < ds->size_count; si++) {
         uint32_t size = ds->sizes[si];
         int reps = ds->reps[si];
-        wcast_renderer *ref_r, *conv_r, *skip_r;
+        wcast_renderer *ref_r, *conv_r, *skip_r, *skip_count_r;
         probe_cache *pc = (probe_cache *)calloc(1, sizeof *pc);
         row r;
         wcast_counters c;
@@ -656,20 +663,22 @@ static void run_dataset(bench *b, int dsi, const dataset *ds, const float *error
         render(conv_r, ds, size, conv_img, 0, NULL);
 
         row_init(&r, dsi, size, K_REF);
-        measure_row(b, ds, &r, ref_r, ref_r, ref_img, conv_img, ref_samples, reps, si, img,
+        measure_row(b, ds, &r, ref_r, NULL, ref_r, ref_img, conv_img, ref_samples, reps, si, img,
                     scratch);
         ref_row = add_row(b, &r);
         row_init(&r, dsi, size, K_CONVERGED);
         r.step = CONVERGED_STEP;
-        measure_row(b, ds, &r, conv_r, ref_r, ref_img, conv_img, ref_samples, reps, si, img,
+        measure_row(b, ds, &r, conv_r, NULL, ref_r, ref_img, conv_img, ref_samples, reps, si, img,
                     scratch);
         add_row(b, &r);
         skip_r = make_renderer(ds, NULL, WCAST_MODE_UNIFORM, BASE_STEP, 1);
+        skip_count_r = make_renderer(ds, NULL, WCAST_MODE_UNIFORM, BASE_STEP, 2);
         row_init(&r, dsi, size, K_SKIP_AT_D);
         r.skip = 1;
-        measure_row(b, ds, &r, skip_r, ref_r, ref_img, conv_img, ref_samples, reps, si, img,
-                    scratch);
+        measure_row(b, ds, &r, skip_r, skip_count_r, ref_r, ref_img, conv_img, ref_samples, reps,
+                    si, img, scratch);
         add_row(b, &r);
+        wcast_renderer_destroy(skip_count_r);
         wcast_renderer_destroy(skip_r);
         wcast_renderer_destroy(conv_r);
         fprintf(stderr, "  %s %ux%u: reference %.1f ms, %.0f samples\n", ds->name,
@@ -681,6 +690,9 @@ static void run_dataset(bench *b, int dsi, const dataset *ds, const float *error
             for (skip = idx[i].extended ? 1 : 0; skip < 2; skip++) {
                 wcast_renderer *cand = make_renderer(ds, idx[i].index, WCAST_MODE_ADAPTIVE,
                                                      BASE_STEP, skip);
+                wcast_renderer *count_r =
+                    skip ? make_renderer(ds, idx[i].index, WCAST_MODE_ADAPTIVE, BASE_STEP, 2)
+                         : NULL;
                 row_init(&r, dsi, size, K_WAVELET);
                 r.wavelet = idx[i].wavelet;
                 r.rule = idx[i].rule;
@@ -690,8 +702,9 @@ static void run_dataset(bench *b, int dsi, const dataset *ds, const float *error
                 r.analysis_ms = idx[i].analysis_ms;
                 r.rethreshold_ms = idx[i].rethreshold_ms;
                 r.index_max_level = idx[i].max_level;
-                measure_row(b, ds, &r, cand, ref_r, ref_img, conv_img, ref_samples, reps, si,
-                            img, scratch);
+                measure_row(b, ds, &r, cand, count_r, ref_r, ref_img, conv_img, ref_samples,
+                            reps, si, img, scratch);
+                wcast_renderer_destroy(count_r);
                 wcast_renderer_destroy(cand);
                 add_row(b, &r);
                 fprintf(stderr, "  %s %u %-4s %-9s skip=%u E=%-4g %6.1f%% ratio %.3f MSE %.3f\n",
@@ -1430,10 +1443,12 @@ static void write_report(const bench *b, const dataset *dss, int ds_count, const
                 "is 255 everywhere over the opaque background. PSNR = 10 log10(255^2 / MSE).\n"
                 "- Baselines at the same samples: `step_voxels` found by bracketed bisection "
                 "(in log step) until the samples are within %.0f %% of the wavelet setting's. "
-                "The skipping baseline runs with `skip_empty = 2` (every empty gap jumped, so it "
-                "counts only its points in occupied blocks); every other skipping row with 1, "
-                "where the renderer samples the gaps inside a ray's occupied span when the block "
-                "map has few (neghip: uniform rows sample them, adaptive rows jump them).\n"
+                "Sample counts (and images) of every skipping row come from a render with "
+                "`skip_empty = 2`, every empty gap jumped, so they count only points in "
+                "occupied blocks; times of the skipping rows are with `skip_empty = 1`, where "
+                "the renderer samples the gaps inside a ray's occupied span when the block map "
+                "has few (neghip: the uniform loop samples them, the adaptive one jumps them), "
+                "except for the skipping baseline, timed with 2 as counted.\n"
                 "- Transform ms: `wcast_analysis_create` (median of 3). Re-threshold ms: "
                 "`wcast_index_create` from the existing analysis (median of 5). Index build = "
                 "their sum.\n\n",
