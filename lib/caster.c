@@ -3342,6 +3342,20 @@ static void run_packet(const wcast_renderer *r, const march_ctx *m, const ray_in
 #endif
 }
 
+/* Keeps points first .. last of the ray (0 <= first <= last < count). */
+static void ray_keep(ray_in *ray, int64_t first, int64_t last)
+{
+    const int64_t trail = ray->count - 1 - last;
+    int a;
+    if (first > 0) {
+        for (a = 0; a < 3; a++) ray->base[a] += first * ray->step[a];
+        ray->k0 += first;
+    }
+    ray->count = last - first + 1;
+    if (trail)
+        for (a = 0; a < 3; a++) ray->last[a] = grid_coord(ray->base[a], ray->step[a], ray->count - 1);
+}
+
 /* Cuts a ray to the points between depths t_in and t_out (the occupancy
  * bounds: every point outside lies in an empty block, by the bounds'
  * margin, far more than the 1e-9 relative slack here for the rounding of
@@ -3357,7 +3371,6 @@ static int ray_trim(const wcast_renderer *r, ray_in *ray, double t_in, double t_
     const double d = r->base_step, n = (double)ray->count;
     double zf, zl;
     int64_t first, last;
-    int a;
     *lead = ray->count;
     *trail = 0;
     if (!(t_in <= t_out)) return 0;
@@ -3373,13 +3386,7 @@ static int ray_trim(const wcast_renderer *r, ray_in *ray, double t_in, double t_
     if (first > last) return 0;
     *lead = first;
     *trail = ray->count - 1 - last;
-    if (first > 0) {
-        for (a = 0; a < 3; a++) ray->base[a] += first * ray->step[a];
-        ray->k0 += first;
-    }
-    ray->count = last - first + 1;
-    if (*trail)
-        for (a = 0; a < 3; a++) ray->last[a] = grid_coord(ray->base[a], ray->step[a], ray->count - 1);
+    ray_keep(ray, first, last);
     return 1;
 }
 
@@ -3410,7 +3417,6 @@ static int ray_tighten(const wcast_renderer *r, const march_ctx *m, ray_in *ray,
                        int64_t *trail)
 {
     int64_t first = 0, last = ray->count - 1;
-    int a;
     while (first <= last && point_empty(r, m, ray, first)) first++;
     if (first > last) {
         *lead += ray->count + *trail;
@@ -3420,14 +3426,7 @@ static int ray_tighten(const wcast_renderer *r, const march_ctx *m, ray_in *ray,
     while (point_empty(r, m, ray, last)) last--;
     *lead += first;
     *trail += ray->count - 1 - last;
-    if (first > 0) {
-        for (a = 0; a < 3; a++) ray->base[a] += first * ray->step[a];
-        ray->k0 += first;
-    }
-    if (last < ray->count - 1 || first > 0) {
-        ray->count = last - first + 1;
-        for (a = 0; a < 3; a++) ray->last[a] = grid_coord(ray->base[a], ray->step[a], ray->count - 1);
-    }
+    ray_keep(ray, first, last);
     return 1;
 }
 
