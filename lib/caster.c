@@ -3390,15 +3390,15 @@ static int ray_trim(const wcast_renderer *r, ray_in *ray, double t_in, double t_
     return 1;
 }
 
-/* Whether grid point i of the ray lies in an empty block, by the loops'
- * rule (cell = floor of the position, clamped to the last cell; block =
- * cell / 2). */
-static int point_empty(const wcast_renderer *r, const march_ctx *m, const ray_in *ray, int64_t i)
+/* Whether the grid point at 32.32 coordinates p lies in an empty block, by
+ * the loops' rule (cell = floor of the position, clamped to the last cell;
+ * block = cell / 2). */
+static inline int point_empty(const wcast_renderer *r, const march_ctx *m, const int64_t p[3])
 {
     size_t at = 0, scale = 1;
     int a;
     for (a = 0; a < 3; a++) {
-        const int32_t v = (int32_t)((uint64_t)grid_coord(ray->base[a], ray->step[a], i) >> FIXED_SHIFT);
+        const int32_t v = (int32_t)((uint64_t)p[a] >> FIXED_SHIFT);
         const int32_t c = v < m->cell_max[a] ? v : m->cell_max[a];
         at += scale * (size_t)((uint32_t)c >> WCAST__BLOCK_SHIFT);
         scale *= r->block_dims[a];
@@ -3416,14 +3416,25 @@ static int point_empty(const wcast_renderer *r, const march_ctx *m, const ray_in
 static int ray_tighten(const wcast_renderer *r, const march_ctx *m, ray_in *ray, int64_t *lead,
                        int64_t *trail)
 {
-    int64_t first = 0, last = ray->count - 1;
-    while (first <= last && point_empty(r, m, ray, first)) first++;
+    int64_t first = 0, last = ray->count - 1, p[3];
+    int a;
+    /* (one point to the next by adding the step: the same integers as
+     * grid_coord, without its products) */
+    for (a = 0; a < 3; a++) p[a] = ray->base[a];
+    while (first <= last && point_empty(r, m, p)) {
+        first++;
+        for (a = 0; a < 3; a++) p[a] += ray->step[a];
+    }
     if (first > last) {
         *lead += ray->count + *trail;
         *trail = 0;
         return 0;
     }
-    while (point_empty(r, m, ray, last)) last--;
+    for (a = 0; a < 3; a++) p[a] = grid_coord(ray->base[a], ray->step[a], last);
+    while (point_empty(r, m, p)) {
+        last--;
+        for (a = 0; a < 3; a++) p[a] -= ray->step[a];
+    }
     *lead += first;
     *trail += ray->count - 1 - last;
     ray_keep(ray, first, last);
@@ -3650,15 +3661,11 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                         continue;
                     }
                     c.rays_hit++;
+                    if (hit[j] != 2 && bounds && !m.skip_loop &&
+                        !ray_tighten(renderer, &m, &four[j], &lead4[j], &trail4[j]))
+                        hit[j] = 2; /* no point of the span in an occupied block */
                     if (hit[j] == 2) {
                         /* every point empty */
-                        res.skipped_empty = lead4[j];
-                        finish_ray(frame, xj, y, bg, &res, &c);
-                        res.skipped_empty = 0;
-                        continue;
-                    }
-                    if (bounds && !m.skip_loop &&
-                        !ray_tighten(renderer, &m, &four[j], &lead4[j], &trail4[j])) {
                         res.skipped_empty = lead4[j];
                         finish_ray(frame, xj, y, bg, &res, &c);
                         res.skipped_empty = 0;
