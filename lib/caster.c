@@ -3430,7 +3430,7 @@ static int ray_tighten(const wcast_renderer *r, const march_ctx *m, ray_in *ray,
         *trail = 0;
         return 0;
     }
-    for (a = 0; a < 3; a++) p[a] = grid_coord(ray->base[a], ray->step[a], last);
+    for (a = 0; a < 3; a++) p[a] = ray->last[a];
     while (point_empty(r, m, p)) {
         last--;
         for (a = 0; a < 3; a++) p[a] -= ray->step[a];
