@@ -41,6 +41,9 @@
 #include <math.h>
 #include <string.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 /* Shading constants: ambient, diffuse, specular weights; the specular
  * exponent is 2^SPECULAR_SQUARINGS (32), by repeated squaring. */
@@ -3201,30 +3204,53 @@ static void background_pixel(const wcast_frame *frame, uint8_t *row, uint32_t x,
 }
 
 /* A ray's pixel (over the background) and its counters. */
-static void finish_ray(const wcast_frame *frame, uint32_t x, uint32_t y, const float bg[4],
-                       const ray_out *res, wcast_counters *c)
+/* The pixel of a finished ray, over the background: rgb = C + (1 - A)
+ * bg.rgb bg.a, alpha = A + (1 - A) bg.a, with 1 - A the transmittance;
+ * and its entries in the optional per-pixel images. */
+static inline void ray_pixel(const wcast_frame *frame, uint32_t x, uint32_t y, const float bg[4],
+                             const ray_out *res)
 {
-    uint8_t *row = frame->rgba + frame->rgba_stride * y;
+    uint8_t *px = frame->rgba + frame->rgba_stride * y + 4 * (size_t)x;
     size_t pixel = (size_t)y * frame->width + x;
-    /* Over the background: rgb = C + (1 - A) bg.rgb bg.a, alpha = A + (1 - A) bg.a,
-     * with 1 - A the transmittance. */
     float keep = res->transmittance * bg[3];
-    c->rays++;
-    c->rays_terminated += (uint64_t)res->terminated;
-    c->samples += (uint64_t)res->samples;
-    c->skipped_empty += (uint64_t)res->skipped_empty;
-    c->skipped_adaptive += (uint64_t)res->skipped_adaptive;
-    c->grid_points += (uint64_t)(res->samples + res->skipped_empty + res->skipped_adaptive);
-    row[4 * (size_t)x + 0] = to_byte(res->rgb[0] + keep * bg[0]);
-    row[4 * (size_t)x + 1] = to_byte(res->rgb[1] + keep * bg[1]);
-    row[4 * (size_t)x + 2] = to_byte(res->rgb[2] + keep * bg[2]);
-    row[4 * (size_t)x + 3] = to_byte((1.0f - res->transmittance) + keep);
+#if defined(__SSE2__)
+    /* to_byte on the four channels at once: max and min give their second
+     * operand for NaN and for equal ones, as clampf does, and the
+     * truncating conversion is the C cast's */
+    __m128 v = _mm_add_ps(_mm_setr_ps(res->rgb[0], res->rgb[1], res->rgb[2],
+                                      1.0f - res->transmittance),
+                          _mm_mul_ps(_mm_set1_ps(keep), _mm_setr_ps(bg[0], bg[1], bg[2], 1.0f)));
+    __m128i q;
+    int32_t word;
+    v = _mm_min_ps(_mm_max_ps(v, _mm_setzero_ps()), _mm_set1_ps(1.0f));
+    q = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(v, _mm_set1_ps(255.0f)), _mm_set1_ps(0.5f)));
+    q = _mm_packs_epi32(q, q);
+    word = _mm_cvtsi128_si32(_mm_packus_epi16(q, q));
+    memcpy(px, &word, 4);
+#else
+    px[0] = to_byte(res->rgb[0] + keep * bg[0]);
+    px[1] = to_byte(res->rgb[1] + keep * bg[1]);
+    px[2] = to_byte(res->rgb[2] + keep * bg[2]);
+    px[3] = to_byte((1.0f - res->transmittance) + keep);
+#endif
     if (frame->samples)
         frame->samples[pixel] =
             res->samples > (int64_t)UINT32_MAX ? UINT32_MAX : (uint32_t)res->samples;
     if (frame->mean_level)
         frame->mean_level[pixel] =
             res->samples ? (float)((double)res->level_sum / (double)res->samples) : 0.0f;
+}
+
+static void finish_ray(const wcast_frame *frame, uint32_t x, uint32_t y, const float bg[4],
+                       const ray_out *res, wcast_counters *c)
+{
+    c->rays++;
+    c->rays_terminated += (uint64_t)res->terminated;
+    c->samples += (uint64_t)res->samples;
+    c->skipped_empty += (uint64_t)res->skipped_empty;
+    c->skipped_adaptive += (uint64_t)res->skipped_adaptive;
+    c->grid_points += (uint64_t)(res->samples + res->skipped_empty + res->skipped_adaptive);
+    ray_pixel(frame, x, y, bg, res);
 }
 
 /* Rays queued before one packet call marches them, eight at a time (the
@@ -3392,18 +3418,18 @@ static int ray_trim(const wcast_renderer *r, ray_in *ray, double t_in, double t_
 
 /* Whether the grid point at 32.32 coordinates p lies in an empty block, by
  * the loops' rule (cell = floor of the position, clamped to the last cell;
- * block = cell / 2). */
-static inline int point_empty(const wcast_renderer *r, const march_ctx *m, const int64_t p[3])
+ * block = cell / 2). (Axes spelled out, strides from the march context:
+ * with a loop over the axes and the renderer's block_dims, GCC multiplied
+ * the strides up for every point.) */
+static inline int point_empty(const march_ctx *m, const int64_t p[3])
 {
-    size_t at = 0, scale = 1;
-    int a;
-    for (a = 0; a < 3; a++) {
-        const int32_t v = (int32_t)((uint64_t)p[a] >> FIXED_SHIFT);
-        const int32_t c = v < m->cell_max[a] ? v : m->cell_max[a];
-        at += scale * (size_t)((uint32_t)c >> WCAST__BLOCK_SHIFT);
-        scale *= r->block_dims[a];
-    }
-    return (r->block_empty[at] & WCAST__BLOCK_DIST_MASK) != 0;
+    const int32_t vx = (int32_t)((uint64_t)p[0] >> FIXED_SHIFT);
+    const int32_t vy = (int32_t)((uint64_t)p[1] >> FIXED_SHIFT);
+    const int32_t vz = (int32_t)((uint64_t)p[2] >> FIXED_SHIFT);
+    const size_t bx = (uint32_t)(vx < m->cell_max[0] ? vx : m->cell_max[0]) >> WCAST__BLOCK_SHIFT;
+    const size_t by = (uint32_t)(vy < m->cell_max[1] ? vy : m->cell_max[1]) >> WCAST__BLOCK_SHIFT;
+    const size_t bz = (uint32_t)(vz < m->cell_max[2] ? vz : m->cell_max[2]) >> WCAST__BLOCK_SHIFT;
+    return (m->block_empty[bx + m->block_dx * (by + m->block_dy * bz)] & WCAST__BLOCK_DIST_MASK) != 0;
 }
 
 /* For rays cut to the bounds that do not jump the gaps inside (march_ctx
@@ -3413,15 +3439,15 @@ static inline int point_empty(const wcast_renderer *r, const march_ctx *m, const
  * bounds whole), so the samples, and the counts, are the same however the
  * frame is split. Returns 0 if no point is in an occupied block (then all
  * of the ray is *lead). The bounds are tight, so the two walks are short. */
-static int ray_tighten(const wcast_renderer *r, const march_ctx *m, ray_in *ray, int64_t *lead,
-                       int64_t *trail)
+static int ray_tighten(const march_ctx *m, ray_in *ray, int64_t *lead, int64_t *trail)
 {
     int64_t first = 0, last = ray->count - 1, p[3];
     int a;
     /* (one point to the next by adding the step: the same integers as
-     * grid_coord, without its products) */
+     * grid_coord, without its products; so the walks end on the new
+     * first and last points' coordinates, which ray_keep would compute) */
     for (a = 0; a < 3; a++) p[a] = ray->base[a];
-    while (first <= last && point_empty(r, m, p)) {
+    while (first <= last && point_empty(m, p)) {
         first++;
         for (a = 0; a < 3; a++) p[a] += ray->step[a];
     }
@@ -3430,14 +3456,19 @@ static int ray_tighten(const wcast_renderer *r, const march_ctx *m, ray_in *ray,
         *trail = 0;
         return 0;
     }
+    if (first > 0) {
+        for (a = 0; a < 3; a++) ray->base[a] = p[a];
+        ray->k0 += first;
+    }
     for (a = 0; a < 3; a++) p[a] = ray->last[a];
-    while (point_empty(r, m, p)) {
+    while (point_empty(m, p)) {
         last--;
         for (a = 0; a < 3; a++) p[a] -= ray->step[a];
     }
+    for (a = 0; a < 3; a++) ray->last[a] = p[a];
     *lead += first;
     *trail += ray->count - 1 - last;
-    ray_keep(ray, first, last);
+    ray->count = last - first + 1;
     return 1;
 }
 
@@ -3463,12 +3494,26 @@ static void run_queue(const wcast_renderer *r, const march_ctx *m, const wcast_f
                       const uint32_t *xs, const uint32_t *ys, const int64_t *lead,
                       const int64_t *trail, int n, wcast_counters *c)
 {
+    /* (the counts summed here: the pixel stores may alias the counters,
+     * which finish_ray would then load and store for every ray) */
+    int64_t terminated = 0, samples = 0, skipped_empty = 0, skipped_adaptive = 0;
     int k;
     run_packet(r, m, rays_in, rays_out, n, c->samples_per_level);
     for (k = 0; k < n; k++) {
-        ray_untrim(&rays_out[k], lead[k], trail[k]);
-        finish_ray(frame, xs[k], ys[k], bg, &rays_out[k], c);
+        ray_out *o = &rays_out[k];
+        ray_untrim(o, lead[k], trail[k]);
+        terminated += o->terminated;
+        samples += o->samples;
+        skipped_empty += o->skipped_empty;
+        skipped_adaptive += o->skipped_adaptive;
+        ray_pixel(frame, xs[k], ys[k], bg, o);
     }
+    c->rays += (uint64_t)n;
+    c->rays_terminated += (uint64_t)terminated;
+    c->samples += (uint64_t)samples;
+    c->skipped_empty += (uint64_t)skipped_empty;
+    c->skipped_adaptive += (uint64_t)skipped_adaptive;
+    c->grid_points += (uint64_t)(samples + skipped_empty + skipped_adaptive);
 }
 
 void wcast__renderer_use_bounds(wcast_renderer *renderer, uint32_t on)
@@ -3662,7 +3707,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                     }
                     c.rays_hit++;
                     if (hit[j] != 2 && bounds && !m.skip_loop &&
-                        !ray_tighten(renderer, &m, &four[j], &lead4[j], &trail4[j]))
+                        !ray_tighten(&m, &four[j], &lead4[j], &trail4[j]))
                         hit[j] = 2; /* no point of the span in an occupied block */
                     if (hit[j] == 2) {
                         /* every point empty */
@@ -3702,7 +3747,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
             lead[queued] = trail[queued] = 0;
             if (bounds && (!ray_trim(renderer, &rays_in[queued], row_in[x - chunk_x],
                                      row_out[x - chunk_x], &lead[queued], &trail[queued]) ||
-                           (!m.skip_loop && !ray_tighten(renderer, &m, &rays_in[queued],
+                           (!m.skip_loop && !ray_tighten(&m, &rays_in[queued],
                                                          &lead[queued], &trail[queued])))) {
                 res.skipped_empty = lead[queued];
                 finish_ray(frame, x, y, bg, &res, &c);
