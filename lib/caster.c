@@ -1331,24 +1331,33 @@ WCAST__AVX2_ATTR static inline void packet_corners_f32(int loads, const float *v
 #define PACKET_WIDE_OK_i16(c, last) ((void)(last), 0)
 #define PACKET_WIDE_OK_u16(c, last) ((void)(last), 0)
 #define PACKET_WIDE_OK_f32(c, last) ((void)(last), 0)
-WCAST__AVX2_ATTR static inline void packet_corners_wide_u8(int loads, const uint8_t *v, __m256i c,
-                                                            __m256i sy, __m256i sz, __m256 k[8],
-                                                            __m256i words[4])
+WCAST__AVX2_ATTR static inline void packet_rows_wide_u8(int loads, const uint8_t *v, __m256i c,
+                                                         __m256i sy, __m256i sz, __m256i words[4])
+{
+    packet_gather_rows(loads, v, _mm256_sub_epi32(c, _mm256_set1_epi32(1)), sy, sz, 1, words);
+}
+/* The corners k[8] from those words: bytes 1 and 2 of each (stage B takes
+ * them only for the turns it shades). */
+WCAST__AVX2_ATTR static inline void packet_corners_from_wide_u8(const __m256i words[4], __m256 k[8])
 {
     const __m256i low = _mm256_set1_epi32(0xff);
     int q;
-    packet_gather_rows(loads, v, _mm256_sub_epi32(c, _mm256_set1_epi32(1)), sy, sz, 1, words);
     WCAST__UNROLL for (q = 0; q < 4; q++) {
         const __m256i w = words[q];
         k[2 * q] = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(w, 8), low));
         k[2 * q + 1] = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(w, 16), low));
     }
 }
-#define PACKET_CORNERS_WIDE_u8 packet_corners_wide_u8
-#define PACKET_CORNERS_WIDE_OTHER(loads, v, c, sy, sz, k, words) ((void)(loads), (void)(v), (void)(words))
-#define PACKET_CORNERS_WIDE_i16 PACKET_CORNERS_WIDE_OTHER
-#define PACKET_CORNERS_WIDE_u16 PACKET_CORNERS_WIDE_OTHER
-#define PACKET_CORNERS_WIDE_f32 PACKET_CORNERS_WIDE_OTHER
+#define PACKET_ROWS_WIDE_u8 packet_rows_wide_u8
+#define PACKET_ROWS_WIDE_OTHER(loads, v, c, sy, sz, words) ((void)(loads), (void)(v), (void)(words))
+#define PACKET_ROWS_WIDE_i16 PACKET_ROWS_WIDE_OTHER
+#define PACKET_ROWS_WIDE_u16 PACKET_ROWS_WIDE_OTHER
+#define PACKET_ROWS_WIDE_f32 PACKET_ROWS_WIDE_OTHER
+#define PACKET_CORNERS_FROM_WIDE_u8 packet_corners_from_wide_u8
+#define PACKET_CORNERS_FROM_WIDE_OTHER(words, k) ((void)(words), (void)(k))
+#define PACKET_CORNERS_FROM_WIDE_i16 PACKET_CORNERS_FROM_WIDE_OTHER
+#define PACKET_CORNERS_FROM_WIDE_u16 PACKET_CORNERS_FROM_WIDE_OTHER
+#define PACKET_CORNERS_FROM_WIDE_f32 PACKET_CORNERS_FROM_WIDE_OTHER
 
 /* Bytes read the word at c - 2: a cell below 2 (the first two cells of the
  * volume) sends the packet's corners through scalar reads. */
@@ -1427,6 +1436,26 @@ WCAST__AVX2_ATTR static inline __m256 packet_value_u8(int loads, const uint8_t *
     }
     return packet_yz(x[0], x[1], x[2], x[3], fy, fz, _mm256_set1_ps(XWEIGHT_SCALE));
 }
+
+/* packet_value_u8 from the words at c - 1 of the rows (the shaded loops'
+ * reads): bytes 1 and 2 are the pair (c, c + 1), the same sums. */
+WCAST__AVX2_ATTR static inline __m256 packet_value_wide_u8(const __m256i words[4], __m256i pairs,
+                                                           __m256 fy, __m256 fz)
+{
+    const __m256i spread = _mm256_setr_epi8(1, -128, 2, -128, 5, -128, 6, -128, 9, -128, 10,
+                                            -128, 13, -128, 14, -128, 1, -128, 2, -128, 5, -128,
+                                            6, -128, 9, -128, 10, -128, 13, -128, 14, -128);
+    __m256 x[4];
+    int q;
+    WCAST__UNROLL for (q = 0; q < 4; q++)
+        x[q] = _mm256_cvtepi32_ps(_mm256_madd_epi16(_mm256_shuffle_epi8(words[q], spread), pairs));
+    return packet_yz(x[0], x[1], x[2], x[3], fy, fz, _mm256_set1_ps(XWEIGHT_SCALE));
+}
+#define PACKET_VALUE_WIDE_u8 packet_value_wide_u8
+#define PACKET_VALUE_WIDE_OTHER(words, pairs, fy, fz) ((void)(words), (void)(pairs), (fy))
+#define PACKET_VALUE_WIDE_i16 PACKET_VALUE_WIDE_OTHER
+#define PACKET_VALUE_WIDE_u16 PACKET_VALUE_WIDE_OTHER
+#define PACKET_VALUE_WIDE_f32 PACKET_VALUE_WIDE_OTHER
 
 /* The scalar trilinear formula, operation for operation. */
 /* The table entries at float offsets e (multiples of 4: r, g, b, a in a
@@ -2155,9 +2184,12 @@ typedef struct packet_shade_state {
                                             vsz, xpairs, fy, fz);                          \
                 } else {                                                                   \
                 if (SHADING && PACKET_WIDE_OK_##SUFFIX(cell, last_cell)) {                 \
-                    PACKET_CORNERS_WIDE_##SUFFIX(loads, vox, cell, vsy, vsz, k, xwords);          \
+                    /* the words only: stage B makes the corners if it shades */           \
+                    PACKET_ROWS_WIDE_##SUFFIX(loads, vox, cell, vsy, vsz, xwords);         \
                     wide = 1;                                                              \
-                } else if (PACKET_GATHER_OK_##SUFFIX(cell)) {                              \
+                    value = PACKET_VALUE_WIDE_##SUFFIX(xwords, xpairs, fy, fz);            \
+                } else {                                                                   \
+                if (PACKET_GATHER_OK_##SUFFIX(cell)) {                                     \
                     packet_corners_##SUFFIX(loads, vox, cell, vsy, vsz, k);                \
                 } else {                                                                   \
                     float corner[8][WCAST__LANES];                                         \
@@ -2180,6 +2212,7 @@ typedef struct packet_shade_state {
                 }                                                                          \
                 value = XWEIGHTS_##SUFFIX ? packet_trilinear_xw(k, xpairs, fy, fz)          \
                                           : packet_trilinear(k, fx, fy, fz);               \
+                }                                                                          \
                 }                                                                          \
                 /* The scalar entry: truncate, then clamp as integers. */                  \
                 e = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(value, value_scale), value_offset)); \
@@ -2233,9 +2266,10 @@ typedef struct packet_shade_state {
                     /* what the shading of this point needs, for stage B next turn */      \
                     packet_shade_state *sa = &shade_state[turn & 1u];                      \
                     int q;                                                                 \
-                    WCAST__UNROLL for (q = 0; q < 8; q++) sa->k[q] = k[q];                 \
                     if (wide)                                                              \
                         WCAST__UNROLL for (q = 0; q < 4; q++) sa->xwords[q] = xwords[q];   \
+                    else                                                                   \
+                        WCAST__UNROLL for (q = 0; q < 8; q++) sa->k[q] = k[q];             \
                     sa->wide = wide;                                                       \
                     sa->fx = fx;                                                           \
                     sa->fy = fy;                                                           \
@@ -2263,11 +2297,18 @@ typedef struct packet_shade_state {
                     __m256i lit_v = _mm256_and_si256(                                      \
                         _mm256_castps_si256(_mm256_cmp_ps(alpha, _mm256_setzero_ps(), _CMP_GT_OQ)), work); \
                     unsigned lit = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(lit_v)); \
+                    /* the corners: stage A kept only the words when it read them wide */ \
+                    __m256 k_wide[8];                                                      \
+                    const __m256 *kp = sh->k;                                              \
+                    if (lit && sh->wide) {                                                 \
+                        PACKET_CORNERS_FROM_WIDE_##SUFFIX(sh->xwords, k_wide);             \
+                        kp = k_wide;                                                       \
+                    }                                                                      \
                     if (lit) {                                                             \
                         /* (zeroed: inlined, the lanes' use is not seen to be set) */      \
                         __m256 sh_scale = _mm256_setzero_ps(), sh_add = sh_scale;          \
                         __m256i done_v = PACKET_SHADE_##SUFFIX(                            \
-                            loads, vox, m, light, sh->cell, sh->cx, sh->cy, sh->cz, sh->fx, sh->fy, sh->fz, sh->k, sh->wide ? sh->xwords : NULL, alpha, lit_v, \
+                            loads, vox, m, light, sh->cell, sh->cx, sh->cy, sh->cz, sh->fx, sh->fy, sh->fz, kp, sh->wide ? sh->xwords : NULL, alpha, lit_v, \
                             &sh_scale, &sh_add);                                           \
                         unsigned done_lanes =                                              \
                             (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(done_v));     \
@@ -2294,7 +2335,7 @@ typedef struct packet_shade_state {
                         int32_t cells[WCAST__LANES], lx[WCAST__LANES], ly[WCAST__LANES];   \
                         int32_t lz[WCAST__LANES];                                          \
                         int q;                                                             \
-                        for (q = 0; q < 8; q++) _mm256_storeu_ps(corner[q], sh->k[q]);     \
+                        for (q = 0; q < 8; q++) _mm256_storeu_ps(corner[q], kp[q]);         \
                         _mm256_storeu_ps(fxs, sh->fx);                                     \
                         _mm256_storeu_ps(fys, sh->fy);                                     \
                         _mm256_storeu_ps(fzs, sh->fz);                                     \
