@@ -483,6 +483,9 @@ typedef struct march_ctx {
     float pmax[3];              /* dims - 1: the box of voxel centres (shading clamps to it) */
     int32_t cell_max[3];        /* last trilinear cell per axis */
     float value_scale, value_offset, entry_top;
+    /* the table entries outside [visible_first, visible_last] are 0 in every
+     * channel and level: a sample there adds nothing */
+    int32_t visible_first, visible_last;
     float stop_transmittance;   /* early termination: stop at or below this */
     float gradient_scale[3];    /* 1 / (2 * spacing): voxel differences to world gradient */
     uint32_t inner_cells[3];    /* dims - 3 (or 0): cells c with 1 <= c <= dims - 3, whose
@@ -1862,6 +1865,8 @@ typedef struct packet_shade_state {
         const __m256 value_scale = _mm256_set1_ps(m->value_scale);                         \
         const __m256 value_offset = _mm256_set1_ps(m->value_offset);                       \
         const __m256i entry_last = _mm256_set1_epi32((int32_t)m->entry_top);               \
+        const __m256i visible_first = _mm256_set1_epi32(m->visible_first);                 \
+        const __m256i visible_last = _mm256_set1_epi32(m->visible_last);                   \
         const __m256i level_stride = _mm256_set1_epi32((int32_t)m->level_stride);         \
         const __m256i level_max = _mm256_set1_epi32((int32_t)m->level_max);                \
         const __m256 stop = _mm256_set1_ps(m->stop_transmittance);                         \
@@ -1933,7 +1938,7 @@ typedef struct packet_shade_state {
          * level and grid index, and which lanes it is on the ray for. */                  \
         __m256i p_e = zero, p_work = zero, p_skip = zero, p_level = zero, p_i = zero;      \
         int p_leveled = 0; /* ADAPTIVE: whether the pending point's levels were read */   \
-        __m256i p_range = zero;                                                            \
+        __m256i p_range = zero, p_clear = zero;                                            \
         packet_shade_state shade_state[2]; /* written by stage A, read by B a turn later */ \
         unsigned turn = 0;                                                                 \
         for (;;) {                                                                         \
@@ -1946,6 +1951,7 @@ typedef struct packet_shade_state {
             __m256 fx, fy, fz;                                                             \
             unsigned todo;                                                                 \
             __m256i e_now = zero, level_now = zero, skip_now = zero;                       \
+            __m256i clear_now = zero; /* lanes whose entry adds nothing */                 \
             /* ADAPTIVE: the lanes' 2^L steps this turn as L, when no lane jumps */        \
             __m256i step_shift = zero;                                                     \
             int jumped = 0;                                                                \
@@ -2217,6 +2223,8 @@ typedef struct packet_shade_state {
                 /* The scalar entry: truncate, then clamp as integers. */                  \
                 e = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(value, value_scale), value_offset)); \
                 e = _mm256_min_epi32(_mm256_max_epi32(e, zero), entry_last);               \
+                clear_now = _mm256_or_si256(_mm256_cmpgt_epi32(visible_first, e),          \
+                                            _mm256_cmpgt_epi32(e, visible_last));          \
                 e = _mm256_slli_epi32(e, 2);                                               \
                 if (ADAPTIVE && (!SKIP_EMPTY || !_mm256_testz_si256(block_bits, work_r))) { \
                     leveled = 1;                                                           \
@@ -2288,6 +2296,16 @@ typedef struct packet_shade_state {
                     __m256 r, g, b, alpha;                                                 \
                     const __m256i e = p_e, work = work_b, i_b = p_i;                       \
                     __m256i level = p_level;                                               \
+                    /* Turns whose every sample adds nothing skip the table, the  */      \
+                    /* shading, the compositing and the termination test (tr does */      \
+                    /* not change): in the gaps the uniform loop samples, and     */      \
+                    /* where the data is below what the transfer function shows   */      \
+                    /* (VTK scene, neghip 512x512: the reference 14 %, E = 0 +    */      \
+                    /* skipping 3 % faster). Not in the unshaded loops that jump  */      \
+                    /* the gaps, which have few such turns (D4 E = 10: 1-2 %      */      \
+                    /* slower with the test).                                      */      \
+                    const int adds = (SKIP_EMPTY && !SHADING) || !_mm256_testc_si256(p_clear, work); \
+                if (adds) {                                                                \
                 packet_rgba(tables, e, &r, &g, &b, &alpha);                                \
                 if (SHADING) {                                                             \
                     const packet_shade_state *sh = &shade_state[(turn & 1u) ^ 1u];         \
@@ -2375,6 +2393,7 @@ typedef struct packet_shade_state {
                     cb = _mm256_add_ps(cb, _mm256_mul_ps(weight, b));                      \
                     tr = _mm256_sub_ps(tr, _mm256_mul_ps(weight, alpha));                  \
                 }                                                                          \
+                }                                                                          \
                 samples = _mm256_sub_epi32(samples, work);                                 \
                 if (ADAPTIVE && p_leveled) {                                               \
                     /* Per level, counted in vectors without branches. */                 \
@@ -2387,7 +2406,7 @@ typedef struct packet_shade_state {
                 } else if (ADAPTIVE) {                                                     \
                     level0 = _mm256_sub_epi32(level0, work); /* every level 0 */          \
                 }                                                                          \
-                {                                                                          \
+                if (adds) {                                                                \
                     /* Early termination, lane by lane: the lane ends at this point. */   \
                     __m256i stopped = _mm256_and_si256(                                    \
                         _mm256_castps_si256(_mm256_cmp_ps(tr, stop, _CMP_LE_OQ)), work);   \
@@ -2406,6 +2425,7 @@ typedef struct packet_shade_state {
             p_leveled = leveled;                                                           \
             p_i = i;                                                                       \
             p_range = inrange;                                                             \
+            p_clear = clear_now;                                                           \
             turn++;                                                                        \
             i = _mm256_add_epi32(i, advance);                                              \
             if (ADAPTIVE) i_end = _mm256_blendv_epi8(i_end, i, inrange);                   \
@@ -2578,6 +2598,17 @@ static void march_setup(const wcast_renderer *r, march_ctx *m)
     m->value_offset = r->tf.value_offset;
     m->value_scale = r->tf.value_scale;
     m->entry_top = (float)(r->tf.entries - 1);
+    {
+        const uint32_t *prefix = r->tf.visible_prefix;
+        int32_t e, n = (int32_t)r->tf.entries;
+        m->visible_first = n;
+        m->visible_last = -1;
+        for (e = 0; e < n; e++)
+            if (prefix[e + 1] != prefix[e]) {
+                if (m->visible_first == n) m->visible_first = e;
+                m->visible_last = e;
+            }
+    }
     /* early_termination 1 disables: transmittance never drops below 0. */
     m->stop_transmittance = r->early_termination >= 1.0f ? -1.0f : 1.0f - r->early_termination;
     m->shading = (int)r->shading;
