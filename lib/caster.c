@@ -3275,7 +3275,6 @@ static void background_pixel(const wcast_frame *frame, uint8_t *row, uint32_t x,
     if (frame->mean_level) frame->mean_level[pixel] = 0.0f;
 }
 
-/* A ray's pixel (over the background) and its counters. */
 /* The pixel of a finished ray, over the background: rgb = C + (1 - A)
  * bg.rgb bg.a, alpha = A + (1 - A) bg.a, with 1 - A the transmittance;
  * and its entries in the optional per-pixel images. */
@@ -3313,6 +3312,7 @@ static inline void ray_pixel(const wcast_frame *frame, uint32_t x, uint32_t y, c
             res->samples ? (float)((double)res->level_sum / (double)res->samples) : 0.0f;
 }
 
+/* A ray's pixel (over the background) and its counters. */
 static void finish_ray(const wcast_frame *frame, uint32_t x, uint32_t y, const float bg[4],
                        const ray_out *res, wcast_counters *c)
 {
