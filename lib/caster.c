@@ -1510,16 +1510,23 @@ WCAST__AVX2_ATTR static inline __m256 packet_trilinear(const __m256 k[8], __m256
  * word reaches past it), and the scalar shade's differences
  * u (k_near - minus) + f (plus - k_far) for x and x + 1. */
 WCAST__AVX2_ATTR static inline void packet_pair_diffs(int loads, const int *base, __m256i cell,
-                                                       __m256i inner,
+                                                       __m256i inner, const int32_t *lane_cell,
                                                        __m256i minus, __m256i plus, __m256 u,
                                                        __m256 f, __m256 k_near0, __m256 k_near1,
                                                        __m256 k_far0, __m256 k_far1, __m256 *d0,
                                                        __m256 *d1)
 {
     const __m256i low = _mm256_set1_epi32(0xff);
-    __m256i lo = PACKET_GATHER_MASKED(loads, base, _mm256_add_epi32(cell, minus), inner, 1);
-    __m256i hi = PACKET_GATHER_MASKED(
-        loads, base, _mm256_sub_epi32(_mm256_add_epi32(cell, plus), _mm256_set1_epi32(2)), inner, 1);
+    __m256i lo, hi;
+    if (loads) {
+        /* (the offsets are the same in every lane: scalar, added in the loads' addresses) */
+        lo = _mm256_and_si256(packet_load_lanes(base, lane_cell, _mm256_cvtsi256_si32(minus), 1), inner);
+        hi = _mm256_and_si256(packet_load_lanes(base, lane_cell, _mm256_cvtsi256_si32(plus) - 2, 1), inner);
+    } else {
+        lo = PACKET_GATHER_MASKED(0, base, _mm256_add_epi32(cell, minus), inner, 1);
+        hi = PACKET_GATHER_MASKED(
+            0, base, _mm256_sub_epi32(_mm256_add_epi32(cell, plus), _mm256_set1_epi32(2)), inner, 1);
+    }
     __m256 minus0 = _mm256_cvtepi32_ps(_mm256_and_si256(lo, low));
     __m256 minus1 = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(lo, 8), low));
     __m256 plus0 = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(hi, 16), low));
@@ -1595,8 +1602,16 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
     const __m256i inner = packet_inner_cells(m, lit, cx, cy, cz);
     __m256i w;
     __m256 ux, uy, uz, d0, d1, d2, d3, gx, gy, gz;
+    /* Lane by lane, the cells once: the other lanes read at cell (1, 1, 1),
+     * where every neighbour word is inside the volume (its words are then
+     * masked off), and each row's offset goes into the loads' addresses. */
+    int32_t lane_cell[WCAST__LANES];
     int q;
     if (_mm256_testz_si256(inner, inner)) return inner;
+    if (loads)
+        _mm256_storeu_si256((__m256i *)(void *)lane_cell,
+                            _mm256_blendv_epi8(_mm256_set1_epi32((int32_t)(1 + m->stride_y + m->stride_z)),
+                                               cell, inner));
 #define GATHER_AT(OFFSET) PACKET_GATHER_MASKED(loads, base, _mm256_add_epi32(cell, (OFFSET)), inner, 1)
 #define BYTE0(x) _mm256_cvtepi32_ps(_mm256_and_si256((x), low))
 #define BYTE3(x) _mm256_cvtepi32_ps(_mm256_srli_epi32((x), 24))
@@ -1612,24 +1627,28 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
         const __m256i rows[4] = {zero, sy, sz, _mm256_add_epi32(sy, sz)};
         WCAST__UNROLL for (q = 0; q < 4; q++) {
             /* the corners' words, when they were read from c - 1 */
-            w = xwords ? xwords[q] : GATHER_AT(_mm256_sub_epi32(rows[q], one));
+            w = xwords ? xwords[q]
+                : loads ? _mm256_and_si256(packet_load_lanes(base, lane_cell,
+                                                             _mm256_cvtsi256_si32(rows[q]) - 1, 1),
+                                           inner)
+                        : GATHER_AT(_mm256_sub_epi32(rows[q], one));
             dx[q] = LERP_DIFF(ux, fx, k[2 * q + 1], BYTE0(w), BYTE3(w), k[2 * q]);
         }
         gx = _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(dx[0], uy), _mm256_mul_ps(dx[1], fy)), uz),
                            _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(dx[2], uy), _mm256_mul_ps(dx[3], fy)), fz));
     }
     /* along y at the corners (x, z) = 00, 10, 01, 11 */
-    packet_pair_diffs(loads, base, cell, inner, _mm256_sub_epi32(zero, sy), _mm256_add_epi32(sy, sy), uy,
+    packet_pair_diffs(loads, base, cell, inner, lane_cell, _mm256_sub_epi32(zero, sy), _mm256_add_epi32(sy, sy), uy,
                       fy, k[2], k[3], k[0], k[1], &d0, &d1);
-    packet_pair_diffs(loads, base, cell, inner, _mm256_sub_epi32(sz, sy),
+    packet_pair_diffs(loads, base, cell, inner, lane_cell, _mm256_sub_epi32(sz, sy),
                       _mm256_add_epi32(sz, _mm256_add_epi32(sy, sy)), uy, fy, k[6], k[7], k[4], k[5],
                       &d2, &d3);
     gy = _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d0, ux), _mm256_mul_ps(d1, fx)), uz),
                        _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d2, ux), _mm256_mul_ps(d3, fx)), fz));
     /* along z at the corners (x, y) = 00, 10, 01, 11 */
-    packet_pair_diffs(loads, base, cell, inner, _mm256_sub_epi32(zero, sz), _mm256_add_epi32(sz, sz), uz,
+    packet_pair_diffs(loads, base, cell, inner, lane_cell, _mm256_sub_epi32(zero, sz), _mm256_add_epi32(sz, sz), uz,
                       fz, k[4], k[5], k[0], k[1], &d0, &d1);
-    packet_pair_diffs(loads, base, cell, inner, _mm256_sub_epi32(sy, sz),
+    packet_pair_diffs(loads, base, cell, inner, lane_cell, _mm256_sub_epi32(sy, sz),
                       _mm256_add_epi32(sy, _mm256_add_epi32(sz, sz)), uz, fz, k[6], k[7], k[2], k[3],
                       &d2, &d3);
     gz = _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d0, ux), _mm256_mul_ps(d1, fx)), uy),
