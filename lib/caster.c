@@ -1682,24 +1682,30 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
         const __m256i rows[4] = {zero, sy, sz, _mm256_add_epi32(sy, sz)};                  \
         const __m256i inner = packet_inner_cells(m, lit, cx, cy, cz);                      \
         __m256 ux, uy, uz, lo, hi, plo, phi, dx[4], d[4], gx, gy, gz;                      \
+        /* the lanes' cells once, as packet_shade_u8 stores them */                       \
+        int32_t lane_cell[WCAST__LANES];                                                   \
         int q;                                                                             \
         (void)xwords;                                                                      \
         if (_mm256_testz_si256(inner, inner)) return inner;                                \
+        if (loads)                                                                         \
+            _mm256_storeu_si256((__m256i *)(void *)lane_cell,                              \
+                                _mm256_blendv_epi8(_mm256_set1_epi32((int32_t)(1 + m->stride_y + m->stride_z)), \
+                                                   cell, inner));                          \
         ux = _mm256_sub_ps(fone, fx);                                                      \
         uy = _mm256_sub_ps(fone, fy);                                                      \
         uz = _mm256_sub_ps(fone, fz);                                                      \
         /* along x at the corners (y, z) = 00, 10, 01, 11: c - 1 and c + 2 */              \
         WCAST__UNROLL for (q = 0; q < 4; q++) {                                            \
-            PAIR(loads, v, _mm256_add_epi32(cell, _mm256_sub_epi32(rows[q], one)), inner, &lo, &hi); \
-            PAIR(loads, v, _mm256_add_epi32(cell, _mm256_add_epi32(rows[q], one)), inner, &plo, &phi); \
+            PAIR(loads, v, cell, lane_cell, _mm256_sub_epi32(rows[q], one), inner, &lo, &hi); \
+            PAIR(loads, v, cell, lane_cell, _mm256_add_epi32(rows[q], one), inner, &plo, &phi); \
             dx[q] = PACKET_LERP_DIFF(ux, fx, k[2 * q + 1], lo, phi, k[2 * q]);             \
         }                                                                                  \
         gx = PACKET_BILERP(dx, uy, fy, uz, fz);                                            \
         /* along y at the corners (x, z) = 00, 10, 01, 11: rows y - 1 and y + 2 */         \
         WCAST__UNROLL for (q = 0; q < 2; q++) {                                            \
             const __m256i at = q ? sz : zero;                                              \
-            PAIR(loads, v, _mm256_add_epi32(cell, _mm256_sub_epi32(at, sy)), inner, &lo, &hi);     \
-            PAIR(loads, v, _mm256_add_epi32(cell, _mm256_add_epi32(at, _mm256_add_epi32(sy, sy))), inner, \
+            PAIR(loads, v, cell, lane_cell, _mm256_sub_epi32(at, sy), inner, &lo, &hi);     \
+            PAIR(loads, v, cell, lane_cell, _mm256_add_epi32(at, _mm256_add_epi32(sy, sy)), inner, \
                  &plo, &phi);                                                              \
             d[2 * q] = PACKET_LERP_DIFF(uy, fy, k[4 * q + 2], lo, plo, k[4 * q]);          \
             d[2 * q + 1] = PACKET_LERP_DIFF(uy, fy, k[4 * q + 3], hi, phi, k[4 * q + 1]);  \
@@ -1708,8 +1714,8 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
         /* along z at the corners (x, y) = 00, 10, 01, 11: rows z - 1 and z + 2 */         \
         WCAST__UNROLL for (q = 0; q < 2; q++) {                                            \
             const __m256i at = q ? sy : zero;                                              \
-            PAIR(loads, v, _mm256_add_epi32(cell, _mm256_sub_epi32(at, sz)), inner, &lo, &hi);     \
-            PAIR(loads, v, _mm256_add_epi32(cell, _mm256_add_epi32(at, _mm256_add_epi32(sz, sz))), inner, \
+            PAIR(loads, v, cell, lane_cell, _mm256_sub_epi32(at, sz), inner, &lo, &hi);     \
+            PAIR(loads, v, cell, lane_cell, _mm256_add_epi32(at, _mm256_add_epi32(sz, sz)), inner, \
                  &plo, &phi);                                                              \
             d[2 * q] = PACKET_LERP_DIFF(uz, fz, k[q * 2 + 4], lo, plo, k[q * 2]);          \
             d[2 * q + 1] = PACKET_LERP_DIFF(uz, fz, k[q * 2 + 5], hi, phi, k[q * 2 + 1]);  \
@@ -1729,22 +1735,34 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
 #define PACKET_BILERP(D, U1, F1, U2, F2)                                                   \
     _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps((D)[0], (U1)), _mm256_mul_ps((D)[1], (F1))), (U2)), \
                   _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps((D)[2], (U1)), _mm256_mul_ps((D)[3], (F1))), (F2)))
-/* The samples at offsets o and o + 1 of the lanes in `on` (0 elsewhere). */
+/* The samples at cell + off and cell + off + 1 of the lanes in `on` (0
+ * elsewhere); off is the same in every lane, so the loads lane by lane
+ * take it as a scalar on lane_cell (the cells the caller stored). */
 #define DEFINE_PACKET_PAIR16(SUFFIX, TYPE, LOW, HIGH)                                      \
     WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_pair_##SUFFIX( \
-        int loads, const TYPE *v, __m256i o, __m256i on, __m256 *lo, __m256 *hi)           \
+        int loads, const TYPE *v, __m256i cell, const int32_t *lane_cell, __m256i off,     \
+        __m256i on, __m256 *lo, __m256 *hi)                                                \
     {                                                                                      \
-        __m256i w = PACKET_GATHER_MASKED(loads, v, o, on, 2);                              \
+        __m256i w = loads ? _mm256_and_si256(packet_load_lanes(v, lane_cell, _mm256_cvtsi256_si32(off), 2), on) \
+                          : PACKET_GATHER_MASKED(0, v, _mm256_add_epi32(cell, off), on, 2); \
         *lo = _mm256_cvtepi32_ps(LOW(w));                                                  \
         *hi = _mm256_cvtepi32_ps(HIGH(w));                                                 \
     }
 DEFINE_PACKET_PAIR16(i16, int16_t, PACKET_LOW_I16, PACKET_HIGH_I16)
 DEFINE_PACKET_PAIR16(u16, uint16_t, PACKET_LOW_U16, PACKET_HIGH_U16)
 WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_pair_f32(
-    int loads, const float *v, __m256i o, __m256i on, __m256 *lo, __m256 *hi)
+    int loads, const float *v, __m256i cell, const int32_t *lane_cell, __m256i off, __m256i on,
+    __m256 *lo, __m256 *hi)
 {
-    *lo = PACKET_GATHER_MASKED_PS(loads, v, o, on);
-    *hi = PACKET_GATHER_MASKED_PS(loads, v, _mm256_add_epi32(o, _mm256_set1_epi32(1)), on);
+    if (loads) {
+        const int32_t o = _mm256_cvtsi256_si32(off);
+        *lo = _mm256_castsi256_ps(_mm256_and_si256(packet_load_lanes(v, lane_cell, o, 4), on));
+        *hi = _mm256_castsi256_ps(_mm256_and_si256(packet_load_lanes(v, lane_cell, o + 1, 4), on));
+    } else {
+        const __m256i at = _mm256_add_epi32(cell, off);
+        *lo = PACKET_GATHER_MASKED_PS(0, v, at, on);
+        *hi = PACKET_GATHER_MASKED_PS(0, v, _mm256_add_epi32(at, _mm256_set1_epi32(1)), on);
+    }
 }
 DEFINE_PACKET_SHADE_WIDE(i16, int16_t, packet_pair_i16)
 DEFINE_PACKET_SHADE_WIDE(u16, uint16_t, packet_pair_u16)
