@@ -2635,17 +2635,8 @@ static void march_setup(const wcast_renderer *r, march_ctx *m)
     m->value_offset = r->tf.value_offset;
     m->value_scale = r->tf.value_scale;
     m->entry_top = (float)(r->tf.entries - 1);
-    {
-        const uint32_t *prefix = r->tf.visible_prefix;
-        int32_t e, n = (int32_t)r->tf.entries;
-        m->visible_first = n;
-        m->visible_last = -1;
-        for (e = 0; e < n; e++)
-            if (prefix[e + 1] != prefix[e]) {
-                if (m->visible_first == n) m->visible_first = e;
-                m->visible_last = e;
-            }
-    }
+    m->visible_first = r->tf.visible_first;
+    m->visible_last = r->tf.visible_last;
     /* early_termination 1 disables: transmittance never drops below 0. */
     m->stop_transmittance = r->early_termination >= 1.0f ? -1.0f : 1.0f - r->early_termination;
     m->shading = (int)r->shading;

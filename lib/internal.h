@@ -253,6 +253,9 @@ typedef struct wcast__tf_tables {
     /* entries + 1 counts: visible_prefix[k] = entries below k whose alpha
      * is > 0 at some level, so any entry range is tested in O(1). */
     uint32_t *visible_prefix;
+    /* The first and last visible entry (entries and -1 when none): the
+     * entries outside are 0 in every channel and level. */
+    int32_t visible_first, visible_last;
 } wcast__tf_tables;
 
 /* Samples the function into tables (nothing allocated on failure). */

@@ -99,6 +99,8 @@ wcast_status wcast__tf_tables_build(const wcast_tf_point *points, uint32_t count
     }
     out->entries = n;
     out->levels = levels;
+    out->visible_first = (int32_t)n;
+    out->visible_last = -1;
     out->value_min = (float)value_min;
     {
         /* A range too small for a float scale (float data closer than about
@@ -133,6 +135,10 @@ wcast_status wcast__tf_tables_build(const wcast_tf_point *points, uint32_t count
                 visible = 1;
         }
         prefix[e + 1] = prefix[e] + (uint32_t)visible;
+        if (visible) {
+            if (out->visible_first == (int32_t)n) out->visible_first = (int32_t)e;
+            out->visible_last = (int32_t)e;
+        }
     }
     out->rgba = rgba;
     out->visible_prefix = prefix;
