@@ -1579,6 +1579,17 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_inn
     return inner;
 }
 
+/* For the shading's lane-by-lane loads: the lanes' cells, stored once, so
+ * each neighbour row's offset (the same in every lane) can go into the loads'
+ * addresses. Lanes outside `inner` read at cell (1, 1, 1), whose neighbour
+ * words are all inside the volume; their words are masked off afterwards. */
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_lane_cells(
+    const march_ctx *m, __m256i cell, __m256i inner, int32_t *lane_cell)
+{
+    const __m256i safe = _mm256_set1_epi32((int32_t)(1 + m->stride_y + m->stride_z));
+    _mm256_storeu_si256((__m256i *)(void *)lane_cell, _mm256_blendv_epi8(safe, cell, inner));
+}
+
 /* Headlight shading of eight byte samples at once: the scalar shade_* and
  * headlight, operation for operation, for the lit lanes whose cell has a
  * voxel of neighbours on every side (returned as a lane mask; the others go
@@ -1602,16 +1613,10 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
     const __m256i inner = packet_inner_cells(m, lit, cx, cy, cz);
     __m256i w;
     __m256 ux, uy, uz, d0, d1, d2, d3, gx, gy, gz;
-    /* Lane by lane, the cells once: the other lanes read at cell (1, 1, 1),
-     * where every neighbour word is inside the volume (its words are then
-     * masked off), and each row's offset goes into the loads' addresses. */
     int32_t lane_cell[WCAST__LANES];
     int q;
     if (_mm256_testz_si256(inner, inner)) return inner;
-    if (loads)
-        _mm256_storeu_si256((__m256i *)(void *)lane_cell,
-                            _mm256_blendv_epi8(_mm256_set1_epi32((int32_t)(1 + m->stride_y + m->stride_z)),
-                                               cell, inner));
+    if (loads) packet_lane_cells(m, cell, inner, lane_cell);
 #define GATHER_AT(OFFSET) PACKET_GATHER_MASKED(loads, base, _mm256_add_epi32(cell, (OFFSET)), inner, 1)
 #define BYTE0(x) _mm256_cvtepi32_ps(_mm256_and_si256((x), low))
 #define BYTE3(x) _mm256_cvtepi32_ps(_mm256_srli_epi32((x), 24))
@@ -1682,15 +1687,11 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
         const __m256i rows[4] = {zero, sy, sz, _mm256_add_epi32(sy, sz)};                  \
         const __m256i inner = packet_inner_cells(m, lit, cx, cy, cz);                      \
         __m256 ux, uy, uz, lo, hi, plo, phi, dx[4], d[4], gx, gy, gz;                      \
-        /* the lanes' cells once, as packet_shade_u8 stores them */                       \
         int32_t lane_cell[WCAST__LANES];                                                   \
         int q;                                                                             \
         (void)xwords;                                                                      \
         if (_mm256_testz_si256(inner, inner)) return inner;                                \
-        if (loads)                                                                         \
-            _mm256_storeu_si256((__m256i *)(void *)lane_cell,                              \
-                                _mm256_blendv_epi8(_mm256_set1_epi32((int32_t)(1 + m->stride_y + m->stride_z)), \
-                                                   cell, inner));                          \
+        if (loads) packet_lane_cells(m, cell, inner, lane_cell);                           \
         ux = _mm256_sub_ps(fone, fx);                                                      \
         uy = _mm256_sub_ps(fone, fy);                                                      \
         uz = _mm256_sub_ps(fone, fz);                                                      \
