@@ -368,6 +368,7 @@ void wcast_renderer_destroy(wcast_renderer *renderer)
     wcast__pool_destroy(&alloc, renderer->pool);
     wcast__tf_tables_free(&alloc, &renderer->tf);
     wcast__free(&alloc, renderer->block_empty);
+    wcast__free(&alloc, renderer->stepping_blocks);
     wcast__occupancy_free(&alloc, &renderer->occupancy);
     wcast__free(&alloc, renderer->tf_points);
     wcast__free(&alloc, renderer);
@@ -447,11 +448,25 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
          * counts without reading the index. Level 0's table entries are the
          * same whatever the number of levels; the loop needs only those. */
         size_t k, blocks = (size_t)r->block_dims[0] * r->block_dims[1] * r->block_dims[2];
-        for (k = 0; k < blocks &&
-                    !(r->block_empty[k] & (WCAST__BLOCK_STEPS | WCAST__BLOCK_LEVEL_MASK));
-             k++)
-            continue;
-        if (k == blocks) {
+        size_t stepping = 0;
+        for (k = 0; k < blocks; k++)
+            stepping += (r->block_empty[k] & (WCAST__BLOCK_STEPS | WCAST__BLOCK_LEVEL_MASK)) != 0;
+        if (stepping > 0 && stepping <= WCAST__ROUTE_BLOCKS) {
+            /* Few: the rays that cannot meet one are routed to the uniform loop. */
+            r->stepping_blocks = (uint32_t *)wcast__malloc(&alloc, 3 * sizeof(uint32_t) * stepping);
+            if (!r->stepping_blocks) {
+                wcast_renderer_destroy(r);
+                return wcast__fail(err, WCAST_ERR_NO_MEMORY, "out of memory for the stepping blocks");
+            }
+            for (k = 0; k < blocks; k++)
+                if (r->block_empty[k] & (WCAST__BLOCK_STEPS | WCAST__BLOCK_LEVEL_MASK)) {
+                    uint32_t *b = r->stepping_blocks + 3 * r->stepping_count++;
+                    b[0] = (uint32_t)(k % r->block_dims[0]);
+                    b[1] = (uint32_t)(k / r->block_dims[0] % r->block_dims[1]);
+                    b[2] = (uint32_t)(k / r->block_dims[0] / r->block_dims[1]);
+                }
+        }
+        if (stepping == 0) {
             wcast__tf_tables_free(&alloc, &r->tf);
             st = wcast__tf_tables_build(r->tf_points, r->tf_point_count, volume->min_value,
                                         volume->max_value, r->base_step,
@@ -3452,16 +3467,17 @@ uint64_t wcast__ray_setup4_mismatches(const wcast_renderer *renderer, const wcas
 #define WCAST__BAND 4u
 
 /* Marches n queued rays (n >= 1) through the eight lanes. */
-static void run_packet(const wcast_renderer *r, const march_ctx *m, const ray_in *rays_in,
-                       ray_out *rays_out, int n, uint64_t *per_level)
+static void run_packet(const wcast_renderer *r, const march_ctx *m, int adaptive,
+                       const ray_in *rays_in, ray_out *rays_out, int n, uint64_t *per_level)
 {
 #if WCAST__AVX2
     packet_table[r->isa == 2 ? 2 : r->lane_loads != 0][r->volume->sample_type - 1]
-                [(r->adaptive_loop != 0) * 4 + (m->skip_loop != 0) * 2 + (r->shading != 0)](
+                [(adaptive != 0) * 4 + (m->skip_loop != 0) * 2 + (r->shading != 0)](
         m, rays_in, rays_out, n, per_level);
 #else
     (void)r;
     (void)m;
+    (void)adaptive;
     (void)rays_in;
     (void)rays_out;
     (void)n;
@@ -3589,32 +3605,126 @@ static void ray_untrim(ray_out *res, int64_t lead, int64_t trail)
     res->skipped_empty += lead + trail - over;
 }
 
-/* Marches the n queued rays and writes their pixels and counts. */
-static void run_queue(const wcast_renderer *r, const march_ctx *m, const wcast_frame *frame,
-                      const float bg[4], const ray_in *rays_in, ray_out *rays_out,
-                      const uint32_t *xs, const uint32_t *ys, const int64_t *lead,
-                      const int64_t *trail, int n, wcast_counters *c)
+/* Rays that hit wait in a queue of up to WCAST__PACKET (AVX2: the lanes'),
+ * with their pixels and the points cut from them. */
+typedef struct ray_queue {
+    ray_in in[WCAST__PACKET];
+    ray_out out[WCAST__PACKET];
+    uint32_t x[WCAST__PACKET], y[WCAST__PACKET];
+    int64_t lead[WCAST__PACKET], trail[WCAST__PACKET];
+    int n;
+} ray_queue;
+
+/* A loop the rays of a tile can take, and its queue: the renderer's own,
+ * or (route_rects) the uniform one for rays that meet no stepping block. */
+typedef struct ray_path {
+    march_ctx m;
+    march_fn march;             /* without packets, one ray at a time */
+    int adaptive;
+    ray_queue q;
+} ray_path;
+
+/* Marches the queued rays and writes their pixels and counts. */
+static void run_queue(const wcast_renderer *r, ray_path *p, const wcast_frame *frame,
+                      const float bg[4], wcast_counters *c)
 {
     /* (the counts summed here: the pixel stores may alias the counters,
      * which finish_ray would then load and store for every ray) */
     int64_t terminated = 0, samples = 0, skipped_empty = 0, skipped_adaptive = 0;
+    ray_queue *q = &p->q;
     int k;
-    run_packet(r, m, rays_in, rays_out, n, c->samples_per_level);
-    for (k = 0; k < n; k++) {
-        ray_out *o = &rays_out[k];
-        ray_untrim(o, lead[k], trail[k]);
+    run_packet(r, &p->m, p->adaptive, q->in, q->out, q->n, c->samples_per_level);
+    for (k = 0; k < q->n; k++) {
+        ray_out *o = &q->out[k];
+        ray_untrim(o, q->lead[k], q->trail[k]);
         terminated += o->terminated;
         samples += o->samples;
         skipped_empty += o->skipped_empty;
         skipped_adaptive += o->skipped_adaptive;
-        ray_pixel(frame, xs[k], ys[k], bg, o);
+        ray_pixel(frame, q->x[k], q->y[k], bg, o);
     }
-    c->rays += (uint64_t)n;
+    c->rays += (uint64_t)q->n;
     c->rays_terminated += (uint64_t)terminated;
     c->samples += (uint64_t)samples;
     c->skipped_empty += (uint64_t)skipped_empty;
     c->skipped_adaptive += (uint64_t)skipped_adaptive;
     c->grid_points += (uint64_t)(samples + skipped_empty + skipped_adaptive);
+    q->n = 0;
+}
+
+/* Routing (renderer.stepping_blocks): the pixels whose ray may meet a block
+ * that can step, as screen rectangles, one per block: every orthographic
+ * ray through a pixel outside them takes only level-0 samples in the
+ * adaptive loop, so the uniform loop gives its pixel (empty gaps, which it
+ * may sample, add nothing). Which loop a ray takes depends only on the
+ * ray, never on the tiling, so neither do the counts. The block's points
+ * (cells 2b .. 2b + 1, and the top face) lie in voxels 2b .. 2b + 2, grown
+ * by more than the rays' fixed-point drift (2^-9 voxel); the rectangle is
+ * its projection, grown by a quarter pixel for the rounding here. */
+#define ROUTE_MARGIN (1.0 / 64.0)
+#define ROUTE_APRON 0.25
+/* Whether chunk pixel (x, y) is marked by route_mark. */
+static inline int routed(const uint32_t *bits, uint32_t x, uint32_t y, uint32_t w)
+{
+    size_t at = (size_t)y * w + x;
+    return (int)(bits[at >> 5] >> (at & 31) & 1u);
+}
+
+static double clamp_pixel(double x, uint32_t size)
+{
+    return x < -1.0 ? -1.0 : x > (double)size ? (double)size : x;
+}
+
+static void route_rects(const wcast_renderer *r, const wcast__view *view, int32_t (*rect)[4])
+{
+    const wcast_volume *v = r->volume;
+    const double px = 0.5 * view->width / view->half_width;
+    const double py = 0.5 * view->height / view->half_height;
+    uint32_t k;
+    int a;
+    for (k = 0; k < r->stepping_count; k++) {
+        const uint32_t *b = r->stepping_blocks + 3 * k;
+        double across = 0.0, above = 0.0, wide = 0.0, high = 0.0, x, y;
+        for (a = 0; a < 3; a++) {
+            double lo = (double)b[a] * WCAST__BLOCK, hi = lo + WCAST__BLOCK;
+            double centre, half;
+            if (hi > (double)(v->dims[a] - 1)) hi = (double)(v->dims[a] - 1);
+            centre = 0.5 * (lo + hi) * v->spacing[a] - view->plane_centre[a];
+            half = (0.5 * (hi - lo) + ROUTE_MARGIN) * v->spacing[a];
+            across += centre * view->right[a];
+            above += centre * view->up[a];
+            wide += half * fabs(view->right[a]);
+            high += half * fabs(view->up[a]);
+        }
+        /* pixel x's ray is at across = (2 (x + 0.5) / width - 1) half_width */
+        x = (across / view->half_width + 1.0) * 0.5 * view->width - 0.5;
+        y = (1.0 - above / view->half_height) * 0.5 * view->height - 0.5;
+        /* (clamped to just outside the frame before the conversions) */
+        rect[k][0] = (int32_t)ceil_int(clamp_pixel(x - wide * px - ROUTE_APRON, view->width));
+        rect[k][1] = (int32_t)floor_int(clamp_pixel(x + wide * px + ROUTE_APRON, view->width));
+        rect[k][2] = (int32_t)ceil_int(clamp_pixel(y - high * py - ROUTE_APRON, view->height));
+        rect[k][3] = (int32_t)floor_int(clamp_pixel(y + high * py + ROUTE_APRON, view->height));
+    }
+}
+
+/* The chunk's routing bits (1: the ray may meet a stepping block), row-major. */
+static void route_mark(const int32_t (*rect)[4], uint32_t n, uint32_t x0, uint32_t y0, uint32_t w,
+                       uint32_t h, uint32_t *bits)
+{
+    uint32_t k;
+    memset(bits, 0, ((size_t)w * h + 31) / 32 * sizeof *bits);
+    for (k = 0; k < n; k++) {
+        int64_t xa = rect[k][0] > (int32_t)x0 ? rect[k][0] : (int64_t)x0;
+        int64_t xb = rect[k][1] < (int64_t)x0 + w - 1 ? rect[k][1] : (int64_t)x0 + w - 1;
+        int64_t ya = rect[k][2] > (int32_t)y0 ? rect[k][2] : (int64_t)y0;
+        int64_t yb = rect[k][3] < (int64_t)y0 + h - 1 ? rect[k][3] : (int64_t)y0 + h - 1;
+        int64_t x, y;
+        for (y = ya; y <= yb; y++)
+            for (x = xa; x <= xb; x++) {
+                size_t at = (size_t)(y - y0) * w + (size_t)(x - x0);
+                bits[at >> 5] |= 1u << (at & 31);
+            }
+    }
 }
 
 void wcast__renderer_use_bounds(wcast_renderer *renderer, uint32_t on)
@@ -3629,14 +3739,16 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
 {
     wcast_status st;
     wcast__view view;
-    march_ctx m;
-    march_fn march;
+    /* path[0]: the renderer's loop; path[1]: the uniform loop for routed rays */
+    ray_path path[2];
     wcast_counters c;
     const float *bg;
     uint8_t miss[4];
     ray_frame rays;
-    uint32_t x, y, chunk_x, chunk_y;
-    int packets, setup4, bounds, counting;
+    uint32_t x, y, chunk_x, chunk_y, k;
+    int packets, setup4, bounds, counting, routing, tighten_path[2];
+    int32_t rect[WCAST__ROUTE_BLOCKS][4];
+    uint32_t route_bits[(WCAST__BOUNDS_WIDE * WCAST__BOUNDS_WIDE + 31) / 32];
     /* the occupancy bounds of the current chunk's pixels: here, or the
      * whole tile's in `wide` */
     double stack_in[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
@@ -3653,20 +3765,30 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                            (unsigned)tile_width, (unsigned)tile_height, (unsigned)tile_x,
                            (unsigned)tile_y, (unsigned)frame->width, (unsigned)frame->height);
     wcast__view_setup(camera, renderer->volume, frame->width, frame->height, &view);
-    march_setup(renderer, &m);
     bounds = renderer->use_bounds && renderer->skip_empty && renderer->occupancy.levels &&
              view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
-    /* Rays cut to the bounds jump the gaps between only where that pays;
-     * the adaptive loop always looks blocks up (they hold its levels). */
-    m.skip_loop = renderer->skip_empty &&
-                  (!bounds || renderer->jump_empty || renderer->adaptive_loop);
-    /* (isa 2 differs only in the packet loops) */
-    march = march_table[renderer->isa >= 1 && WCAST__AVX2 ? 1 : 0]
-                       [renderer->volume->sample_type - 1]
-                       [(renderer->adaptive_loop != 0) * 4 + (m.skip_loop != 0) * 2 +
-                        (renderer->shading != 0)];
-    /* (every orthographic ray takes ray_frame's step, jump_inv and light) */
-    m.shared_direction = view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
+    routing = bounds && renderer->stepping_count > 0;
+    for (k = 0; k < 2; k++) {
+        ray_path *p = &path[k];
+        march_setup(renderer, &p->m);
+        p->adaptive = k == 0 && renderer->adaptive_loop;
+        /* Rays cut to the bounds jump the gaps between only where that pays;
+         * the adaptive loop always looks blocks up (they hold its levels). */
+        p->m.skip_loop = renderer->skip_empty &&
+                         (!bounds || renderer->jump_empty || p->adaptive);
+        /* (isa 2 differs only in the packet loops) */
+        p->march = march_table[renderer->isa >= 1 && WCAST__AVX2 ? 1 : 0]
+                              [renderer->volume->sample_type - 1]
+                              [(p->adaptive != 0) * 4 + (p->m.skip_loop != 0) * 2 +
+                               (renderer->shading != 0)];
+        /* (every orthographic ray takes ray_frame's step, jump_inv and light) */
+        p->m.shared_direction = view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
+        p->q.n = 0;
+    }
+    /* rays cut to the bounds that sample the gaps are cut to their occupied ends */
+    tighten_path[0] = bounds && !path[0].m.skip_loop;
+    tighten_path[1] = bounds && !path[1].m.skip_loop;
+    if (routing) route_rects(renderer, &view, rect);
     ray_frame_setup(renderer, &view, &rays);
     wcast_counters_init(&c);
     bg = renderer->background;
@@ -3714,12 +3836,9 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     if (bounds)
         wcast__occupancy_bounds(&renderer->occupancy, renderer->volume, &view, renderer->isa,
                                 chunk_x, chunk_y, chunk_w, chunk_h, t_in, t_out);
-    /* Rays that hit wait in a queue of up to WCAST__PACKET (AVX2: the lanes'). */
-    ray_in rays_in[WCAST__PACKET];
-    ray_out rays_out[WCAST__PACKET];
-    uint32_t rays_x[WCAST__PACKET], rays_y[WCAST__PACKET];
-    int64_t lead[WCAST__PACKET], trail[WCAST__PACKET];
-    int queued = 0;
+    if (routing)
+        route_mark((const int32_t(*)[4])rect, renderer->stepping_count, chunk_x, chunk_y, chunk_w,
+                   chunk_h, route_bits);
     /* Pixels in bands of WCAST__BAND rows, four columns of the band's rows
      * at a time: the queue then holds 4 x 2 pixel blocks, and so does each
      * packet of eight lanes. Its rays are closer on screen than eight of
@@ -3764,7 +3883,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                 (int64_t)x + 3 <= span_last) {
                 /* Four orthographic rays set up at once (the same rays), in place
                  * at the end of the queue, which the hits are then packed into. */
-                ray_in *four;
+                ray_in *four, four_routed[4];
                 int hit[4], j;
                 int64_t lead4[4], trail4[4];
                 const double *in4 = row_in + (x - chunk_x), *out4 = row_out + (x - chunk_x);
@@ -3791,24 +3910,28 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                     x += 3;
                     continue;
                 }
-                if (queued + 4 > WCAST__PACKET) {
-                    run_queue(renderer, &m, frame, bg, rays_in, rays_out, rays_x, rays_y, lead,
-                              trail, queued, &c);
-                    queued = 0;
-                }
-                four = rays_in + queued;
+                /* Without routing, in place at the end of the renderer's queue. */
+                if (!routing && path[0].q.n + 4 > WCAST__PACKET) run_queue(renderer, &path[0], frame, bg, &c);
+                four = routing ? four_routed : path[0].q.in + path[0].q.n;
                 /* (set up and cut in place: lead4 and trail4 likewise) */
                 ray_setup4_ortho(renderer, &view, &rays, row_sy, x, y, bounds ? in4 : NULL,
                                  bounds ? out4 : NULL, four, hit, lead4, trail4);
                 for (j = 0; j < 4; j++) {
                     const uint32_t xj = x + (uint32_t)j;
+                    ray_path *p = path;
+                    ray_queue *q;
+                    int tighten = tighten_path[0];
                     if (!hit[j]) {
                         finish_ray(frame, xj, y, bg, &res, &c);
                         continue;
                     }
+                    if (routing && !routed(route_bits, xj - chunk_x, y - chunk_y, chunk_w)) {
+                        p = &path[1];
+                        tighten = tighten_path[1];
+                    }
+                    q = &p->q;
                     c.rays_hit++;
-                    if (hit[j] != 2 && bounds && !m.skip_loop &&
-                        !ray_tighten(&m, &four[j], &lead4[j], &trail4[j]))
+                    if (hit[j] != 2 && tighten && !ray_tighten(&p->m, &four[j], &lead4[j], &trail4[j]))
                         hit[j] = 2; /* no point of the span in an occupied block */
                     if (hit[j] == 2) {
                         /* every point empty */
@@ -3817,16 +3940,13 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                         res.skipped_empty = 0;
                         continue;
                     }
-                    lead[queued] = lead4[j];
-                    trail[queued] = trail4[j];
-                    if (&four[j] != &rays_in[queued]) rays_in[queued] = four[j];
-                    rays_y[queued] = y;
-                    rays_x[queued++] = xj;
-                }
-                if (queued == WCAST__PACKET) {
-                    run_queue(renderer, &m, frame, bg, rays_in, rays_out, rays_x, rays_y, lead,
-                              trail, queued, &c);
-                    queued = 0;
+                    q->lead[q->n] = lead4[j];
+                    q->trail[q->n] = trail4[j];
+                    if (&four[j] != &q->in[q->n]) q->in[q->n] = four[j];
+                    q->y[q->n] = y;
+                    q->x[q->n++] = xj;
+                    /* (in place, the queue fills only at the last of the four) */
+                    if (q->n == WCAST__PACKET) run_queue(renderer, p, frame, bg, &c);
                 }
                 x += 3;
                 continue;
@@ -3840,40 +3960,41 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                 background_pixel(frame, row, x, y, miss);
                 continue;
             }
-            if (!ray_setup(renderer, &view, &rays, row_sy, x, y, &rays_in[queued])) {
-                finish_ray(frame, x, y, bg, &res, &c);
-                continue;
-            }
-            c.rays_hit++;
-            lead[queued] = trail[queued] = 0;
-            if (bounds && (!ray_trim(renderer, &rays_in[queued], row_in[x - chunk_x],
-                                     row_out[x - chunk_x], &lead[queued], &trail[queued]) ||
-                           (!m.skip_loop && !ray_tighten(&m, &rays_in[queued],
-                                                         &lead[queued], &trail[queued])))) {
-                res.skipped_empty = lead[queued];
-                finish_ray(frame, x, y, bg, &res, &c);
-                res.skipped_empty = 0;
-                continue;
-            }
-            if (!packets) {
-                march(&m, &rays_in[0], &res, c.samples_per_level);
-                ray_untrim(&res, lead[0], trail[0]);
-                finish_ray(frame, x, y, bg, &res, &c);
-                continue;
-            }
-            rays_y[queued] = y;
-            rays_x[queued++] = x;
-            if (queued == WCAST__PACKET) {
-                run_queue(renderer, &m, frame, bg, rays_in, rays_out, rays_x, rays_y, lead, trail,
-                          queued, &c);
-                queued = 0;
+            {
+                ray_path *p = &path[routing && !routed(route_bits, x - chunk_x, y - chunk_y, chunk_w)];
+                ray_queue *q = &p->q;
+                ray_in *ray = &q->in[q->n];
+                if (!ray_setup(renderer, &view, &rays, row_sy, x, y, ray)) {
+                    finish_ray(frame, x, y, bg, &res, &c);
+                    continue;
+                }
+                c.rays_hit++;
+                q->lead[q->n] = q->trail[q->n] = 0;
+                if (bounds && (!ray_trim(renderer, ray, row_in[x - chunk_x], row_out[x - chunk_x],
+                                         &q->lead[q->n], &q->trail[q->n]) ||
+                               (!p->m.skip_loop &&
+                                !ray_tighten(&p->m, ray, &q->lead[q->n], &q->trail[q->n])))) {
+                    res.skipped_empty = q->lead[q->n];
+                    finish_ray(frame, x, y, bg, &res, &c);
+                    res.skipped_empty = 0;
+                    continue;
+                }
+                if (!packets) {
+                    /* (the queue holds this one ray, never counted in it) */
+                    p->march(&p->m, ray, &res, c.samples_per_level);
+                    ray_untrim(&res, q->lead[q->n], q->trail[q->n]);
+                    finish_ray(frame, x, y, bg, &res, &c);
+                    continue;
+                }
+                q->y[q->n] = y;
+                q->x[q->n++] = x;
+                if (q->n == WCAST__PACKET) run_queue(renderer, p, frame, bg, &c);
             }
         }
     }
     }
-    if (queued)
-        run_queue(renderer, &m, frame, bg, rays_in, rays_out, rays_x, rays_y, lead, trail, queued,
-                  &c);
+    for (k = 0; k < 2; k++)
+        if (path[k].q.n) run_queue(renderer, &path[k], frame, bg, &c);
     }
     wcast__free(&renderer->alloc, wide);
     if (counters) *counters = c;

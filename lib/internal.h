@@ -321,6 +321,9 @@ WCAST_HIDDEN void wcast__view_ray(const wcast__view *view, uint32_t x, uint32_t 
 #define WCAST__BLOCK_LEVEL_SHIFT 5u
 #define WCAST__BLOCK_LEVEL_MASK (3u << WCAST__BLOCK_LEVEL_SHIFT)
 #define WCAST__BLOCK_STEPS 128u
+/* The most stepping blocks for which orthographic rays are routed between
+ * the adaptive and the uniform loop (renderer.stepping_blocks). */
+#define WCAST__ROUTE_BLOCKS 256u
 
 /* ---- occupancy.c: per-pixel depth bounds of the occupied blocks --------- */
 
@@ -409,6 +412,12 @@ struct wcast_renderer {
      * jumps_pay); else those rays sample every point of their cut span. Rays
      * without bounds (perspective, use_bounds 0) always jump. */
     uint32_t jump_empty;
+    /* adaptive_loop with skipping, when few occupied blocks may step (at
+     * most WCAST__ROUTE_BLOCKS): their block coordinates (x, y, z), so that
+     * orthographic rays whose pixel no such block's box covers on screen
+     * can take the uniform loop (caster.c, route_rects); else NULL, 0 */
+    uint32_t *stepping_blocks;
+    uint32_t stepping_count;
     /* the threads wcast_render_image keeps between calls (render.c) */
     wcast__pool *pool;
 };

@@ -152,6 +152,11 @@ static int force_isa = -1;
 static int force_lane_loads = -1;
 /* >= 0: render() turns the occupancy bounds on (1) or off (0). */
 static int force_bounds = -1;
+/* 0: render() turns the routing of rays between the adaptive and the
+ * uniform loop off (renderer.stepping_count 0); otherwise the default. */
+static int force_routing = -1;
+/* > 0: render() asks for tiles of this size (wcast_image_options.tile_size). */
+static int force_tile_size = 0;
 /* 1: the bounds walk every node down to its leaves (no small-node boxes). */
 static int force_leaves = 0;
 /* 1: render() asks for no counters (im.counters stays zero). */
@@ -178,11 +183,13 @@ static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_
         if (force_lane_loads >= 0) r->lane_loads = (uint32_t)force_lane_loads;
         if (force_bounds >= 0) wcast__renderer_use_bounds(r, (uint32_t)force_bounds);
         if (force_leaves) r->occupancy.small_node = 0;
+        if (force_routing == 0) r->stepping_count = 0;
         wcast_frame_init(&fr, w, h, im.rgba);
         fr.samples = im.samples;
         fr.mean_level = im.mean_level;
         wcast_image_options_init(&io);
         io.threads = 1;
+        if (force_tile_size > 0) io.tile_size = (uint32_t)force_tile_size;
         im.status = wcast_render_image(r, cam, &fr, &io, force_uncounted ? NULL : &im.counters,
                                        &err);
     }
@@ -1367,6 +1374,112 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
            "%u bounded as empty\n", (unsigned)cases, (unsigned)checked, (unsigned)occ, (unsigned)empty);
 }
 
+/* Routing: with few blocks that can step, orthographic rays whose pixel no
+ * such block covers on screen take the uniform loop. Against the adaptive
+ * loop for every ray: the same pixels, per-pixel mean levels and samples
+ * per level > 0 (a ray routed wrongly would lose its level-1 and level-2
+ * samples), the same rays and grid points; with skip_empty 2 (every gap
+ * jumped, in both loops) the same counts altogether. Routed frames split
+ * into tiles give the whole frame's pixels and counts. */
+static void test_routing(const wcast_volume *vol)
+{
+    static const float views[][3] = {/* azimuth, elevation, zoom */
+                                     {30, 20, 1},  {0, 0, 1}, {90, 0, 3}, {0, 90, 1.3f},
+                                     {-60, -35, 2.5f}, {123, 71, 4}, {45, 45, 0.7f}, {17, -80, 1.7f}};
+    uint8_t *levels = (uint8_t *)calloc(vol->voxels, 1);
+    wcast_render_options ro;
+    wcast_renderer *ru = NULL, *r = NULL;
+    wcast_index *ix = NULL;
+    uint32_t isas = wcast__caster_best_isa() + 1, k, mode, isa, cases = 0, differ = 0;
+    uint32_t gaps = 0, stepping = 0;
+    size_t b, occupied = 0, blocks, chosen = 0;
+    if (!levels) return;
+    default_options(&ro);
+    ro.skip_empty = 1;
+    CHECK(wcast_renderer_create(vol, NULL, &ro, &ru, NULL) == WCAST_OK, "routing: uniform renderer");
+    if (!ru) {
+        free(levels);
+        return;
+    }
+    blocks = (size_t)ru->block_dims[0] * ru->block_dims[1] * ru->block_dims[2];
+    for (b = 0; b < blocks; b++) occupied += ru->block_empty[b] == 0;
+    /* Levels in a few occupied blocks spread through the volume: every
+     * voxel their points read (2b .. 2b + 2 per axis) at level 1, at level
+     * 2 in every other one, and mixed 0/1 in every third (the index read). */
+    for (b = 0; b < blocks && occupied; b++) {
+        size_t x, y, z, bx = b % ru->block_dims[0], by = b / ru->block_dims[0] % ru->block_dims[1];
+        size_t bz = b / ((size_t)ru->block_dims[0] * ru->block_dims[1]);
+        if (ru->block_empty[b] || b % (occupied / 9 + 1) != 0) continue;
+        for (z = 2 * bz; z <= 2 * bz + 2 && z < vol->dims[2]; z++)
+            for (y = 2 * by; y <= 2 * by + 2 && y < vol->dims[1]; y++)
+                for (x = 2 * bx; x <= 2 * bx + 2 && x < vol->dims[0]; x++)
+                    levels[x + vol->dims[0] * (y + (size_t)vol->dims[1] * z)] =
+                        chosen % 3 == 2 ? (uint8_t)((x + y + z) % 2) : (uint8_t)(1 + chosen % 2);
+        chosen++;
+    }
+    wcast_renderer_destroy(ru);
+    ix = make_index(vol, levels);
+    ro.mode = WCAST_MODE_ADAPTIVE;
+    CHECK(ix && wcast_renderer_create(vol, ix, &ro, &r, NULL) == WCAST_OK, "routing: renderer");
+    if (r) stepping = r->stepping_count;
+    /* Teeth: the renderer routes (few stepping blocks, their neighbours
+     * too: a block reads one voxel of the next) */
+    CHECK(stepping >= chosen && chosen >= 5 && stepping <= WCAST__ROUTE_BLOCKS,
+          "routing: %u stepping blocks listed for %zu chosen", (unsigned)stepping, chosen);
+    wcast_renderer_destroy(r);
+    for (mode = 0; mode < 4; mode++)
+        for (k = 0; k < (quick ? 4u : sizeof views / sizeof views[0]); k++)
+            for (isa = 0; isa < isas; isa++) {
+                wcast_camera cam = orbit(vol, views[k][0], views[k][1], views[k][2], 0.0f);
+                uint32_t w = k & 1 ? 75 : 64, h = k & 2 ? 45 : 70, l;
+                image off, on;
+                int same;
+                ro.skip_empty = mode & 2 ? 2 : 1;
+                ro.shading = mode & 1;
+                ro.early_termination = k % 3 == 1 ? 0.6f : 0.95f;
+                force_isa = (int)isa;
+                force_routing = 0;
+                off = render(vol, ix, &ro, &cam, w, h);
+                force_routing = -1;
+                on = render(vol, ix, &ro, &cam, w, h);
+                same = off.status == WCAST_OK && on.status == WCAST_OK && same_pixels(&off, &on) &&
+                       memcmp(off.mean_level, on.mean_level, sizeof *on.mean_level * w * h) == 0 &&
+                       off.counters.rays == on.counters.rays &&
+                       off.counters.rays_hit == on.counters.rays_hit &&
+                       off.counters.rays_terminated == on.counters.rays_terminated &&
+                       off.counters.grid_points == on.counters.grid_points &&
+                       counters_add_up(&on.counters) && on.counters.samples >= off.counters.samples;
+                for (l = 1; l < WCAST_LEVEL_COUNT; l++)
+                    same &= off.counters.samples_per_level[l] == on.counters.samples_per_level[l];
+                if (ro.skip_empty == 2) same &= same_render(&off, &on);
+                gaps += on.counters.samples > off.counters.samples;
+                /* and split into tiles, on two threads' worth of tiles */
+                if (isa + 1 == isas && !same_either_way(&force_tile_size, 13, "tiles, routed", vol,
+                                                        ix, &ro, &cam, w, h))
+                    same = 0;
+                cases++;
+                if (!same) {
+                    differ++;
+                    fprintf(stderr, "  routing: mode %u, view %u, isa %u: samples %llu/%llu, "
+                            "level 1 %llu/%llu\n", (unsigned)mode, (unsigned)k, (unsigned)isa,
+                            (unsigned long long)off.counters.samples,
+                            (unsigned long long)on.counters.samples,
+                            (unsigned long long)off.counters.samples_per_level[1],
+                            (unsigned long long)on.counters.samples_per_level[1]);
+                }
+                image_free(&off);
+                image_free(&on);
+            }
+    force_isa = -1;
+    CHECK(differ == 0, "routing changes %u of %u renders", (unsigned)differ, (unsigned)cases);
+    /* Teeth: some routed rays sampled the gaps that the adaptive loop jumps. */
+    CHECK(gaps > 0, "routing: no render took the uniform loop's gap samples");
+    wcast_index_destroy(ix);
+    free(levels);
+    printf("  routing: %u stepping blocks, %u renders the same, %u with gap samples\n",
+           (unsigned)stepping, (unsigned)cases, (unsigned)gaps);
+}
+
 static void test_adaptive_hand_made(const wcast_volume *vol)
 {
     wcast_render_options ro;
@@ -2339,6 +2452,7 @@ int main(void)
         test_no_subnormals(typed, typed_tf);
     }
     test_occupancy_bounds(vol, vol_f32, tf_f32);
+    test_routing(vol);
     test_opacity_units();
     test_tiny_range();
     test_step_convergence(vol);
