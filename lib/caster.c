@@ -3961,7 +3961,8 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                 continue;
             }
             {
-                ray_path *p = &path[routing && !routed(route_bits, x - chunk_x, y - chunk_y, chunk_w)];
+                const int via = routing && !routed(route_bits, x - chunk_x, y - chunk_y, chunk_w);
+                ray_path *p = &path[via];
                 ray_queue *q = &p->q;
                 ray_in *ray = &q->in[q->n];
                 if (!ray_setup(renderer, &view, &rays, row_sy, x, y, ray)) {
@@ -3972,7 +3973,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                 q->lead[q->n] = q->trail[q->n] = 0;
                 if (bounds && (!ray_trim(renderer, ray, row_in[x - chunk_x], row_out[x - chunk_x],
                                          &q->lead[q->n], &q->trail[q->n]) ||
-                               (!p->m.skip_loop &&
+                               (tighten_path[via] &&
                                 !ray_tighten(&p->m, ray, &q->lead[q->n], &q->trail[q->n])))) {
                     res.skipped_empty = q->lead[q->n];
                     finish_ray(frame, x, y, bg, &res, &c);
