@@ -2583,7 +2583,8 @@ uint32_t wcast__caster_lane_loads(void)
 {
 #if WCAST__AVX2
     /* AMD's gathers are microcode in every Zen so far (measured here on
-     * Zen 1; reported for Zen 2 to 4). Intel's are not. */
+     * Zen 1, 2 and 3: on Zen 3 the gathering packets made neghip frames
+     * 10-19 % slower; reported for Zen 4). Intel's are not. */
     return __builtin_cpu_is("amd") ? 1u : 0u;
 #else
     return 0u;
