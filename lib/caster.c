@@ -230,11 +230,13 @@ static void distance_pass(uint8_t *dist, const uint32_t dims[3], int axis, uint3
  * (points on the volume's top face). If all those levels are one L <= 3,
  * the block holds L and the packets step by it without reading the index
  * (neghip E = 10: a third of the stepping blocks; the built-in 256^3: 99 %);
- * otherwise WCAST__BLOCK_STEPS. Elsewhere every level is 0. */
-static void mark_stepping_blocks(wcast_renderer *r)
+ * otherwise WCAST__BLOCK_STEPS. Elsewhere every level is 0. Returns how
+ * many blocks it marked. */
+static size_t mark_stepping_blocks(wcast_renderer *r)
 {
     const wcast_index *ix = r->index;
     uint32_t b[3], a;
+    size_t stepping = 0;
     for (b[2] = 0; b[2] < r->block_dims[2]; b[2]++)
         for (b[1] = 0; b[1] < r->block_dims[1]; b[1]++)
             for (b[0] = 0; b[0] < r->block_dims[0]; b[0]++) {
@@ -262,7 +264,9 @@ static void mark_stepping_blocks(wcast_renderer *r)
                     *code = (uint8_t)WCAST__BLOCK_STEPS;
                 else
                     *code = (uint8_t)(high << WCAST__BLOCK_LEVEL_SHIFT);
+                stepping += *code != 0;
             }
+    return stepping;
 }
 
 /* Whether rays cut to the occupancy bounds should still jump the empty
@@ -305,7 +309,9 @@ static int jumps_pay(const wcast_renderer *r)
     return (double)empty >= WCAST__JUMPS_PAY_SHARE * (double)spanned && empty > 0;
 }
 
-static wcast_status build_blocks(wcast_renderer *r, wcast_error *err)
+/* The empty-space map, and with an index its stepping blocks (*stepping:
+ * how many). */
+static wcast_status build_blocks(wcast_renderer *r, size_t *stepping, wcast_error *err)
 {
     const wcast_volume *v = r->volume;
     size_t blocks;
@@ -356,7 +362,7 @@ static wcast_status build_blocks(wcast_renderer *r, wcast_error *err)
         wcast__free(&r->alloc, line);
     }
     r->jump_empty = r->skip_empty == 2 || jumps_pay(r);
-    if (r->index) mark_stepping_blocks(r);
+    *stepping = r->index ? mark_stepping_blocks(r) : 0;
     return WCAST_OK;
 }
 
@@ -382,7 +388,7 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
     wcast_renderer *r;
     wcast_status st;
     uint32_t l, levels;
-    size_t tf_bytes;
+    size_t tf_bytes, stepping = 0; /* blocks that can step (build_blocks) */
 
     if (!out) return wcast__fail(err, WCAST_ERR_NULL, "wcast_renderer_create: out is NULL");
     *out = NULL;
@@ -434,7 +440,7 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
     st = wcast__tf_tables_build(r->tf_points, r->tf_point_count, volume->min_value,
                                 volume->max_value, r->base_step, r->opacity_unit_distance,
                                 levels, &alloc, &r->tf, err);
-    if (st == WCAST_OK && r->skip_empty) st = build_blocks(r, err);
+    if (st == WCAST_OK && r->skip_empty) st = build_blocks(r, &stepping, err);
     if (st == WCAST_OK && r->skip_empty)
         st = wcast__occupancy_build(&r->occupancy, r->block_empty, r->block_dims, &alloc, err);
     r->use_bounds = 1;
@@ -448,9 +454,6 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
          * counts without reading the index. Level 0's table entries are the
          * same whatever the number of levels; the loop needs only those. */
         size_t k, blocks = (size_t)r->block_dims[0] * r->block_dims[1] * r->block_dims[2];
-        size_t stepping = 0;
-        for (k = 0; k < blocks; k++)
-            stepping += (r->block_empty[k] & (WCAST__BLOCK_STEPS | WCAST__BLOCK_LEVEL_MASK)) != 0;
         if (stepping > 0 && stepping <= WCAST__ROUTE_BLOCKS) {
             /* Few: the rays that cannot meet one are routed to the uniform loop. */
             r->stepping_blocks = (uint32_t *)wcast__malloc(&alloc, 3 * sizeof(uint32_t) * stepping);
@@ -3622,6 +3625,7 @@ typedef struct ray_path {
     march_ctx m;
     march_fn march;             /* without packets, one ray at a time */
     int adaptive;
+    int tighten;                /* cut the rays to their occupied ends (ray_tighten) */
     ray_queue q;
 } ray_path;
 
@@ -3669,6 +3673,15 @@ static inline int routed(const uint32_t *bits, uint32_t x, uint32_t y, uint32_t 
 {
     size_t at = (size_t)y * w + x;
     return (int)(bits[at >> 5] >> (at & 31) & 1u);
+}
+
+/* The path of the ray through chunk pixel (x, y) of a w-pixel-wide chunk:
+ * path[0], or when routing (bits not NULL) path[1] if route_mark left the
+ * pixel unmarked. */
+static inline ray_path *path_of_ray(ray_path path[2], const uint32_t *bits, uint32_t x,
+                                    uint32_t y, uint32_t w)
+{
+    return bits && !routed(bits, x, y, w) ? &path[1] : &path[0];
 }
 
 static double clamp_pixel(double x, uint32_t size)
@@ -3747,9 +3760,10 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     uint8_t miss[4];
     ray_frame rays;
     uint32_t x, y, chunk_x, chunk_y, k;
-    int packets, setup4, bounds, counting, routing, tighten_path[2];
+    int packets, setup4, bounds, counting, routing;
     int32_t rect[WCAST__ROUTE_BLOCKS][4];
     uint32_t route_bits[(WCAST__BOUNDS_WIDE * WCAST__BOUNDS_WIDE + 31) / 32];
+    const uint32_t *route; /* route_bits when routing, else NULL (path_of_ray) */
     /* the occupancy bounds of the current chunk's pixels: here, or the
      * whole tile's in `wide` */
     double stack_in[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
@@ -3784,11 +3798,11 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                                (renderer->shading != 0)];
         /* (every orthographic ray takes ray_frame's step, jump_inv and light) */
         p->m.shared_direction = view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
+        /* rays cut to the bounds that sample the gaps are cut to their occupied ends */
+        p->tighten = bounds && !p->m.skip_loop;
         p->q.n = 0;
     }
-    /* rays cut to the bounds that sample the gaps are cut to their occupied ends */
-    tighten_path[0] = bounds && !path[0].m.skip_loop;
-    tighten_path[1] = bounds && !path[1].m.skip_loop;
+    route = routing ? route_bits : NULL;
     if (routing) route_rects(renderer, &view, rect);
     ray_frame_setup(renderer, &view, &rays);
     wcast_counters_init(&c);
@@ -3919,20 +3933,16 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                                  bounds ? out4 : NULL, four, hit, lead4, trail4);
                 for (j = 0; j < 4; j++) {
                     const uint32_t xj = x + (uint32_t)j;
-                    ray_path *p = path;
+                    ray_path *p;
                     ray_queue *q;
-                    int tighten = tighten_path[0];
                     if (!hit[j]) {
                         finish_ray(frame, xj, y, bg, &res, &c);
                         continue;
                     }
-                    if (routing && !routed(route_bits, xj - chunk_x, y - chunk_y, chunk_w)) {
-                        p = &path[1];
-                        tighten = tighten_path[1];
-                    }
+                    p = path_of_ray(path, route, xj - chunk_x, y - chunk_y, chunk_w);
                     q = &p->q;
                     c.rays_hit++;
-                    if (hit[j] != 2 && tighten && !ray_tighten(&p->m, &four[j], &lead4[j], &trail4[j]))
+                    if (hit[j] != 2 && p->tighten && !ray_tighten(&p->m, &four[j], &lead4[j], &trail4[j]))
                         hit[j] = 2; /* no point of the span in an occupied block */
                     if (hit[j] == 2) {
                         /* every point empty */
@@ -3962,8 +3972,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                 continue;
             }
             {
-                const int via = routing && !routed(route_bits, x - chunk_x, y - chunk_y, chunk_w);
-                ray_path *p = &path[via];
+                ray_path *p = path_of_ray(path, route, x - chunk_x, y - chunk_y, chunk_w);
                 ray_queue *q = &p->q;
                 ray_in *ray = &q->in[q->n];
                 if (!ray_setup(renderer, &view, &rays, row_sy, x, y, ray)) {
@@ -3974,7 +3983,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                 q->lead[q->n] = q->trail[q->n] = 0;
                 if (bounds && (!ray_trim(renderer, ray, row_in[x - chunk_x], row_out[x - chunk_x],
                                          &q->lead[q->n], &q->trail[q->n]) ||
-                               (tighten_path[via] &&
+                               (p->tighten &&
                                 !ray_tighten(&p->m, ray, &q->lead[q->n], &q->trail[q->n])))) {
                     res.skipped_empty = q->lead[q->n];
                     finish_ray(frame, x, y, bg, &res, &c);
