@@ -1128,6 +1128,7 @@ WCAST__AVX512_ATTR static inline __m256 packet_u32_to_float_avx512(__m256i u)
 {
     return _mm256_cvtepu32_ps(u);
 }
+#define packet_u32_to_float_avx512_loads packet_u32_to_float_avx512
 #endif
 /* (the loops that load lane by lane convert as the AVX2 ones) */
 #define packet_u32_to_float_avx2_loads packet_u32_to_float_avx2
@@ -1135,8 +1136,9 @@ WCAST__AVX512_ATTR static inline __m256 packet_u32_to_float_avx512(__m256i u)
 /* Gathers, or lane-by-lane loads of the same words. On AMD CPUs vpgatherdd
  * is microcode: on Zen 1 an eight-lane gather of words in L1 takes 8.2 ns,
  * eight scalar loads and inserts 3.7 ns. There the renderer runs the
- * packet_avx2_loads_* loops (renderer.lane_loads), whose `loads` argument
- * is 1 (a constant, so each of these picks its form when compiled). */
+ * packet_avx2_loads_* or packet_avx512_loads_* loops (renderer.lane_loads),
+ * whose `loads` argument is 1 (a constant, so each of these picks its form
+ * when compiled). */
 WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_load_lanes(
     const void *base, const int32_t at[WCAST__LANES], int32_t offset, int scale)
 {
@@ -2527,12 +2529,14 @@ typedef struct packet_shade_state {
 #define LANE_LOADS_avx2 0
 #define LANE_LOADS_avx2_loads 1
 #define LANE_LOADS_avx512 0
+#define LANE_LOADS_avx512_loads 1
 DEFINE_PACKET_ISA(avx2, WCAST__AVX2_ATTR)
 DEFINE_PACKET_ISA(avx2_loads, WCAST__AVX2_ATTR)
 #if WCAST__AVX512
 /* (the helpers above are AVX2 functions inlined into these, and compiled
  * there with the caller's registers) */
 DEFINE_PACKET_ISA(avx512, WCAST__AVX512_ATTR)
+DEFINE_PACKET_ISA(avx512_loads, WCAST__AVX512_ATTR)
 #endif
 
 typedef void (*packet_fn)(const march_ctx *, const ray_in *, ray_out *, int, uint64_t *);
@@ -2542,12 +2546,14 @@ typedef void (*packet_fn)(const march_ctx *, const ray_in *, ray_out *, int, uin
      packet_##ISA##_##SUFFIX##_6, packet_##ISA##_##SUFFIX##_7}
 #define PACKET_ISA(ISA)                                                                    \
     {PACKET_ROW(ISA, u8), PACKET_ROW(ISA, i16), PACKET_ROW(ISA, u16), PACKET_ROW(ISA, f32)}
-/* [AVX2, AVX2 with lane loads, AVX-512][sample type - 1][adaptive * 4 + skip_empty * 2 + shading] */
-static const packet_fn packet_table[2 + WCAST__AVX512][4][8] = {
+/* [AVX2, AVX2 with lane loads, AVX-512, AVX-512 with lane loads][sample type - 1]
+ * [adaptive * 4 + skip_empty * 2 + shading] */
+static const packet_fn packet_table[2 + 2 * WCAST__AVX512][4][8] = {
     PACKET_ISA(avx2),
     PACKET_ISA(avx2_loads),
 #if WCAST__AVX512
     PACKET_ISA(avx512),
+    PACKET_ISA(avx512_loads),
 #endif
 };
 #endif
@@ -2586,8 +2592,10 @@ uint32_t wcast__caster_lane_loads(void)
 {
 #if WCAST__AVX2
     /* AMD's gathers are microcode in every Zen so far (measured here on
-     * Zen 1, 2 and 3: on Zen 3 the gathering packets made neghip frames
-     * 10-19 % slower; reported for Zen 4). Intel's are not. */
+     * Zen 1, 2, 3 and 5: on Zen 3 the gathering packets made neghip frames
+     * 10-19 % slower; on Zen 5 the AVX-512 packets that load lane by lane
+     * take 0.79-0.99 of the gathering ones' time on neghip and 0.75-0.90
+     * on the built-in 256^3, shaded or not). Intel's are not. */
     return __builtin_cpu_is("amd") ? 1u : 0u;
 #else
     return 0u;
@@ -3475,7 +3483,7 @@ static void run_packet(const wcast_renderer *r, const march_ctx *m, int adaptive
                        const ray_in *rays_in, ray_out *rays_out, int n, uint64_t *per_level)
 {
 #if WCAST__AVX2
-    packet_table[r->isa == 2 ? 2 : r->lane_loads != 0][r->volume->sample_type - 1]
+    packet_table[(r->isa == 2 ? 2 : 0) + (r->lane_loads != 0)][r->volume->sample_type - 1]
                 [(adaptive != 0) * 4 + (m->skip_loop != 0) * 2 + (r->shading != 0)](
         m, rays_in, rays_out, n, per_level);
 #else

@@ -951,19 +951,21 @@ static int same_either_way(int *knob, int on, const char *what, const wcast_volu
 
 /* The same frame with the baseline loops and with each faster variant this
  * CPU runs: AVX2 (eight-ray packets where the volume allows) and, with
- * AVX-512, the packets built for its registers; and the AVX2 packets with
- * hardware gathers and with lane-by-lane loads. */
+ * AVX-512, the packets built for its registers; and the packets of each
+ * with hardware gathers and with lane-by-lane loads. */
 static int isa_same(const wcast_volume *vol, const wcast_index *ix, const wcast_render_options *ro,
                     const wcast_camera *cam, uint32_t w, uint32_t h)
 {
     int isa, same = 1;
     for (isa = 1; isa <= (int)wcast__caster_best_isa(); isa++) {
         force_lane_loads = 0;
-        same &= same_either_way(&force_isa, isa, "AVX2 loops", vol, ix, ro, cam, w, h);
-    }
-    if (wcast__caster_best_isa() >= 1) {
-        force_isa = 1;
-        same &= same_either_way(&force_lane_loads, 1, "AVX2 lane loads", vol, ix, ro, cam, w, h);
+        same &= same_either_way(&force_isa, isa, isa == 1 ? "AVX2 loops" : "AVX-512 loops", vol,
+                                ix, ro, cam, w, h);
+        force_isa = isa;
+        same &= same_either_way(&force_lane_loads, 1,
+                                isa == 1 ? "AVX2 lane loads" : "AVX-512 lane loads", vol, ix, ro,
+                                cam, w, h);
+        force_isa = -1;
     }
     force_isa = force_lane_loads = -1;
     return same;
