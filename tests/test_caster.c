@@ -965,7 +965,6 @@ static int isa_same(const wcast_volume *vol, const wcast_index *ix, const wcast_
         same &= same_either_way(&force_lane_loads, 1,
                                 isa == 1 ? "AVX2 lane loads" : "AVX-512 lane loads", vol, ix, ro,
                                 cam, w, h);
-        force_isa = -1;
     }
     force_isa = force_lane_loads = -1;
     return same;
