@@ -49,7 +49,7 @@ BUILTIN_OBJ := $(B)/demo/builtin.o
 all: lib
 lib: $(STATIC) $(SHARED) $(B)/wavecast.pc
 
-$(B)/lib/%.o: lib/%.c include/wavecast.h lib/internal.h
+$(B)/lib/%.o: lib/%.c include/wavecast.h $(wildcard lib/*.h)
 	@mkdir -p $(@D)
 	@$(if $(Q),echo "  CC      $<")
 	$(Q)$(CC) $(ALL_CPPFLAGS) $(ALL_CFLAGS) -c $< -o $@
@@ -124,8 +124,10 @@ CHECK_SCRIPTS := tests/abi.sh tests/install.sh tests/ffi.sh tests/fuzz/replay.sh
 deps:
 	$(Q)sh tests/deps.sh
 
+# Builds with one job per CPU unless make already runs jobs (-j).
+JOBS ?= $(shell nproc 2>/dev/null || echo 1)
 check: deps
-	$(Q)$(MAKE) --no-print-directory check-run
+	$(Q)$(MAKE) --no-print-directory $(if $(findstring jobserver,$(MAKEFLAGS)),,-j$(JOBS)) check-run
 
 check-run: lib tests $(DEMO_CHECK_DEPS)
 	$(Q)B=$(B) sh tests/run.sh $(TEST_BIN) $(CHECK_SCRIPTS)

@@ -6,17 +6,24 @@
 set -u
 B=${B:-build}
 S=$B/asan
-flags="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all"
-if ! make -s B="$S" CFLAGS="$flags" LDFLAGS="-fsanitize=address,undefined" tests fuzz-replay \
+. tests/parallel.sh
+# -fno-var-tracking: the variable-location pass took 250 of the 470 s GCC 12
+# spent on the packet loops here (-ftime-report), and reports keep their
+# function names and lines (line tables) without it.
+flags="-O1 -g -fno-var-tracking -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all"
+if ! make -s -j"$(test_jobs)" B="$S" CFLAGS="$flags" LDFLAGS="-fsanitize=address,undefined" tests fuzz-replay \
     "$S/demo/test_demo_io" >"$S.log" 2>&1; then
     cat "$S.log"; echo "sanitize: 0 passed, 1 failed"; exit 1
 fi
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+progs=""
+for t in "$S"/tests/test_* "$S/demo/test_demo_io"; do [ -x "$t" ] && progs="$progs $t"; done
+# shellcheck disable=SC2086
+run_each "$S" out "" $progs
 pass=0; fail=0
-for t in "$S"/tests/test_* "$S/demo/test_demo_io"; do
-    [ -x "$t" ] || continue
-    if "$t" > "$S/$(basename "$t").out" 2>&1; then pass=$((pass + 1)); else
+for t in $progs; do
+    if [ "$(status_of "$S" out "$t")" = 0 ]; then pass=$((pass + 1)); else
         fail=$((fail + 1)); echo "FAIL under ASan+UBSan: $t"; tail -n 40 "$S/$(basename "$t").out"; fi
 done
 if B="$S" sh tests/fuzz/replay.sh > "$S/replay.out" 2>&1; then pass=$((pass + 1)); else

@@ -7,8 +7,9 @@ T=$B/tsan
 TESTS="test_render_threads test_builtin"
 targets=""
 for t in $TESTS; do targets="$targets $T/tests/$t"; done
+. tests/parallel.sh
 # shellcheck disable=SC2086
-if ! make -s B="$T" CFLAGS="-O1 -g -fsanitize=thread" LDFLAGS="-fsanitize=thread" \
+if ! make -s -j"$(test_jobs)" B="$T" CFLAGS="-O1 -g -fno-var-tracking -fsanitize=thread" LDFLAGS="-fsanitize=thread" \
     $targets >"$T.log" 2>&1; then
     cat "$T.log"; echo "tsan: 0 passed, 1 failed"; exit 1
 fi

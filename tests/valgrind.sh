@@ -10,13 +10,16 @@ if ! command -v valgrind >/dev/null 2>&1; then
     echo "SKIP valgrind: not installed"; exit 0
 fi
 export WCAST_TEST_QUICK=1
+. tests/parallel.sh
+progs=""
+for t in "$B"/tests/test_* "$B/demo/test_demo_io"; do [ -x "$t" ] && progs="$progs $t"; done
+# shellcheck disable=SC2086
+run_each "$B" valgrind "valgrind -q --error-exitcode=99 --leak-check=full \
+--show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect" $progs
 pass=0; fail=0
-for t in "$B"/tests/test_* "$B/demo/test_demo_io"; do
-    [ -x "$t" ] || continue
-    out="$B/$(basename "$t").valgrind"
-    if valgrind -q --error-exitcode=99 --leak-check=full --show-leak-kinds=definite,indirect \
-        --errors-for-leak-kinds=definite,indirect "$t" > "$out" 2>&1; then pass=$((pass + 1)); else
-        fail=$((fail + 1)); echo "FAIL under valgrind: $t"; tail -n 40 "$out"; fi
+for t in $progs; do
+    if [ "$(status_of "$B" valgrind "$t")" = 0 ]; then pass=$((pass + 1)); else
+        fail=$((fail + 1)); echo "FAIL under valgrind: $t"; tail -n 40 "$B/$(basename "$t").valgrind"; fi
 done
 echo "valgrind: $pass passed, $fail failed"
 [ "$fail" = 0 ] && [ "$pass" -gt 0 ]

@@ -19,10 +19,21 @@ $(B)/fuzz/replay_%: tests/fuzz/fuzz_%.c tests/fuzz/replay.c tests/fuzz/fuzz_comm
 	    $< tests/fuzz/replay.c tests/fuzz/fuzz_common.c $(FUZZ_EXTRA_$*) $(STATIC) \
 	    $(LDFLAGS) $(FUZZ_LIBS_$*) $(LIBS) -o $@
 
-$(B)/fuzz/libfuzzer_%: tests/fuzz/fuzz_%.c tests/fuzz/fuzz_common.c tests/fuzz/fuzz.h $(LIB_SRC)
+# The library is compiled once for all targets, one object per file (so
+# make -j compiles the packet loops side by side), instrumented for
+# coverage and the sanitizers; each target links it with its own driver.
+FUZZ_LIB_FLAGS := -g -O1 -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all \
+                  -std=c99 -Iinclude
+FUZZ_LIB_OBJ := $(patsubst lib/%.c,$(B)/fuzz/lib/%.o,$(LIB_SRC))
+$(B)/fuzz/lib/%.o: lib/%.c include/wavecast.h $(wildcard lib/*.h)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  CLANG   $<")
+	$(Q)$(FUZZ_CC) $(FUZZ_LIB_FLAGS) -c $< -o $@
+
+$(B)/fuzz/libfuzzer_%: tests/fuzz/fuzz_%.c tests/fuzz/fuzz_common.c tests/fuzz/fuzz.h $(FUZZ_LIB_OBJ)
 	@mkdir -p $(@D)
 	@$(if $(Q),echo "  CLANG   $@")
-	$(Q)$(FUZZ_CC) $(FUZZ_FLAGS) $< tests/fuzz/fuzz_common.c $(FUZZ_EXTRA_$*) $(LIB_SRC) \
+	$(Q)$(FUZZ_CC) $(FUZZ_FLAGS) $< tests/fuzz/fuzz_common.c $(FUZZ_EXTRA_$*) $(FUZZ_LIB_OBJ) \
 	    $(FUZZ_LIBS_$*) -lm -lpthread -o $@
 
 fuzz-replay: $(FUZZ_REPLAY)
