@@ -39,6 +39,43 @@ static inline int check_summary(const char *name)
     return check_failed_count ? EXIT_FAILURE : EXIT_SUCCESS;
 }
 
+/* One shard of a long test program, for runs side by side (tests/run_one.sh).
+ * With WCAST_TEST_SHARD=k/n, each call of check_shard() is one group of
+ * checks, numbered from 0 in the order of the calls (the same in every
+ * shard: call it unconditionally), and only the groups g with g % n == k
+ * run; check_shard_part(i) splits the cases of a group that every shard
+ * runs, true for the cases i with i % n == k. Without it everything runs.
+ * A malformed value fails the program. */
+static inline int check_shard_of(int *n)
+{
+    static int k = 0, count = 1, parsed = 0;
+    if (!parsed) {
+        const char *s = getenv("WCAST_TEST_SHARD");
+        char tail;
+        parsed = 1;
+        if (s && *s && (sscanf(s, "%d/%d%c", &k, &count, &tail) != 2 || count < 1 || k < 0 ||
+                        k >= count)) {
+            CHECK(0, "WCAST_TEST_SHARD=%s is not k/n with 0 <= k < n", s);
+            k = 0;
+            count = 1;
+        }
+    }
+    *n = count;
+    return k;
+}
+static inline int check_shard(void)
+{
+    static int group = -1;
+    int n, k = check_shard_of(&n);
+    group++;
+    return group % n == k;
+}
+static inline int check_shard_part(unsigned i)
+{
+    int n, k = check_shard_of(&n);
+    return i % (unsigned)n == (unsigned)k;
+}
+
 /* Path of a file in ../shared/data, or NULL if it is not there. */
 static inline const char *check_shared_data(const char *name, char *buf, size_t size)
 {

@@ -1308,6 +1308,9 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
                     const wcast_index *use = (mode & 2) ? (v == vol ? patchy : ix) : NULL;
                     uint32_t w = k & 1 ? 75 : 64, h = k & 2 ? 45 : 70;
                     if ((mode & 2) && v == vol_f32) continue; /* patchy belongs to vol */
+                    /* (the longest group: its shards split it by ISA, and each
+                     * shard meets the teeth below with both leaf settings) */
+                    if (!check_shard_part(isa)) continue;
                     default_options(&ro);
                     ro.tf_points = tf;
                     ro.mode = (mode & 2) ? WCAST_MODE_ADAPTIVE : WCAST_MODE_UNIFORM;
@@ -2441,35 +2444,36 @@ int main(void)
         golden(vol, "golden_persp_shaded_64.ppm", 1, 35.0f, 0);
         return check_summary("test_caster");
     }
-    test_reference(vol, vol_f32, vol_i16, vol_u16, tf_f32, tf_i16, tf_u16);
-    test_skipping(vol, vol_f32, vol_i16, tf_f32, tf_i16);
-    test_adaptive_hand_made(vol);
-    test_adaptive_skip_loop(vol);
-    {
+    /* Each call is one shard group (check_shard, tests/check.h). */
+    if (check_shard()) test_reference(vol, vol_f32, vol_i16, vol_u16, tf_f32, tf_i16, tf_u16);
+    if (check_shard()) test_skipping(vol, vol_f32, vol_i16, tf_f32, tf_i16);
+    if (check_shard()) test_adaptive_hand_made(vol);
+    if (check_shard()) test_adaptive_skip_loop(vol);
+    if (check_shard()) {
         /* every sample type, each with its transfer function */
         const wcast_volume *const typed[SAMPLE_TYPES] = {vol, vol_f32, vol_i16, vol_u16};
         const wcast_tf_point *const typed_tf[SAMPLE_TYPES] = {tf_protein, tf_f32, tf_i16, tf_u16};
         test_isa_variants(typed, typed_tf);
         test_no_subnormals(typed, typed_tf);
     }
-    test_occupancy_bounds(vol, vol_f32, tf_f32);
-    test_routing(vol);
-    test_opacity_units();
-    test_tiny_range();
-    test_step_convergence(vol);
-    test_thin_plate();
-    test_early_termination(vol);
-    test_projections();
-    test_row_spans();
-    golden(vol, "golden_ortho_64.ppm", 0, 0.0f, 0);
-    golden(vol, "golden_persp_shaded_64.ppm", 1, 35.0f, 0);
+    test_occupancy_bounds(vol, vol_f32, tf_f32); /* (every shard: check_shard_part) */
+    if (check_shard()) test_routing(vol);
+    if (check_shard()) test_opacity_units();
+    if (check_shard()) test_tiny_range();
+    if (check_shard()) test_step_convergence(vol);
+    if (check_shard()) test_thin_plate();
+    if (check_shard()) test_early_termination(vol);
+    if (check_shard()) test_projections();
+    if (check_shard()) test_row_spans();
+    if (check_shard()) golden(vol, "golden_ortho_64.ppm", 0, 0.0f, 0);
+    if (check_shard()) golden(vol, "golden_persp_shaded_64.ppm", 1, 35.0f, 0);
     /* The goldens again with skipping: the same pixels. */
-    golden(vol, "golden_ortho_64.ppm", 0, 0.0f, 1);
-    golden(vol, "golden_persp_shaded_64.ppm", 1, 35.0f, 1);
-    test_bad_renderer_options(vol);
-    test_bad_tiles(vol);
-    test_extreme_cameras(vol);
-    test_real_index(vol);
+    if (check_shard()) golden(vol, "golden_ortho_64.ppm", 0, 0.0f, 1);
+    if (check_shard()) golden(vol, "golden_persp_shaded_64.ppm", 1, 35.0f, 1);
+    if (check_shard()) test_bad_renderer_options(vol);
+    if (check_shard()) test_bad_tiles(vol);
+    if (check_shard()) test_extreme_cameras(vol);
+    if (check_shard()) test_real_index(vol);
 
     wcast_volume_destroy(vol);
     wcast_volume_destroy(vol_f32);

@@ -25,6 +25,8 @@ $(B)/fuzz/replay_%: tests/fuzz/fuzz_%.c tests/fuzz/replay.c tests/fuzz/fuzz_comm
 FUZZ_LIB_FLAGS := -g -O1 -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all \
                   -std=c99 -Iinclude
 FUZZ_LIB_OBJ := $(patsubst lib/%.c,$(B)/fuzz/lib/%.o,$(LIB_SRC))
+# (kept after the build, so the next make fuzz relinks only)
+.SECONDARY: $(FUZZ_LIB_OBJ)
 $(B)/fuzz/lib/%.o: lib/%.c include/wavecast.h $(wildcard lib/*.h)
 	@mkdir -p $(@D)
 	@$(if $(Q),echo "  CLANG   $<")
