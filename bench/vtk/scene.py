@@ -22,7 +22,7 @@ TF_POINTS = [
 OPACITY_UNIT_DISTANCE = 1.0   # world units (spacing is 1: one voxel)
 STEP_VOXELS = 0.5             # base sample distance, in voxels
 BACKGROUND = (0.0, 0.0, 0.0, 1.0)
-# wavecast's shading is fixed (lib/caster.c: ambient + two-sided diffuse +
+# wavecast's shading is fixed (lib/march.h: ambient + two-sided diffuse +
 # specular with the half vector equal to the headlight direction); VTK's
 # vtkVolumeProperty is set to the same weights. With VTK's headlight and
 # two-sided lighting the half vector is the light direction too.
