@@ -113,7 +113,13 @@ include tests/fuzz/fuzz.mk
 
 tests: $(TEST_BIN) $(B)/tests/ffi_reference $(FUZZ_REPLAY)
 
-demo: $(B)/wavecast-demo
+# make demo and make check build with one job per CPU, unless make already
+# runs jobs (-j).
+JOBS ?= $(shell nproc 2>/dev/null || echo 1)
+PARALLEL = $(if $(findstring jobserver,$(MAKEFLAGS)),,-j$(JOBS))
+
+demo:
+	$(Q)$(MAKE) --no-print-directory $(PARALLEL) $(B)/wavecast-demo
 	$(B)/wavecast-demo --out $(B)/demo-out
 
 # Unit tests, then the ABI, the demo programs' scripts, and the same tests
@@ -124,10 +130,8 @@ CHECK_SCRIPTS := tests/abi.sh tests/install.sh tests/ffi.sh tests/fuzz/replay.sh
 deps:
 	$(Q)sh tests/deps.sh
 
-# Builds with one job per CPU unless make already runs jobs (-j).
-JOBS ?= $(shell nproc 2>/dev/null || echo 1)
 check: deps
-	$(Q)$(MAKE) --no-print-directory $(if $(findstring jobserver,$(MAKEFLAGS)),,-j$(JOBS)) check-run
+	$(Q)$(MAKE) --no-print-directory $(PARALLEL) check-run
 
 check-run: lib tests $(DEMO_CHECK_DEPS)
 	$(Q)B=$(B) sh tests/run.sh $(TEST_BIN) $(CHECK_SCRIPTS)
