@@ -11,12 +11,17 @@
 test_jobs() {
     echo "${WCAST_TEST_JOBS:-$(nproc 2>/dev/null || echo 1)}"
 }
+# An entry's program, and its shard k/n (empty for a whole program).
+prog_of() {
+    echo "${1%@*}"
+}
+shard_of() {
+    case "$1" in *@*) echo "${1##*@}" ;; esac
+}
 # The output file of an entry: DIR/NAME.SUFFIX, or DIR/NAME.k-of-n.SUFFIX.
 out_of() {
-    case "$3" in
-        *@*) shard=${3##*@}; echo "$1/$(basename "${3%@*}").${shard%/*}-of-${shard#*/}.$2" ;;
-        *) echo "$1/$(basename "$3").$2" ;;
-    esac
+    shard=$(shard_of "$3")
+    echo "$1/$(basename "$(prog_of "$3")")${shard:+.${shard%/*}-of-${shard#*/}}.$2"
 }
 run_each() {
     dir=$1; suffix=$2; wrapper=$3; shift 3
@@ -26,4 +31,25 @@ run_each() {
 # The exit status run_each recorded for an entry (99 when none was).
 status_of() {
     cat "$(out_of "$1" "$2" "$3").rc" 2>/dev/null || echo 99
+}
+# The entries of build tree B's unit tests and the demo's reader/PNG test;
+# test_caster, the longest, as two shards.
+unit_test_entries() {
+    for t in "$1"/tests/test_* "$1/demo/test_demo_io"; do
+        case "$t" in
+            */test_caster) printf ' %s@0/2 %s@1/2' "$t" "$t" ;;
+            *) [ -x "$t" ] && printf ' %s' "$t" ;;
+        esac
+    done
+}
+# report_each DIR SUFFIX WHAT ENTRY...: counts the entries run_each passed
+# into pass and fail, and prints "FAIL WHAT: ENTRY" and the end of the
+# output of each that failed.
+report_each() {
+    dir=$1; suffix=$2; what=$3; shift 3
+    pass=0; fail=0
+    for entry in "$@"; do
+        if [ "$(status_of "$dir" "$suffix" "$entry")" = 0 ]; then pass=$((pass + 1)); else
+            fail=$((fail + 1)); echo "FAIL $what: $entry"; tail -n 40 "$(out_of "$dir" "$suffix" "$entry")"; fi
+    done
 }

@@ -3,10 +3,8 @@
 . tests/parallel.sh
 out=$(out_of "$1" "$2" "$4")
 rm -f "$out.rc"
-case "$4" in
-    *@*) WCAST_TEST_SHARD=${4##*@}; export WCAST_TEST_SHARD; prog=${4%@*} ;;
-    *) prog=$4 ;;
-esac
+WCAST_TEST_SHARD=$(shard_of "$4")
+export WCAST_TEST_SHARD
 # shellcheck disable=SC2086
-$3 "$prog" > "$out" 2>&1
+$3 "$(prog_of "$4")" > "$out" 2>&1
 echo $? > "$out.rc"

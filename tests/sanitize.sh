@@ -17,21 +17,11 @@ if ! make -s -j"$(test_jobs)" B="$S" CFLAGS="$flags" LDFLAGS="-fsanitize=address
 fi
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-progs=""
-# test_caster, the longest, runs as two shards
-for t in "$S"/tests/test_* "$S/demo/test_demo_io"; do
-    case "$t" in
-        */test_caster) progs="$progs $t@0/2 $t@1/2" ;;
-        *) [ -x "$t" ] && progs="$progs $t" ;;
-    esac
-done
+progs=$(unit_test_entries "$S")
 # shellcheck disable=SC2086
 run_each "$S" out "" $progs
-pass=0; fail=0
-for t in $progs; do
-    if [ "$(status_of "$S" out "$t")" = 0 ]; then pass=$((pass + 1)); else
-        fail=$((fail + 1)); echo "FAIL under ASan+UBSan: $t"; tail -n 40 "$(out_of "$S" out "$t")"; fi
-done
+# shellcheck disable=SC2086
+report_each "$S" out "under ASan+UBSan" $progs
 if B="$S" sh tests/fuzz/replay.sh > "$S/replay.out" 2>&1; then pass=$((pass + 1)); else
     fail=$((fail + 1)); echo "FAIL fuzz replay under ASan+UBSan:"; grep -B2 -A12 "runtime error\|ERROR" "$S/replay.out" | head -40; fi
 echo "sanitize: $pass passed, $fail failed"
