@@ -475,7 +475,8 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
     return wcast__ok(err);
 }
 
-/* [AVX2, AVX2 with lane loads, AVX-512, AVX-512 with lane loads] */
+/* [AVX2, AVX2 with lane loads, AVX-512, AVX-512 with lane loads][sample type - 1]
+ * [adaptive * 4 + skip_empty * 2 + shading] */
 #if WCAST__AVX2
 static const packet_fn (*const packet_table[2 + 2 * WCAST__AVX512])[8] = {
     wcast__packet_avx2,

@@ -2,7 +2,7 @@
  * packet.h -- the ray march for packets of eight rays, one per vector lane
  * (AVX2 or AVX-512 with 256-bit vectors). Included by lib/packet_<isa>.c,
  * each of which compiles the loops for one instruction set and one form of
- * the loads with DEFINE_PACKET_ISA and fills its table with PACKET_ISA.
+ * the loads, and their table, with DEFINE_PACKET_ISA.
  */
 #ifndef WCAST_PACKET_H
 #define WCAST_PACKET_H
@@ -1446,6 +1446,10 @@ typedef struct packet_shade_state {
 
 #define DEFINE_PACKET_LOOPS(ISA, ATTR, SUFFIX, TYPE)                                       \
     DEFINE_VARIANTS(DEFINE_PACKET_MARCH, ISA, ATTR, SUFFIX, TYPE)
+/* Every loop of one packet form and its table wcast__packet_ISA
+ * [sample type - 1][adaptive * 4 + skip_empty * 2 + shading]. (The helpers
+ * above are AVX2 functions inlined into these, and compiled there with the
+ * caller's registers: with AVX-512's 32 for the avx512 forms.) */
 #define DEFINE_PACKET_ISA(ISA, ATTR)                                                       \
     DEFINE_PACKET_SCALAR_SHADE(u8, uint8_t)                                                \
     DEFINE_PACKET_SCALAR_SHADE(i16, int16_t)                                               \
@@ -1454,7 +1458,8 @@ typedef struct packet_shade_state {
     DEFINE_PACKET_LOOPS(ISA, ATTR, u8, uint8_t)                                            \
     DEFINE_PACKET_LOOPS(ISA, ATTR, i16, int16_t)                                           \
     DEFINE_PACKET_LOOPS(ISA, ATTR, u16, uint16_t)                                          \
-    DEFINE_PACKET_LOOPS(ISA, ATTR, f32, float)
+    DEFINE_PACKET_LOOPS(ISA, ATTR, f32, float)                                             \
+    const packet_fn wcast__packet_##ISA[4][8] = PACKET_ISA(ISA);
 #define LANE_LOADS_avx2 0
 #define LANE_LOADS_avx2_loads 1
 #define LANE_LOADS_avx512 0

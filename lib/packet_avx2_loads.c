@@ -4,8 +4,6 @@
 
 #if WCAST__AVX2
 DEFINE_PACKET_ISA(avx2_loads, WCAST__AVX2_ATTR)
-
-const packet_fn wcast__packet_avx2_loads[4][8] = PACKET_ISA(avx2_loads);
 #else
 /* (ISO C wants a declaration in every translation unit) */
 typedef int wcast__packet_avx2_loads_unused;

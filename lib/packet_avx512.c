@@ -3,8 +3,6 @@
 
 #if WCAST__AVX512
 DEFINE_PACKET_ISA(avx512, WCAST__AVX512_ATTR)
-
-const packet_fn wcast__packet_avx512[4][8] = PACKET_ISA(avx512);
 #else
 /* (ISO C wants a declaration in every translation unit) */
 typedef int wcast__packet_avx512_unused;

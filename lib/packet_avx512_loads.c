@@ -4,8 +4,6 @@
 
 #if WCAST__AVX512
 DEFINE_PACKET_ISA(avx512_loads, WCAST__AVX512_ATTR)
-
-const packet_fn wcast__packet_avx512_loads[4][8] = PACKET_ISA(avx512_loads);
 #else
 /* (ISO C wants a declaration in every translation unit) */
 typedef int wcast__packet_avx512_loads_unused;
