@@ -5,10 +5,12 @@
 #                                      bench/paper.csv, docs/fig4*.png, docs/quality_speed.png
 #   make bench-quick                   a short run into $(B)/bench-quick/, leaves the
 #                                      committed report alone
+#   make bench-notes                   puts bench/discussion.md into bench/paper.md in place
+#                                      of the copy the last run embedded (no measuring)
 #   make bench BENCH_ARGS="--errors 0,1,3,5,10,20"   extra options (paper_bench --help)
 # The plot needs gnuplot (not needed by make check); without it the step is skipped.
 
-.PHONY: bench-quick
+.PHONY: bench-quick bench-notes
 BENCH_ARGS ?=
 # Named in the report; override when running from an export without .git.
 # "-modified" when lib/, include/, demo/builtin.c or this benchmark differ from that commit.
@@ -46,3 +48,6 @@ bench: $(BENCH_BIN)
 
 bench-quick: $(BENCH_BIN)
 	$(call bench_run,$(B)/bench-quick,$(B)/bench-quick/paper.md,$(B)/bench-quick/paper.csv,$(B)/bench-quick/fig4.png,$(B)/bench-quick/fig4_footprint.png,$(B)/bench-quick/quality_speed.png,--quick $(BENCH_ARGS))
+
+bench-notes:
+	$(Q)sh bench/embed_notes.sh bench/paper.md bench/discussion.md
