@@ -1549,6 +1549,7 @@ typedef struct ray_path {
     march_fn march;             /* without packets, one ray at a time */
     int adaptive;
     int tighten;                /* cut the rays to their occupied ends (ray_tighten) */
+    int count_levels;           /* the caller asked for counters: count samples per level */
     ray_queue q;
 } ray_path;
 
@@ -1561,7 +1562,8 @@ static void run_queue(const wcast_renderer *r, ray_path *p, const wcast_frame *f
     int64_t terminated = 0, samples = 0, skipped_empty = 0, skipped_adaptive = 0;
     ray_queue *q = &p->q;
     int k;
-    run_packet(r, &p->m, p->adaptive, q->in, q->out, q->n, c->samples_per_level);
+    run_packet(r, &p->m, p->adaptive, q->in, q->out, q->n,
+               p->count_levels ? c->samples_per_level : NULL);
     for (k = 0; k < q->n; k++) {
         ray_out *o = &q->out[k];
         ray_untrim(o, q->lead[k], q->trail[k]);
@@ -1723,6 +1725,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
         p->m.shared_direction = view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
         /* rays cut to the bounds that sample the gaps are cut to their occupied ends */
         p->tighten = bounds && !p->m.skip_loop;
+        p->count_levels = counters != NULL;
         p->q.n = 0;
     }
     route = routing ? route_bits : NULL;

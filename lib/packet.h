@@ -823,7 +823,9 @@ typedef struct packet_shade_state {
 
 /* The n queued rays, eight lanes at a time: every lane marches its ray
  * (counters and colour in its ray_out, samples per level added to
- * per_level). */
+ * per_level; per_level NULL when the caller asked for no counters, which
+ * spares the adaptive loops' count per level of every turn that reads
+ * levels). */
 #define DEFINE_PACKET_MARCH(ISA, ATTR, SUFFIX, TYPE, VARIANT, ADAPTIVE, SKIP_EMPTY, SHADING) \
     ATTR static void packet_##ISA##_##SUFFIX##_##VARIANT(const march_ctx *m,               \
                                                             const ray_in *rays,            \
@@ -876,7 +878,8 @@ typedef struct packet_shade_state {
         (void)steps;                                                                       \
         (void)block_bits;                                                                  \
         (void)level0;                                                                      \
-        const int count_levels = ADAPTIVE ? (int)m->level_max : 0;                         \
+        const int counting = per_level != NULL;                                            \
+        const int count_levels = ADAPTIVE && counting ? (int)m->level_max : 0;             \
         (void)light;                                                                       \
         (void)step_down;                                                                   \
         (void)level_max;                                                                   \
@@ -992,11 +995,9 @@ typedef struct packet_shade_state {
                             o->terminated = (int)(stopped_bits >> l & 1u);                 \
                             o->beyond = ADAPTIVE && !o->terminated && es[l] > lane_count[l] \
                                             ? es[l] - lane_count[l] : 0;                   \
-                            if (ADAPTIVE) {                                                \
-                                per_level[0] += (uint64_t)(uint32_t)zs[l];                 \
-                            } else {                                                       \
-                                per_level[0] += (uint64_t)ss[l];                           \
-                            }                                                              \
+                            if (counting)                                                  \
+                                per_level[0] += ADAPTIVE ? (uint64_t)(uint32_t)zs[l]       \
+                                                         : (uint64_t)ss[l];                \
                             lane_ray[l] = -1;                                              \
                             lane_count[l] = 0;                                             \
                         }                                                                  \
@@ -1379,14 +1380,17 @@ typedef struct packet_shade_state {
                 }                                                                          \
                 samples = _mm256_sub_epi32(samples, work);                                 \
                 if (ADAPTIVE && p_leveled) {                                               \
-                    /* Per level, counted in vectors without branches. */                 \
+                    /* Per level, counted in vectors without branches (the   */           \
+                    /* level sum gives the frame's mean levels, so always).  */           \
                     level = _mm256_and_si256(level, work);                                 \
-                    level0 = _mm256_sub_epi32(level0, _mm256_and_si256(_mm256_cmpeq_epi32(level, zero), work)); \
+                    if (counting)                                                          \
+                        level0 = _mm256_sub_epi32(                                         \
+                            level0, _mm256_and_si256(_mm256_cmpeq_epi32(level, zero), work)); \
                     level_sum = _mm256_add_epi32(level_sum, level);                        \
                     for (l = 1; l <= count_levels; l++)                                    \
                         level_count[l] = _mm256_sub_epi32(                                 \
                             level_count[l], _mm256_cmpeq_epi32(level, _mm256_set1_epi32(l))); \
-                } else if (ADAPTIVE) {                                                     \
+                } else if (ADAPTIVE && counting) {                                         \
                     level0 = _mm256_sub_epi32(level0, work); /* every level 0 */          \
                 }                                                                          \
                 if (adds) {                                                                \
