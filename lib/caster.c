@@ -1708,6 +1708,11 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     bounds = renderer->use_bounds && renderer->skip_empty && renderer->occupancy.levels &&
              view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
     routing = bounds && renderer->stepping_count > 0;
+    /* Without counters, a ray outside the bounds is only its background
+     * pixel: no set-up to count its points (neghip skipping 1 thread:
+     * 512x512 4 %, 150x150 2.5 % of the frame); and the packets count no
+     * samples per level (ray_path.count_levels). */
+    counting = counters != NULL;
     for (k = 0; k < 2; k++) {
         ray_path *p = &path[k];
         march_setup(renderer, &p->m);
@@ -1725,7 +1730,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
         p->m.shared_direction = view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
         /* rays cut to the bounds that sample the gaps are cut to their occupied ends */
         p->tighten = bounds && !p->m.skip_loop;
-        p->count_levels = counters != NULL;
+        p->count_levels = counting;
         p->q.n = 0;
     }
     route = routing ? route_bits : NULL;
@@ -1737,10 +1742,6 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     /* (the packet loops' renderers have AVX2; ray_frame_setup ran) */
     setup4 = packets && view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
     (void)setup4;
-    /* Without counters, a ray outside the bounds is only its background
-     * pixel: no set-up to count its points (neghip skipping 1 thread:
-     * 512x512 4 %, 150x150 2.5 % of the frame). */
-    counting = counters != NULL;
 
     {
         /* A missing ray's pixel: the background over nothing. */
