@@ -56,6 +56,9 @@ const char scene_options_help[] =
     "  --tf FILE|PRESET     transfer function: a file of 'value r g b a' lines, or a\n"
     "                       preset: " TF_PRESET_NAMES " (default potential)\n"
     "  --shading            gradient headlight shading\n"
+    "  --gradients          with --shading: gradients computed once, not per sample\n"
+    "                       (uint8 volumes: the same image, faster, 4 more bytes\n"
+    "                       per voxel)\n"
     "  --threads N          render threads, 1..256 (default: all cores)\n";
 
 void scene_settings_init(scene_settings *s)
@@ -282,6 +285,8 @@ int scene_parse_option(scene_settings *s, int argc, char **argv, int *i, char *m
         s->index_path = val;
     } else if (strcmp(opt, "--shading") == 0) {
         s->shading = 1;
+    } else if (strcmp(opt, "--gradients") == 0) {
+        s->gradients = 1;
     } else if (strcmp(opt, "--threads") == 0) {
         uint32_t n;
         if (scene_parse_uints(val, ',', &n, 1) || n < 1 || n > 256)
@@ -690,8 +695,10 @@ int scene_build(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
             }
         }
     }
+    /* the renderer's shading: 2 computes the gradients once */
+    const uint32_t shading = s->shading ? (s->gradients ? 2u : 1u) : 0u;
     if (new_index || sc->renderer == NULL || sc->built_uniform != (uint32_t)uniform ||
-        sc->built_shading != s->shading || sc->built_skip != s->skip_empty ||
+        sc->built_shading != shading || sc->built_skip != s->skip_empty ||
         sc->built_step != s->step) {
         wcast_render_options ro;
         wcast_renderer *r;
@@ -701,14 +708,14 @@ int scene_build(scene *sc, const scene_settings *s, char *msg, size_t msg_size)
         ro.tf_points = sc->tf;
         ro.tf_point_count = sc->tf_count;
         ro.skip_empty = s->skip_empty;
-        ro.shading = s->shading;
+        ro.shading = shading;
         if (wcast_renderer_create(sc->volume, uniform ? NULL : sc->index, &ro, &r, &err) !=
             WCAST_OK)
             return fail(msg, msg_size, "renderer: %s", err.message);
         wcast_renderer_destroy(sc->renderer);
         sc->renderer = r;
         sc->built_uniform = (uint32_t)uniform;
-        sc->built_shading = s->shading;
+        sc->built_shading = shading;
         sc->built_skip = s->skip_empty;
         sc->built_step = s->step;
     }

@@ -34,6 +34,7 @@ typedef struct scene_settings {
     float azimuth, elevation, zoom, fov;
     const char *tf;            /* file or preset name */
     uint32_t shading;
+    uint32_t gradients;        /* --gradients: shading from precomputed gradients */
     uint32_t threads;          /* 0: all cores */
     uint32_t uniform;          /* 1: uniform reference whatever the wavelet */
     const char *index_path;    /* --index: where the first index is kept, or NULL */

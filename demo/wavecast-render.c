@@ -24,7 +24,7 @@ static void usage(FILE *f)
             "[--rule full|footprint] [--no-guard]\n"
             "                       [--skip-empty | --skip-every-gap | --no-skip-empty] [--step D] [--size WxH]\n"
             "                       [--view AZ,EL] [--zoom Z] [--perspective FOV_DEG]\n"
-            "                       [--tf FILE|PRESET] [--shading] [--threads N] [--repeat N] "
+            "                       [--tf FILE|PRESET] [--shading [--gradients]] [--threads N] [--repeat N] "
             "[--orbit DEG] [--stats]\n"
             "                       [--levels-image FILE.png] [--samples-image FILE.png] -o "
             "OUT.png\n\n"
@@ -466,9 +466,9 @@ int main(int argc, char **argv)
                 (double)s.fov);
         json_string(f, s.tf);
         fprintf(f, ",\"tf_range\":[%g,%g]", sc.tf_range[0], sc.tf_range[1]);
-        fprintf(f, ",\"tf_points\":%u,\"shading\":%s,\"threads\":%u,\"repeat\":%u,"
-                   "\"orbit\":%g},",
-                sc.tf_count, s.shading ? "true" : "false",
+        fprintf(f, ",\"tf_points\":%u,\"shading\":%s,\"gradients\":%s,\"threads\":%u,"
+                   "\"repeat\":%u,\"orbit\":%g},",
+                sc.tf_count, s.shading ? "true" : "false", s.shading && s.gradients ? "true" : "false",
                 s.threads ? s.threads : (uint32_t)(cores > 0 ? cores : 1), o.repeat,
                 (double)o.orbit);
         fprintf(f, "\"rays\":%llu,\"rays_hit\":%llu,\"rays_terminated\":%llu,"

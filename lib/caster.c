@@ -111,8 +111,9 @@ static wcast_status check_options(const wcast_volume *volume, const wcast_render
         return wcast__fail(err, WCAST_ERR_INVALID,
                            "skip_empty (%u) is 0 (off), 1 (on) or 2 (on, every gap jumped)",
                            (unsigned)o->skip_empty);
-    if (o->shading > 1)
-        return wcast__fail(err, WCAST_ERR_INVALID, "shading (%u) is a boolean: 0 or 1",
+    if (o->shading > 2)
+        return wcast__fail(err, WCAST_ERR_INVALID,
+                           "shading (%u) is 0 (off), 1 (on) or 2 (on, gradients precomputed)",
                            (unsigned)o->shading);
     if (o->max_level > WCAST_MAX_LEVEL)
         return wcast__fail(err, WCAST_ERR_INVALID, "max_level %u exceeds %u",
@@ -364,6 +365,7 @@ void wcast_renderer_destroy(wcast_renderer *renderer)
     wcast__pool_destroy(&alloc, renderer->pool);
     wcast__tf_tables_free(&alloc, &renderer->tf);
     wcast__free(&alloc, renderer->block_empty);
+    wcast__free(&alloc, renderer->gradients);
     wcast__free(&alloc, renderer->stepping_blocks);
     wcast__occupancy_free(&alloc, &renderer->occupancy);
     wcast__free(&alloc, renderer->tf_points);
@@ -431,6 +433,8 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
                                 volume->max_value, r->base_step, r->opacity_unit_distance,
                                 levels, &alloc, &r->tf, err);
     if (st == WCAST_OK && r->skip_empty) st = build_blocks(r, &stepping, err);
+    if (st == WCAST_OK && r->shading == 2 && volume->sample_type == WCAST_SAMPLE_UINT8)
+        st = wcast__gradients_build(volume, &alloc, &r->gradients, err);
     if (st == WCAST_OK && r->skip_empty)
         st = wcast__occupancy_build(&r->occupancy, r->block_empty, r->block_dims, &alloc, err);
     r->use_bounds = 1;
@@ -561,6 +565,7 @@ static void march_setup(const wcast_renderer *r, march_ctx *m)
     m->tables = r->tf.rgba;
     m->level_cap = r->level_cap;
     m->block_empty = r->block_empty;
+    m->gradients = r->gradients;
     m->level_stride = (size_t)r->tf.entries * 4u;
     m->stride_y = v->dims[0];
     m->stride_z = (size_t)v->dims[0] * v->dims[1];

@@ -325,6 +325,15 @@ WCAST_HIDDEN void wcast__view_ray(const wcast__view *view, uint32_t x, uint32_t 
  * the adaptive and the uniform loop (renderer.stepping_blocks). */
 #define WCAST__ROUTE_BLOCKS 256u
 
+/* ---- gradients.c: the shading's central differences, precomputed -------- */
+
+/* For a uint8 volume: one word per voxel, the differences v[+1] - v[-1]
+ * along x, y and z in 10-bit two's-complement fields at bits 0, 10 and 20,
+ * for every voxel with a neighbour on each side (0 elsewhere). */
+WCAST_HIDDEN wcast_status wcast__gradients_build(const wcast_volume *volume,
+                                                 const wcast__alloc *alloc, uint32_t **out,
+                                                 wcast_error *err);
+
 /* ---- occupancy.c: per-pixel depth bounds of the occupied blocks --------- */
 
 /* Pixels per side of the rectangles wcast_render_tile bounds at a time on
@@ -402,6 +411,8 @@ struct wcast_renderer {
      * instead of 0; only the STEPS blocks need the index read. */
     uint32_t block_dims[3];
     uint8_t *block_empty;
+    /* shading 2 on a uint8 volume: gradients.c's word per voxel, else NULL */
+    uint32_t *gradients;
     /* skip_empty: the occupied blocks' surface pyramid; orthographic rays
      * start and end where it says (use_bounds: 0 turns that off, for tests
      * through wcast__renderer_use_bounds; the pixels and counters are the same) */

@@ -73,6 +73,7 @@ typedef struct march_ctx {
     const float *tables;        /* entry e, level l at tables + l * level_stride + 4 * e */
     const uint8_t *level_cap;
     const uint8_t *block_empty;
+    const uint32_t *gradients;  /* shading 2, uint8: gradients.c's words per voxel, else NULL */
     size_t level_stride;        /* floats per level's table: 4 * entries */
     size_t stride_y, stride_z;  /* voxels between rows and slices */
     size_t next_x, next_y, next_z; /* offsets of the +1 neighbour (0 on a 1-voxel axis) */

@@ -538,7 +538,9 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_lane_c
 /* Headlight shading of eight byte samples at once: the scalar shade_* and
  * headlight, operation for operation, for the lit lanes whose cell has a
  * voxel of neighbours on every side (returned as a lane mask; the others go
- * through the scalar function). Masked gathers read only those lanes' words:
+ * through the scalar function). Masked gathers read the words of the lanes
+ * with a sample in such a cell, lit or not (`work`: so that the reads need
+ * not wait for the table's alpha; neghip 512x512 shaded, 1-4 % faster):
  * along x the word at row - 1 holds (c - 1, c, c + 1, c + 2); along y and z
  * the word at the -1 neighbour starts with its pair, the one ending 2 before
  * the +2 neighbour ends with its pair, so no word reaches outside the volume. */
@@ -547,7 +549,7 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) void packet_lane_c
 WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_shade_u8(
     int loads, const uint8_t *v, const march_ctx *m, const __m256 light[3], __m256i cell, __m256i cx,
     __m256i cy, __m256i cz, __m256 fx, __m256 fy, __m256 fz, const __m256 k[8],
-    const __m256i *xwords, __m256 alpha, __m256i lit, __m256 *scale, __m256 *add)
+    const __m256i *xwords, __m256 alpha, __m256i work, __m256i lit, __m256 *scale, __m256 *add)
 {
     const int *base = (const int *)(const void *)v;
     const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1);
@@ -555,14 +557,17 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
     const __m256i sy = _mm256_set1_epi32((int32_t)m->stride_y);
     const __m256i sz = _mm256_set1_epi32((int32_t)m->stride_z);
     const __m256 fone = _mm256_set1_ps(1.0f);
-    const __m256i inner = packet_inner_cells(m, lit, cx, cy, cz);
+    /* the lanes whose neighbour words are read: the inner cells of every
+     * sample, lit or not, so the reads need not wait for the table's alpha */
+    const __m256i reads = packet_inner_cells(m, work, cx, cy, cz);
+    const __m256i inner = _mm256_and_si256(reads, lit);
     __m256i w;
     __m256 ux, uy, uz, d0, d1, d2, d3, gx, gy, gz;
     int32_t lane_cell[WCAST__LANES];
     int q;
     if (_mm256_testz_si256(inner, inner)) return inner;
-    if (loads) packet_lane_cells(m, cell, inner, lane_cell);
-#define GATHER_AT(OFFSET) PACKET_GATHER_MASKED(loads, base, _mm256_add_epi32(cell, (OFFSET)), inner, 1)
+    if (loads) packet_lane_cells(m, cell, reads, lane_cell);
+#define GATHER_AT(OFFSET) PACKET_GATHER_MASKED(loads, base, _mm256_add_epi32(cell, (OFFSET)), reads, 1)
 #define BYTE0(x) _mm256_cvtepi32_ps(_mm256_and_si256((x), low))
 #define BYTE3(x) _mm256_cvtepi32_ps(_mm256_srli_epi32((x), 24))
 #define LERP_DIFF(U, F, KNEAR, MINUS, PLUS, KFAR)                                          \
@@ -580,7 +585,7 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
             w = xwords ? xwords[q]
                 : loads ? _mm256_and_si256(packet_load_lanes(base, lane_cell,
                                                              _mm256_cvtsi256_si32(rows[q]) - 1, 1),
-                                           inner)
+                                           reads)
                         : GATHER_AT(_mm256_sub_epi32(rows[q], one));
             dx[q] = LERP_DIFF(ux, fx, k[2 * q + 1], BYTE0(w), BYTE3(w), k[2 * q]);
         }
@@ -588,17 +593,17 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
                            _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(dx[2], uy), _mm256_mul_ps(dx[3], fy)), fz));
     }
     /* along y at the corners (x, z) = 00, 10, 01, 11 */
-    packet_pair_diffs(loads, base, cell, inner, lane_cell, _mm256_sub_epi32(zero, sy), _mm256_add_epi32(sy, sy), uy,
+    packet_pair_diffs(loads, base, cell, reads, lane_cell, _mm256_sub_epi32(zero, sy), _mm256_add_epi32(sy, sy), uy,
                       fy, k[2], k[3], k[0], k[1], &d0, &d1);
-    packet_pair_diffs(loads, base, cell, inner, lane_cell, _mm256_sub_epi32(sz, sy),
+    packet_pair_diffs(loads, base, cell, reads, lane_cell, _mm256_sub_epi32(sz, sy),
                       _mm256_add_epi32(sz, _mm256_add_epi32(sy, sy)), uy, fy, k[6], k[7], k[4], k[5],
                       &d2, &d3);
     gy = _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d0, ux), _mm256_mul_ps(d1, fx)), uz),
                        _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d2, ux), _mm256_mul_ps(d3, fx)), fz));
     /* along z at the corners (x, y) = 00, 10, 01, 11 */
-    packet_pair_diffs(loads, base, cell, inner, lane_cell, _mm256_sub_epi32(zero, sz), _mm256_add_epi32(sz, sz), uz,
+    packet_pair_diffs(loads, base, cell, reads, lane_cell, _mm256_sub_epi32(zero, sz), _mm256_add_epi32(sz, sz), uz,
                       fz, k[4], k[5], k[0], k[1], &d0, &d1);
-    packet_pair_diffs(loads, base, cell, inner, lane_cell, _mm256_sub_epi32(sy, sz),
+    packet_pair_diffs(loads, base, cell, reads, lane_cell, _mm256_sub_epi32(sy, sz),
                       _mm256_add_epi32(sy, _mm256_add_epi32(sz, sz)), uz, fz, k[6], k[7], k[2], k[3],
                       &d2, &d3);
     gz = _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(d0, ux), _mm256_mul_ps(d1, fx)), uy),
@@ -623,35 +628,39 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
     WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_shade_##SUFFIX( \
         int loads, const TYPE *v, const march_ctx *m, const __m256 light[3], __m256i cell, __m256i cx, \
         __m256i cy, __m256i cz, __m256 fx, __m256 fy, __m256 fz, const __m256 k[8],         \
-        const __m256i *xwords, __m256 alpha, __m256i lit, __m256 *scale, __m256 *add)       \
+        const __m256i *xwords, __m256 alpha, __m256i work, __m256i lit, __m256 *scale,     \
+        __m256 *add)                                                                       \
     {                                                                                      \
         const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1);           \
         const __m256i sy = _mm256_set1_epi32((int32_t)m->stride_y);                        \
         const __m256i sz = _mm256_set1_epi32((int32_t)m->stride_z);                        \
         const __m256 fone = _mm256_set1_ps(1.0f);                                          \
         const __m256i rows[4] = {zero, sy, sz, _mm256_add_epi32(sy, sz)};                  \
-        const __m256i inner = packet_inner_cells(m, lit, cx, cy, cz);                      \
+        /* the lanes whose neighbour words are read: the inner cells of  */ \
+        /* every sample, lit or not (the reads need not wait for alpha)  */ \
+        const __m256i reads = packet_inner_cells(m, work, cx, cy, cz);                     \
+        const __m256i inner = _mm256_and_si256(reads, lit);                                \
         __m256 ux, uy, uz, lo, hi, plo, phi, dx[4], d[4], gx, gy, gz;                      \
         int32_t lane_cell[WCAST__LANES];                                                   \
         int q;                                                                             \
         (void)xwords;                                                                      \
         if (_mm256_testz_si256(inner, inner)) return inner;                                \
-        if (loads) packet_lane_cells(m, cell, inner, lane_cell);                           \
+        if (loads) packet_lane_cells(m, cell, reads, lane_cell);                           \
         ux = _mm256_sub_ps(fone, fx);                                                      \
         uy = _mm256_sub_ps(fone, fy);                                                      \
         uz = _mm256_sub_ps(fone, fz);                                                      \
         /* along x at the corners (y, z) = 00, 10, 01, 11: c - 1 and c + 2 */              \
         WCAST__UNROLL for (q = 0; q < 4; q++) {                                            \
-            PAIR(loads, v, cell, lane_cell, _mm256_sub_epi32(rows[q], one), inner, &lo, &hi); \
-            PAIR(loads, v, cell, lane_cell, _mm256_add_epi32(rows[q], one), inner, &plo, &phi); \
+            PAIR(loads, v, cell, lane_cell, _mm256_sub_epi32(rows[q], one), reads, &lo, &hi); \
+            PAIR(loads, v, cell, lane_cell, _mm256_add_epi32(rows[q], one), reads, &plo, &phi); \
             dx[q] = PACKET_LERP_DIFF(ux, fx, k[2 * q + 1], lo, phi, k[2 * q]);             \
         }                                                                                  \
         gx = PACKET_BILERP(dx, uy, fy, uz, fz);                                            \
         /* along y at the corners (x, z) = 00, 10, 01, 11: rows y - 1 and y + 2 */         \
         WCAST__UNROLL for (q = 0; q < 2; q++) {                                            \
             const __m256i at = q ? sz : zero;                                              \
-            PAIR(loads, v, cell, lane_cell, _mm256_sub_epi32(at, sy), inner, &lo, &hi);     \
-            PAIR(loads, v, cell, lane_cell, _mm256_add_epi32(at, _mm256_add_epi32(sy, sy)), inner, \
+            PAIR(loads, v, cell, lane_cell, _mm256_sub_epi32(at, sy), reads, &lo, &hi);     \
+            PAIR(loads, v, cell, lane_cell, _mm256_add_epi32(at, _mm256_add_epi32(sy, sy)), reads, \
                  &plo, &phi);                                                              \
             d[2 * q] = PACKET_LERP_DIFF(uy, fy, k[4 * q + 2], lo, plo, k[4 * q]);          \
             d[2 * q + 1] = PACKET_LERP_DIFF(uy, fy, k[4 * q + 3], hi, phi, k[4 * q + 1]);  \
@@ -660,8 +669,8 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
         /* along z at the corners (x, y) = 00, 10, 01, 11: rows z - 1 and z + 2 */         \
         WCAST__UNROLL for (q = 0; q < 2; q++) {                                            \
             const __m256i at = q ? sy : zero;                                              \
-            PAIR(loads, v, cell, lane_cell, _mm256_sub_epi32(at, sz), inner, &lo, &hi);     \
-            PAIR(loads, v, cell, lane_cell, _mm256_add_epi32(at, _mm256_add_epi32(sz, sz)), inner, \
+            PAIR(loads, v, cell, lane_cell, _mm256_sub_epi32(at, sz), reads, &lo, &hi);     \
+            PAIR(loads, v, cell, lane_cell, _mm256_add_epi32(at, _mm256_add_epi32(sz, sz)), reads, \
                  &plo, &phi);                                                              \
             d[2 * q] = PACKET_LERP_DIFF(uz, fz, k[q * 2 + 4], lo, plo, k[q * 2]);          \
             d[2 * q + 1] = PACKET_LERP_DIFF(uz, fz, k[q * 2 + 5], hi, phi, k[q * 2 + 1]);  \
@@ -681,6 +690,83 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
 #define PACKET_BILERP(D, U1, F1, U2, F2)                                                   \
     _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps((D)[0], (U1)), _mm256_mul_ps((D)[1], (F1))), (U2)), \
                   _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps((D)[2], (U1)), _mm256_mul_ps((D)[3], (F1))), (F2)))
+/* packet_shade_u8 from the renderer's precomputed gradient words
+ * (gradients.c: the voxels' central differences in 10-bit fields), the same
+ * operations on the same exact integers, so the same bits: two words per
+ * corner row (the voxels at x and x + 1) instead of eight neighbour words,
+ * and no byte unpacking. */
+#define PACKET_GRADIENT_FIELD(w, FIELD)                                                    \
+    _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32((w), 22 - 10 * (FIELD)), 22))
+WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_shade_gradients(
+    int loads, const uint32_t *grads, const march_ctx *m, const __m256 light[3], __m256i cell,
+    __m256i cx, __m256i cy, __m256i cz, __m256 fx, __m256 fy, __m256 fz, __m256 alpha, __m256i work,
+    __m256i lit, __m256 *scale, __m256 *add)
+{
+    const __m256 fone = _mm256_set1_ps(1.0f);
+    /* the lanes whose neighbour words are read: the inner cells of every
+     * sample, lit or not, so the reads need not wait for the table's alpha */
+    const __m256i reads = packet_inner_cells(m, work, cx, cy, cz);
+    const __m256i inner = _mm256_and_si256(reads, lit);
+    const int32_t sy = (int32_t)m->stride_y, sz = (int32_t)m->stride_z;
+    const int32_t rows[4] = {0, sy, sz, sy + sz};
+    /* g[row][voxel x or x + 1][axis] */
+    __m256 ux, uy, uz, g[4][2][3], d[4], gx, gy, gz;
+    int32_t lane_cell[WCAST__LANES];
+    int q, a;
+    if (_mm256_testz_si256(inner, inner)) return inner;
+    packet_lane_cells(m, cell, reads, lane_cell);
+    ux = _mm256_sub_ps(fone, fx);
+    uy = _mm256_sub_ps(fone, fy);
+    uz = _mm256_sub_ps(fone, fz);
+    WCAST__UNROLL for (q = 0; q < 4; q++) {
+        __m256i w0, w1;
+        if (loads) {
+            /* each lane's two words in one 8-byte load */
+            const uint32_t *row = grads + rows[q];
+            int64_t p[WCAST__LANES];
+            __m256i lo4, hi4;
+            int l;
+            WCAST__UNROLL for (l = 0; l < WCAST__LANES; l++) memcpy(&p[l], row + lane_cell[l], 8);
+            lo4 = _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_set_epi64x(p[1], p[0])),
+                                          _mm_set_epi64x(p[3], p[2]), 1);
+            hi4 = _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_set_epi64x(p[5], p[4])),
+                                          _mm_set_epi64x(p[7], p[6]), 1);
+            w0 = PACKET_LOW(lo4, hi4);
+            w1 = PACKET_HIGH(lo4, hi4);
+        } else {
+            const __m256i at = _mm256_loadu_si256((const __m256i *)(const void *)lane_cell);
+            const int *base = (const int *)(const void *)(grads + rows[q]);
+            w0 = _mm256_i32gather_epi32(base, at, 4);
+            w1 = _mm256_i32gather_epi32(base + 1, at, 4);
+        }
+        WCAST__UNROLL for (a = 0; a < 3; a++) {
+            g[q][0][a] = PACKET_GRADIENT_FIELD(w0, a);
+            g[q][1][a] = PACKET_GRADIENT_FIELD(w1, a);
+        }
+    }
+#define LERP2(U, F, A, B) _mm256_add_ps(_mm256_mul_ps((U), (A)), _mm256_mul_ps((F), (B)))
+    /* along x at the corner rows (y, z) = 00, 10, 01, 11 */
+    WCAST__UNROLL for (q = 0; q < 4; q++) d[q] = LERP2(ux, fx, g[q][0][0], g[q][1][0]);
+    gx = PACKET_BILERP(d, uy, fy, uz, fz);
+    /* along y at the corners (x, z) = 00, 10, 01, 11 */
+    d[0] = LERP2(uy, fy, g[0][0][1], g[1][0][1]);
+    d[1] = LERP2(uy, fy, g[0][1][1], g[1][1][1]);
+    d[2] = LERP2(uy, fy, g[2][0][1], g[3][0][1]);
+    d[3] = LERP2(uy, fy, g[2][1][1], g[3][1][1]);
+    gy = PACKET_BILERP(d, ux, fx, uz, fz);
+    /* along z at the corners (x, y) = 00, 10, 01, 11 */
+    d[0] = LERP2(uz, fz, g[0][0][2], g[2][0][2]);
+    d[1] = LERP2(uz, fz, g[0][1][2], g[2][1][2]);
+    d[2] = LERP2(uz, fz, g[1][0][2], g[3][0][2]);
+    d[3] = LERP2(uz, fz, g[1][1][2], g[3][1][2]);
+    gz = PACKET_BILERP(d, ux, fx, uy, fy);
+#undef LERP2
+    packet_headlight(light, _mm256_mul_ps(gx, _mm256_set1_ps(m->gradient_scale[0])),
+                     _mm256_mul_ps(gy, _mm256_set1_ps(m->gradient_scale[1])),
+                     _mm256_mul_ps(gz, _mm256_set1_ps(m->gradient_scale[2])), alpha, scale, add);
+    return inner;
+}
+
 /* The samples at cell + off and cell + off + 1 of the lanes in `on` (0
  * elsewhere); off is the same in every lane, so the loads lane by lane
  * take it as a scalar on lane_cell (the cells the caller stored). */
@@ -809,6 +895,11 @@ typedef struct packet_shade_state {
 
 /* Which sample types the packets read as 16-bit pairs (packet_row_words16). */
 #define WORDS16_u8 0
+/* Which sample types shade from precomputed gradients when the renderer has them. */
+#define GRADIENTS_OK_u8 1
+#define GRADIENTS_OK_i16 0
+#define GRADIENTS_OK_u16 0
+#define GRADIENTS_OK_f32 0
 #define WORDS16_i16 1
 #define WORDS16_u16 1
 #define WORDS16_f32 0
@@ -879,6 +970,9 @@ typedef struct packet_shade_state {
         (void)block_bits;                                                                  \
         (void)level0;                                                                      \
         const int counting = per_level != NULL;                                            \
+        /* shaded bytes: the gradient words, if the renderer keeps them */                \
+        const uint32_t *grads = SHADING && GRADIENTS_OK_##SUFFIX ? m->gradients : NULL;    \
+        (void)grads;                                                                       \
         const int count_levels = ADAPTIVE && counting ? (int)m->level_max : 0;             \
         (void)light;                                                                       \
         (void)step_down;                                                                   \
@@ -1168,7 +1262,7 @@ typedef struct packet_shade_state {
                     packet_row_words16(loads, vox, cell, vsy, vsz, words16);                      \
                     if (SHADING) PACKET_CORNERS_WORDS_##SUFFIX(words16, k);                \
                     value = PACKET_VALUE_WORDS_##SUFFIX(words16, xpairs, fy, fz);          \
-                } else if (!SHADING && XWEIGHTS_##SUFFIX && PACKET_GATHER_OK_##SUFFIX(cell)) { \
+                } else if ((!SHADING || grads) && XWEIGHTS_##SUFFIX && PACKET_GATHER_OK_##SUFFIX(cell)) { \
                     /* (the corners are not needed: rows straight to x sums) */            \
                     value = packet_value_u8(loads, (const uint8_t *)(const void *)vox, cell, vsy, \
                                             vsz, xpairs, fy, fz);                          \
@@ -1258,7 +1352,9 @@ typedef struct packet_shade_state {
                     /* what the shading of this point needs, for stage B next turn */      \
                     packet_shade_state *sa = &shade_state[turn & 1u];                      \
                     int q;                                                                 \
-                    if (wide)                                                              \
+                    if (grads)                                                             \
+                        ; /* (the corners are read again if a lane shades by the scalar) */ \
+                    else if (wide)                                                         \
                         WCAST__UNROLL for (q = 0; q < 4; q++) sa->xwords[q] = xwords[q];   \
                     else                                                                   \
                         WCAST__UNROLL for (q = 0; q < 8; q++) sa->k[q] = k[q];             \
@@ -1302,15 +1398,19 @@ typedef struct packet_shade_state {
                     /* the corners: stage A kept only the words when it read them wide */ \
                     __m256 k_wide[8];                                                      \
                     const __m256 *kp = sh->k;                                              \
-                    if (lit && sh->wide) {                                                 \
+                    if (lit && sh->wide && !grads) {                                       \
                         PACKET_CORNERS_FROM_WIDE_##SUFFIX(sh->xwords, k_wide);             \
                         kp = k_wide;                                                       \
                     }                                                                      \
                     if (lit) {                                                             \
                         /* (zeroed: inlined, the lanes' use is not seen to be set) */      \
                         __m256 sh_scale = _mm256_setzero_ps(), sh_add = sh_scale;          \
-                        __m256i done_v = PACKET_SHADE_##SUFFIX(                            \
-                            loads, vox, m, light, sh->cell, sh->cx, sh->cy, sh->cz, sh->fx, sh->fy, sh->fz, kp, sh->wide ? sh->xwords : NULL, alpha, lit_v, \
+                        __m256i done_v = grads                                             \
+                            ? packet_shade_gradients(loads, grads, m, light, sh->cell, sh->cx, sh->cy, \
+                                                     sh->cz, sh->fx, sh->fy, sh->fz, alpha, work, lit_v, \
+                                                     &sh_scale, &sh_add)                   \
+                            : PACKET_SHADE_##SUFFIX(                                       \
+                            loads, vox, m, light, sh->cell, sh->cx, sh->cy, sh->cz, sh->fx, sh->fy, sh->fz, kp, sh->wide ? sh->xwords : NULL, alpha, work, lit_v, \
                             &sh_scale, &sh_add);                                           \
                         unsigned done_lanes =                                              \
                             (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(done_v));     \
@@ -1337,7 +1437,8 @@ typedef struct packet_shade_state {
                         int32_t cells[WCAST__LANES], lx[WCAST__LANES], ly[WCAST__LANES];   \
                         int32_t lz[WCAST__LANES];                                          \
                         int q;                                                             \
-                        for (q = 0; q < 8; q++) _mm256_storeu_ps(corner[q], kp[q]);         \
+                        if (!grads)                                                        \
+                            for (q = 0; q < 8; q++) _mm256_storeu_ps(corner[q], kp[q]);     \
                         _mm256_storeu_ps(fxs, sh->fx);                                     \
                         _mm256_storeu_ps(fys, sh->fy);                                     \
                         _mm256_storeu_ps(fzs, sh->fz);                                     \
@@ -1354,7 +1455,20 @@ typedef struct packet_shade_state {
                             shade_terms t;                                                 \
                             l = __builtin_ctz(lit);                                        \
                             lit &= lit - 1u;                                               \
-                            for (q = 0; q < 8; q++) kc[q] = corner[q][l];                  \
+                            if (grads) {                                                   \
+                                /* (stage A kept no corners) */                            \
+                                const TYPE *c_ = vox + cells[l];                           \
+                                const size_t sy_ = m->stride_y, sz_ = m->stride_z;         \
+                                kc[0] = TO_FLOAT_##SUFFIX(c_[0]);                          \
+                                kc[1] = TO_FLOAT_##SUFFIX(c_[1]);                          \
+                                kc[2] = TO_FLOAT_##SUFFIX(c_[sy_]);                        \
+                                kc[3] = TO_FLOAT_##SUFFIX(c_[sy_ + 1]);                    \
+                                kc[4] = TO_FLOAT_##SUFFIX(c_[sz_]);                        \
+                                kc[5] = TO_FLOAT_##SUFFIX(c_[sz_ + 1]);                    \
+                                kc[6] = TO_FLOAT_##SUFFIX(c_[sz_ + sy_]);                  \
+                                kc[7] = TO_FLOAT_##SUFFIX(c_[sz_ + sy_ + 1]);              \
+                            } else                                                         \
+                                for (q = 0; q < 8; q++) kc[q] = corner[q][l];              \
                             t = shade_avx2_##SUFFIX(vox, m, &rays[lane_ray[l]], (size_t)cells[l], \
                                                     lx[l], ly[l], lz[l], fxs[l], fys[l],   \
                                                     fzs[l], kc, al[l]);                    \

@@ -161,6 +161,9 @@ static int force_tile_size = 0;
 static int force_leaves = 0;
 /* 1: render() asks for no counters (im.counters stays zero). */
 static int force_uncounted = 0;
+/* 1: render() zeroes the renderer's precomputed gradients (shading 2), so a
+ * test can see that the packets read them. */
+static int force_zero_gradients = 0;
 
 static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_render_options *ro,
                     const wcast_camera *cam, uint32_t w, uint32_t h)
@@ -184,6 +187,8 @@ static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_
         if (force_bounds >= 0) wcast__renderer_use_bounds(r, (uint32_t)force_bounds);
         if (force_leaves) r->occupancy.small_node = 0;
         if (force_routing == 0) r->stepping_count = 0;
+        if (force_zero_gradients && r->gradients)
+            memset(r->gradients, 0, r->volume->voxels * sizeof *r->gradients);
         wcast_frame_init(&fr, w, h, im.rgba);
         fr.samples = im.samples;
         fr.mean_level = im.mean_level;
@@ -984,6 +989,119 @@ static wcast_index *make_patchy_index(const wcast_volume *vol)
     ix = make_index(vol, levels);
     free(levels);
     return ix;
+}
+
+/* Precomputed gradients (shading 2). The words against their definition
+ * (gradients.c): for every voxel with a neighbour on each side, the central
+ * differences along x, y and z as 10-bit two's-complement fields, over a
+ * volume whose neighbours differ by up to +-255; 0 elsewhere, and nothing
+ * to write in volumes with fewer than 3 voxels on an axis. Then the pixels
+ * and counters of shading 2 against shading 1 in every shaded mode, loop
+ * variant and form of the loads (bytes: the packets read the words; other
+ * types keep none and shade as 1), and, so that this could fail, shading 2
+ * with the words zeroed must differ. */
+static int gradient_field(uint32_t word, int field)
+{
+    int v = (int)(word >> (10 * field) & 0x3ffu);
+    return v >= 512 ? v - 1024 : v;
+}
+
+static void test_precomputed_gradients(const wcast_volume *const vols[SAMPLE_TYPES],
+                                       const wcast_tf_point *const tfs[SAMPLE_TYPES])
+{
+    static const uint32_t shapes[][3] = {{9, 7, 6}, {5, 2, 7}, {3, 3, 3}, {4, 5, 1}};
+    static const float views[][4] = {{30, 20, 1, 0}, {0, 90, 1, 0}, {-60, -35, 2.5f, 0},
+                                     {123, 71, 3, 60}};
+    uint32_t s, v, mode, k, isa, wrong = 0, words = 0, differ = 0, cases = 0, teeth = 0, kept = 0;
+    for (s = 0; s < sizeof shapes / sizeof shapes[0]; s++) {
+        const uint32_t nx = shapes[s][0], ny = shapes[s][1], nz = shapes[s][2];
+        const size_t n = (size_t)nx * ny * nz;
+        uint8_t *p = (uint8_t *)malloc(n);
+        wcast_volume *small = NULL;
+        uint32_t *g = NULL;
+        wcast__alloc alloc;
+        wcast_error err;
+        size_t i;
+        CHECK(p != NULL, "voxels");
+        if (!p) continue;
+        /* extremes next to each other along every axis, and noise */
+        for (i = 0; i < n; i++)
+            p[i] = (uint8_t)(i % 5 == 0 ? 255 : i % 5 == 2 ? 0 : (i * 2654435761u) >> 24);
+        small = make_volume(WCAST_SAMPLE_UINT8, nx, ny, nz, p, NULL);
+        CHECK(small && wcast__alloc_from(&alloc, NULL, &err) == WCAST_OK &&
+                  wcast__gradients_build(small, &alloc, &g, &err) == WCAST_OK && g,
+              "gradients of %ux%ux%u", (unsigned)nx, (unsigned)ny, (unsigned)nz);
+        for (i = 0; g && i < n; i++) {
+            const size_t x = i % nx, y = i / nx % ny, z = i / ((size_t)nx * ny);
+            const int inside = x >= 1 && x + 1 < nx && y >= 1 && y + 1 < ny && z >= 1 && z + 1 < nz;
+            if (!inside) {
+                wrong += g[i] != 0;
+                continue;
+            }
+            words++;
+            wrong += gradient_field(g[i], 0) != (int)p[i + 1] - (int)p[i - 1] ||
+                     gradient_field(g[i], 1) != (int)p[i + nx] - (int)p[i - nx] ||
+                     gradient_field(g[i], 2) != (int)p[i + (size_t)nx * ny] - (int)p[i - (size_t)nx * ny] ||
+                     g[i] >> 30 != 0;
+        }
+        if (g) wcast__free(&alloc, g);
+        wcast_volume_destroy(small);
+        free(p);
+    }
+    CHECK(wrong == 0 && words == 7 * 5 * 4 + 1, "%u gradient words wrong (%u inside checked)",
+          (unsigned)wrong, (unsigned)words);
+
+    for (v = 0; v < SAMPLE_TYPES; v++)
+        for (mode = 0; mode < 4; mode++)
+            for (k = 0; k < (quick ? 2u : sizeof views / sizeof views[0]); k++)
+                for (isa = 0; isa <= 2 * wcast__caster_best_isa(); isa++) {
+                    /* isa 0: the baseline; odd: an ISA with gathers, even: its lane loads */
+                    const wcast_volume *vol = vols[v];
+                    wcast_camera cam = orbit(vol, views[k][0], views[k][1], views[k][2], views[k][3]);
+                    wcast_render_options ro;
+                    wcast_index *ix = (mode & 2) ? make_patchy_index(vol) : NULL;
+                    wcast_renderer *r = NULL;
+                    image a, b;
+                    /* mode bit 0: skipping, bit 1: adaptive; shaded */
+                    variant_options(&ro, tfs[v], 1u | (mode & 1u) << 1 | (mode & 2u) << 1);
+                    if (k & 1) ro.early_termination = 0.6f;
+                    force_isa = (int)((isa + 1) / 2);
+                    force_lane_loads = isa > 0 && isa % 2 == 0;
+                    a = render(vol, ix, &ro, &cam, 53, 40);
+                    ro.shading = 2;
+                    b = render(vol, ix, &ro, &cam, 53, 40);
+                    cases++;
+                    if (!same_render(&a, &b)) {
+                        differ++;
+                        fprintf(stderr, "  shading 1/2: volume %u, mode %u, view %u, isa %u: max diff %d\n",
+                                (unsigned)v, (unsigned)mode, (unsigned)k, (unsigned)isa,
+                                max_channel_diff(&a, &b));
+                    }
+                    if (v == 0 && isa > 0 && k == 0) {
+                        image c;
+                        force_zero_gradients = 1;
+                        c = render(vol, ix, &ro, &cam, 53, 40);
+                        force_zero_gradients = 0;
+                        teeth += c.status == WCAST_OK && !same_pixels(&a, &c);
+                        image_free(&c);
+                    }
+                    if (wcast_renderer_create(vol, ix, &ro, &r, NULL) == WCAST_OK)
+                        kept += (r->gradients != NULL) != (v == 0);
+                    else
+                        kept++;
+                    wcast_renderer_destroy(r);
+                    image_free(&a);
+                    image_free(&b);
+                    wcast_index_destroy(ix);
+                }
+    force_isa = force_lane_loads = -1;
+    CHECK(differ == 0, "shading 2 differs from 1 in %u of %u cases", (unsigned)differ,
+          (unsigned)cases);
+    CHECK(kept == 0, "%u renderers keep gradients where they should not, or none where they should",
+          (unsigned)kept);
+    CHECK(wcast__caster_best_isa() == 0 || teeth == 4 * wcast__caster_best_isa() * 2,
+          "zeroed gradients changed %u of %u packet frames", (unsigned)teeth,
+          (unsigned)(4 * wcast__caster_best_isa() * 2));
 }
 
 /* The baseline loops are the reference for the AVX2 ones (when this CPU
@@ -2455,6 +2573,11 @@ int main(void)
         const wcast_tf_point *const typed_tf[SAMPLE_TYPES] = {tf_protein, tf_f32, tf_i16, tf_u16};
         test_isa_variants(typed, typed_tf);
         test_no_subnormals(typed, typed_tf);
+    }
+    if (check_shard()) {
+        const wcast_volume *const typed[SAMPLE_TYPES] = {vol, vol_f32, vol_i16, vol_u16};
+        const wcast_tf_point *const typed_tf[SAMPLE_TYPES] = {tf_protein, tf_f32, tf_i16, tf_u16};
+        test_precomputed_gradients(typed, typed_tf);
     }
     test_occupancy_bounds(vol, vol_f32, tf_f32); /* (every shard: check_shard_part) */
     if (check_shard()) test_routing(vol);

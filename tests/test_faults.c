@@ -133,7 +133,7 @@ static void sweep_renderer(const wcast_volume *vol, const wcast_index *ix, uint3
         wcast_render_options_init(&o);
         o.mode = mode;
         o.skip_empty = skip;
-        o.shading = skip;
+        o.shading = skip * 2; /* (2: the gradients are allocated too) */
         o.tf_points = tf;
         o.tf_point_count = 3;
         o.allocator = &a;
