@@ -6,7 +6,8 @@
  * 256^3 cached in the build dir) at 512x512 it renders, side by side in one
  * run (cases interleaved, repetitions, medians of CPU time):
  *   uniform without and with empty-space skipping, D4 full + guard at E = 0
- *   and E = 10 without and with skipping, each with shading off and on;
+ *   and E = 10 without and with skipping, each with shading off, on, and on
+ *   from precomputed gradients (shading 2: the same pixels);
  * and prints CPU ms per frame, samples per frame, M samples/s per core, and
  * the time as a fraction of the uniform reference without skipping (the
  * issue-4 ratio). Then thread scaling: wall time with 1 and 2 threads.
@@ -99,12 +100,17 @@ typedef struct mode_case {
 
 static const float error_bounds[2] = {0.0f, 10.0f};
 
-/* What the targets of issues 4 and 5 need, per volume (shading off/on). */
+/* The renderer's shading values measured, and how the tables name them. */
+#define SHADINGS 3
+static const char *const shading_names[SHADINGS] = {"off", "on", "on, gradients"};
+
+/* What the targets of issues 4 and 5 need, per volume and shading. */
 typedef struct summary {
     char name[64];
-    double ref_rate[2];        /* uniform, no skipping: M samples/s per core */
-    double e0_skip_ratio[2];   /* D4 E=0 + guard + skipping, time / reference */
-    double e10_skip_ratio[2];  /* D4 E=10 + guard + skipping, time / reference */
+    double ref_rate[SHADINGS];       /* uniform, no skipping: M samples/s per core */
+    double e0_skip_ratio[SHADINGS];  /* D4 E=0 + guard + skipping, time / reference */
+    double e10_skip_ratio[SHADINGS]; /* D4 E=10 + guard + skipping, time / reference */
+    double shaded_over_1[SHADINGS];  /* D4 E=10 + skipping, time / the same with shading 1 */
     double speedup[2];         /* 2 threads over 1: reference, E=0 + skipping */
 } summary;
 static summary summaries[3];
@@ -239,7 +245,7 @@ static const mode_case mode_template[] = {
 static void bench_volume(FILE *md, volume_case *vc, int reps, uint8_t *rgba)
 {
     const int thread_reps = 3 * reps < MAX_REPS ? 3 * reps : MAX_REPS;
-    mode_case mc[2][MODES];
+    mode_case mc[SHADINGS][MODES];
     size_t s, k;
     int rep;
     summary *sm;
@@ -248,7 +254,7 @@ static void bench_volume(FILE *md, volume_case *vc, int reps, uint8_t *rgba)
             (unsigned)vc->n[1], (unsigned)vc->n[2], IMAGE, IMAGE);
     fprintf(md, "| shading | mode | CPU ms (median) | samples/frame | M samples/s per core |"
                 " time / reference | samples / reference |\n|---|---|---|---|---|---|---|\n");
-    for (s = 0; s < 2; s++)
+    for (s = 0; s < SHADINGS; s++)
         for (k = 0; k < MODES; k++) {
             mc[s][k] = mode_template[k];
             mc[s][k].shading = (uint32_t)s;
@@ -257,24 +263,25 @@ static void bench_volume(FILE *md, volume_case *vc, int reps, uint8_t *rgba)
         }
     /* Interleaved: every repetition renders each case once. */
     for (rep = 0; rep < reps; rep++)
-        for (s = 0; s < 2; s++)
+        for (s = 0; s < SHADINGS; s++)
             for (k = 0; k < MODES; k++) mc[s][k].cpu[rep] = render(vc, mc[s][k].r, 1, rgba, NULL, NULL);
     sm = &summaries[summary_count++];
     snprintf(sm->name, sizeof sm->name, "%s", vc->name);
-    for (s = 0; s < 2; s++) {
+    for (s = 0; s < SHADINGS; s++) {
         double ref_ms = median(mc[s][0].cpu, reps);
         sm->ref_rate[s] = (double)mc[s][0].counters.samples / ref_ms * 1e-3;
         sm->e0_skip_ratio[s] = median(mc[s][3].cpu, reps) / ref_ms;
         sm->e10_skip_ratio[s] = median(mc[s][5].cpu, reps) / ref_ms;
+        sm->shaded_over_1[s] = median(mc[s][5].cpu, reps) / median(mc[1][5].cpu, reps);
         double ref_samples = (double)mc[s][0].counters.samples;
         for (k = 0; k < MODES; k++) {
             double ms = median(mc[s][k].cpu, reps);
             double samples = (double)mc[s][k].counters.samples;
-            fprintf(md, "| %s | %s | %.1f | %.0f | %.1f | %.3f | %.3f |\n", s ? "on" : "off",
+            fprintf(md, "| %s | %s | %.1f | %.0f | %.1f | %.3f | %.3f |\n", shading_names[s],
                     mc[s][k].name, ms, samples, samples / ms * 1e-3, ms / ref_ms,
                     samples / ref_samples);
             printf("%s %s shading %s: %.1f ms, %.1f M samples/s, %.3f of the reference time\n",
-                   vc->name, mc[s][k].name, s ? "on" : "off", ms, samples / ms * 1e-3,
+                   vc->name, mc[s][k].name, shading_names[s], ms, samples / ms * 1e-3,
                    ms / ref_ms);
         }
     }
@@ -305,7 +312,7 @@ static void bench_volume(FILE *md, volume_case *vc, int reps, uint8_t *rgba)
         printf("%s %s threads: 1: %.1f ms, 2: %.1f ms (fastest), %.2fx\n", vc->name,
                mc[0][k].name, b1, b2, b1 / b2);
     }
-    for (s = 0; s < 2; s++)
+    for (s = 0; s < SHADINGS; s++)
         for (k = 0; k < MODES; k++) wcast_renderer_destroy(mc[s][k].r);
     volume_close(vc);
     fflush(md);
@@ -386,15 +393,20 @@ int main(int argc, char **argv)
         for (v = 0; v < summary_count; v++) {
             const summary *q = &summaries[v];
             int sh;
-            for (sh = 0; sh < 2; sh++)
+            for (sh = 0; sh < SHADINGS; sh++)
                 fprintf(md, "| %s | %s | %.1f %s | %.3f %s | %.3f %s | %.2fx %s | %.2fx %s |\n",
-                        q->name, sh ? "on" : "off", q->ref_rate[sh],
+                        q->name, shading_names[sh], q->ref_rate[sh],
                         sh ? "" : q->ref_rate[sh] >= 120.0 ? "met" : "**missed**",
                         q->e0_skip_ratio[sh], q->e0_skip_ratio[sh] <= 0.45 ? "met" : "**missed**",
                         q->e10_skip_ratio[sh], q->e10_skip_ratio[sh] <= 0.30 ? "met" : "**missed**",
                         q->speedup[0], sh ? "" : q->speedup[0] >= 1.9 ? "met" : "**missed**",
                         q->speedup[1], sh ? "" : q->speedup[1] >= 1.9 ? "met" : "**missed**");
         }
+        fprintf(md, "\nShaded frames from precomputed gradients (shading 2, 4 bytes per voxel more),"
+                    " D4 E=10 + guard + skipping, time / the same frame with shading 1:");
+        for (v = 0; v < summary_count; v++)
+            fprintf(md, "%s %s %.3f", v ? "," : "", summaries[v].name, summaries[v].shaded_over_1[2]);
+        fprintf(md, ".\n");
         fprintf(md, "\n(120 M/s and the thread scaling are targets for unshaded rendering only;"
                     " the thread columns repeat the unshaded measurement. Thread scaling is wall"
                     " time: it needs both cores free; 1-minute load average at the end: %s.)\n",
