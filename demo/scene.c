@@ -57,8 +57,8 @@ const char scene_options_help[] =
     "                       preset: " TF_PRESET_NAMES " (default potential)\n"
     "  --shading            gradient headlight shading\n"
     "  --gradients          with --shading: gradients computed once, not per sample\n"
-    "                       (uint8 volumes: the same image, faster, 4 more bytes\n"
-    "                       per voxel)\n"
+    "                       (uint8 volumes: the same image, 4 more bytes per voxel;\n"
+    "                       faster on small volumes such as 64^3, slower on large)\n"
     "  --threads N          render threads, 1..256 (default: all cores)\n";
 
 void scene_settings_init(scene_settings *s)

@@ -393,8 +393,10 @@ typedef struct wcast_render_options {
                                   2: as 1, but every gap jumped (fewest samples) */
     uint32_t shading;          /* 1: gradient (central differences) headlight shading;
                                   2: the same pixels, from gradients computed once here
-                                  (UINT8 volumes: 4 more bytes per voxel kept, shaded
-                                  frames about 10 % faster; other types shade as 1) */
+                                  (UINT8 volumes; other types shade as 1): 4 more bytes
+                                  per voxel kept; faster while they stay in cache (64^3:
+                                  shaded frames about 8 % faster), slower beyond
+                                  (256^3: about 12 % slower) */
     uint32_t max_level;        /* cap on the step level used, 0..15; default 15 */
     float background[4];       /* RGBA in [0, 1] composited behind; default 0,0,0,1 */
     const wcast_allocator *allocator;
