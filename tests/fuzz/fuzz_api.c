@@ -148,8 +148,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     ro.tf_points = next(&r) == 9 ? NULL : tf;
     ro.tf_point_count = tf_count;
     ro.early_termination = next_float(&r, 1.0f / 200.0f);
-    ro.skip_empty = next(&r) % 3u;
-    ro.shading = next(&r) % 3u;
+    ro.skip_empty = next(&r) % 4u; /* 3: invalid */
+    ro.shading = next(&r) % 4u; /* 3: invalid */
     ro.max_level = next(&r) % 17u;
     st = wcast_renderer_create(vol, ix, &ro, &ren, &err);
     check_status(st, ren);

@@ -48,7 +48,7 @@ seeds = {
     "nan_tf": scene(tf=[(255, 1, 1, 1, 1), (255, 1, 1, 1, 1)]),
     "no_tf": scene(tf=[]),
     "tile_outside": scene(tile=(10, 8, 19, 15)),
-    "bad_enums": scene(wavelet=4, rule=2, guard=2, mode=2, skip=2, shading=2),
+    "bad_enums": scene(wavelet=4, rule=2, guard=2, mode=2, skip=3, shading=3),
     "empty": b"",
 }
 for name, data in seeds.items():
