@@ -393,7 +393,7 @@ typedef struct wcast_render_options {
                                   2: as 1, but every gap jumped (fewest samples) */
     uint32_t shading;          /* 1: gradient (central differences) headlight shading;
                                   2: the same pixels, from gradients computed once here
-                                  (UINT8 volumes; other types shade as 1): 4 more bytes
+                                  (UINT8 volumes on CPUs with AVX2; else as 1): 4 more bytes
                                   per voxel kept; faster while they stay in cache (64^3:
                                   shaded frames about 8 % faster), slower beyond
                                   (256^3: about 12 % slower) */

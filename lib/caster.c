@@ -433,7 +433,9 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
                                 volume->max_value, r->base_step, r->opacity_unit_distance,
                                 levels, &alloc, &r->tf, err);
     if (st == WCAST_OK && r->skip_empty) st = build_blocks(r, &stepping, err);
-    if (st == WCAST_OK && r->shading == 2 && volume->sample_type == WCAST_SAMPLE_UINT8)
+    /* (only the packet loops read them: not kept on CPUs without AVX2) */
+    if (st == WCAST_OK && r->shading == 2 && volume->sample_type == WCAST_SAMPLE_UINT8 &&
+        wcast__caster_best_isa() >= 1)
         st = wcast__gradients_build(volume, &alloc, &r->gradients, err);
     if (st == WCAST_OK && r->skip_empty)
         st = wcast__occupancy_build(&r->occupancy, r->block_empty, r->block_dims, &alloc, err);

@@ -636,8 +636,8 @@ WCAST__AVX2_ATTR static inline __attribute__((always_inline)) __m256i packet_sha
         const __m256i sz = _mm256_set1_epi32((int32_t)m->stride_z);                        \
         const __m256 fone = _mm256_set1_ps(1.0f);                                          \
         const __m256i rows[4] = {zero, sy, sz, _mm256_add_epi32(sy, sz)};                  \
-        /* the lanes whose neighbour words are read: the inner cells of  */ \
-        /* every sample, lit or not (the reads need not wait for alpha)  */ \
+        /* the lanes whose neighbour words are read: the inner cells of  */                \
+        /* every sample, lit or not (the reads need not wait for alpha)  */                \
         const __m256i reads = packet_inner_cells(m, work, cx, cy, cz);                     \
         const __m256i inner = _mm256_and_si256(reads, lit);                                \
         __m256 ux, uy, uz, lo, hi, plo, phi, dx[4], d[4], gx, gy, gz;                      \
@@ -895,14 +895,15 @@ typedef struct packet_shade_state {
 
 /* Which sample types the packets read as 16-bit pairs (packet_row_words16). */
 #define WORDS16_u8 0
-/* Which sample types shade from precomputed gradients when the renderer has them. */
+#define WORDS16_i16 1
+#define WORDS16_u16 1
+#define WORDS16_f32 0
+/* Which sample types shade from precomputed gradients when the renderer
+ * has them (shading 2). */
 #define GRADIENTS_OK_u8 1
 #define GRADIENTS_OK_i16 0
 #define GRADIENTS_OK_u16 0
 #define GRADIENTS_OK_f32 0
-#define WORDS16_i16 1
-#define WORDS16_u16 1
-#define WORDS16_f32 0
 #define PACKET_CORNERS_WORDS_i16 packet_corners_words_i16
 #define PACKET_CORNERS_WORDS_u16 packet_corners_words_u16
 #define PACKET_CORNERS_WORDS_u8(w, k) ((void)(w), (void)(k))

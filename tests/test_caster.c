@@ -1086,7 +1086,7 @@ static void test_precomputed_gradients(const wcast_volume *const vols[SAMPLE_TYP
                         image_free(&c);
                     }
                     if (wcast_renderer_create(vol, ix, &ro, &r, NULL) == WCAST_OK)
-                        kept += (r->gradients != NULL) != (v == 0);
+                        kept += (r->gradients != NULL) != (v == 0 && wcast__caster_best_isa() >= 1);
                     else
                         kept++;
                     wcast_renderer_destroy(r);
