@@ -1028,6 +1028,7 @@ static void test_precomputed_gradients(const wcast_volume *const vols[SAMPLE_TYP
         for (i = 0; i < n; i++)
             p[i] = (uint8_t)(i % 5 == 0 ? 255 : i % 5 == 2 ? 0 : (i * 2654435761u) >> 24);
         small = make_volume(WCAST_SAMPLE_UINT8, nx, ny, nz, p, NULL);
+        wcast_error_init(&err);
         CHECK(small && wcast__alloc_from(&alloc, NULL, &err) == WCAST_OK &&
                   wcast__gradients_build(small, &alloc, &g, &err) == WCAST_OK && g,
               "gradients of %ux%ux%u", (unsigned)nx, (unsigned)ny, (unsigned)nz);
