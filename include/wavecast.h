@@ -394,9 +394,9 @@ typedef struct wcast_render_options {
     uint32_t shading;          /* 1: gradient (central differences) headlight shading;
                                   2: the same pixels, from gradients computed once here
                                   (UINT8 volumes on CPUs with AVX2; else as 1): 4 more bytes
-                                  per voxel kept; faster while they stay in cache (64^3:
-                                  shaded frames about 8 % faster), slower beyond
-                                  (256^3: about 12 % slower) */
+                                  per voxel kept; faster only while they fit in the L2
+                                  cache (64^3: shaded frames about 8 % faster; 96^3
+                                  even; 128^3 and larger slower, 256^3 about 12 %) */
     uint32_t max_level;        /* cap on the step level used, 0..15; default 15 */
     float background[4];       /* RGBA in [0, 1] composited behind; default 0,0,0,1 */
     const wcast_allocator *allocator;
