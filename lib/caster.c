@@ -433,16 +433,16 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
                                 volume->max_value, r->base_step, r->opacity_unit_distance,
                                 levels, &alloc, &r->tf, err);
     if (st == WCAST_OK && r->skip_empty) st = build_blocks(r, &stepping, err);
-    /* (only the packet loops read them: not kept on CPUs without AVX2) */
-    if (st == WCAST_OK && r->shading == 2 && volume->sample_type == WCAST_SAMPLE_UINT8 &&
-        wcast__caster_best_isa() >= 1)
-        st = wcast__gradients_build(volume, &alloc, &r->gradients, err);
     if (st == WCAST_OK && r->skip_empty)
         st = wcast__occupancy_build(&r->occupancy, r->block_empty, r->block_dims, &alloc, err);
     r->use_bounds = 1;
     r->adaptive_loop = r->mode == WCAST_MODE_ADAPTIVE;
     r->isa = wcast__caster_best_isa();
     r->lane_loads = wcast__caster_lane_loads();
+    /* (only the packet loops read them: not kept on CPUs without AVX2) */
+    if (st == WCAST_OK && r->shading == 2 && volume->sample_type == WCAST_SAMPLE_UINT8 &&
+        r->isa >= 1)
+        st = wcast__gradients_build(volume, &alloc, &r->gradients, err);
     if (st == WCAST_OK && r->adaptive_loop && r->skip_empty) {
         /* Rays sample only in occupied blocks. If none of them may step (often
          * so at small E: the index then steps only through empty space), every

@@ -13,8 +13,6 @@
  */
 #include "internal.h"
 
-#include <string.h>
-
 #define FIELD_MASK 0x3ffu
 
 wcast_status wcast__gradients_build(const wcast_volume *volume, const wcast__alloc *alloc,
