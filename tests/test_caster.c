@@ -1052,16 +1052,17 @@ static void test_precomputed_gradients(const wcast_volume *const vols[SAMPLE_TYP
     CHECK(wrong == 0 && words == 7 * 5 * 4 + 1, "%u gradient words wrong (%u inside checked)",
           (unsigned)wrong, (unsigned)words);
 
-    for (v = 0; v < SAMPLE_TYPES; v++)
+    for (v = 0; v < SAMPLE_TYPES; v++) {
+        const wcast_volume *vol = vols[v];
+        wcast_index *patchy = make_patchy_index(vol);
+        CHECK(patchy != NULL, "index of volume %u", (unsigned)v);
         for (mode = 0; mode < 4; mode++)
             for (k = 0; k < (quick ? 2u : sizeof views / sizeof views[0]); k++)
                 for (isa = 0; isa <= 2 * wcast__caster_best_isa(); isa++) {
                     /* isa 0: the baseline; odd: an ISA with gathers, even: its lane loads */
-                    const wcast_volume *vol = vols[v];
                     wcast_camera cam = orbit(vol, views[k][0], views[k][1], views[k][2], views[k][3]);
                     wcast_render_options ro;
-                    wcast_index *ix = (mode & 2) ? make_patchy_index(vol) : NULL;
-                    wcast_renderer *r = NULL;
+                    const wcast_index *ix = (mode & 2) ? patchy : NULL;
                     image a, b;
                     /* mode bit 0: skipping, bit 1: adaptive; shaded */
                     variant_options(&ro, tfs[v], 1u | (mode & 1u) << 1 | (mode & 2u) << 1);
@@ -1086,15 +1087,20 @@ static void test_precomputed_gradients(const wcast_volume *const vols[SAMPLE_TYP
                         teeth += c.status == WCAST_OK && !same_pixels(&a, &c);
                         image_free(&c);
                     }
-                    if (wcast_renderer_create(vol, ix, &ro, &r, NULL) == WCAST_OK)
-                        kept += (r->gradients != NULL) != (v == 0 && wcast__caster_best_isa() >= 1);
-                    else
-                        kept++;
-                    wcast_renderer_destroy(r);
+                    if (k == 0 && isa == 0) {
+                        /* (once per volume and mode: it depends on nothing else) */
+                        wcast_renderer *r = NULL;
+                        if (wcast_renderer_create(vol, ix, &ro, &r, NULL) == WCAST_OK)
+                            kept += (r->gradients != NULL) != (v == 0 && wcast__caster_best_isa() >= 1);
+                        else
+                            kept++;
+                        wcast_renderer_destroy(r);
+                    }
                     image_free(&a);
                     image_free(&b);
-                    wcast_index_destroy(ix);
                 }
+        wcast_index_destroy(patchy);
+    }
     force_isa = force_lane_loads = -1;
     CHECK(differ == 0, "shading 2 differs from 1 in %u of %u cases", (unsigned)differ,
           (unsigned)cases);
