@@ -110,7 +110,7 @@ typedef struct summary {
     double ref_rate[SHADINGS];       /* uniform, no skipping: M samples/s per core */
     double e0_skip_ratio[SHADINGS];  /* D4 E=0 + guard + skipping, time / reference */
     double e10_skip_ratio[SHADINGS]; /* D4 E=10 + guard + skipping, time / reference */
-    double shaded_over_1[SHADINGS];  /* D4 E=10 + skipping, time / the same with shading 1 */
+    double gradients_over_1;         /* D4 E=10 + skipping, time with shading 2 / shading 1 */
     double speedup[2];         /* 2 threads over 1: reference, E=0 + skipping */
 } summary;
 static summary summaries[3];
@@ -267,12 +267,12 @@ static void bench_volume(FILE *md, volume_case *vc, int reps, uint8_t *rgba)
             for (k = 0; k < MODES; k++) mc[s][k].cpu[rep] = render(vc, mc[s][k].r, 1, rgba, NULL, NULL);
     sm = &summaries[summary_count++];
     snprintf(sm->name, sizeof sm->name, "%s", vc->name);
+    sm->gradients_over_1 = median(mc[2][5].cpu, reps) / median(mc[1][5].cpu, reps);
     for (s = 0; s < SHADINGS; s++) {
         double ref_ms = median(mc[s][0].cpu, reps);
         sm->ref_rate[s] = (double)mc[s][0].counters.samples / ref_ms * 1e-3;
         sm->e0_skip_ratio[s] = median(mc[s][3].cpu, reps) / ref_ms;
         sm->e10_skip_ratio[s] = median(mc[s][5].cpu, reps) / ref_ms;
-        sm->shaded_over_1[s] = median(mc[s][5].cpu, reps) / median(mc[1][5].cpu, reps);
         double ref_samples = (double)mc[s][0].counters.samples;
         for (k = 0; k < MODES; k++) {
             double ms = median(mc[s][k].cpu, reps);
@@ -405,7 +405,7 @@ int main(int argc, char **argv)
         fprintf(md, "\nShaded frames from precomputed gradients (shading 2, 4 bytes per voxel more),"
                     " D4 E=10 + guard + skipping, time / the same frame with shading 1:");
         for (v = 0; v < summary_count; v++)
-            fprintf(md, "%s %s %.3f", v ? "," : "", summaries[v].name, summaries[v].shaded_over_1[2]);
+            fprintf(md, "%s %s %.3f", v ? "," : "", summaries[v].name, summaries[v].gradients_over_1);
         fprintf(md, ".\n");
         fprintf(md, "\n(120 M/s and the thread scaling are targets for unshaded rendering only;"
                     " the thread columns repeat the unshaded measurement. Thread scaling is wall"
