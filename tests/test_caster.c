@@ -2574,17 +2574,15 @@ int main(void)
     if (check_shard()) test_skipping(vol, vol_f32, vol_i16, tf_f32, tf_i16);
     if (check_shard()) test_adaptive_hand_made(vol);
     if (check_shard()) test_adaptive_skip_loop(vol);
-    if (check_shard()) {
+    {
         /* every sample type, each with its transfer function */
         const wcast_volume *const typed[SAMPLE_TYPES] = {vol, vol_f32, vol_i16, vol_u16};
         const wcast_tf_point *const typed_tf[SAMPLE_TYPES] = {tf_protein, tf_f32, tf_i16, tf_u16};
-        test_isa_variants(typed, typed_tf);
-        test_no_subnormals(typed, typed_tf);
-    }
-    if (check_shard()) {
-        const wcast_volume *const typed[SAMPLE_TYPES] = {vol, vol_f32, vol_i16, vol_u16};
-        const wcast_tf_point *const typed_tf[SAMPLE_TYPES] = {tf_protein, tf_f32, tf_i16, tf_u16};
-        test_precomputed_gradients(typed, typed_tf);
+        if (check_shard()) {
+            test_isa_variants(typed, typed_tf);
+            test_no_subnormals(typed, typed_tf);
+        }
+        if (check_shard()) test_precomputed_gradients(typed, typed_tf);
     }
     test_occupancy_bounds(vol, vol_f32, tf_f32); /* (every shard: check_shard_part) */
     if (check_shard()) test_routing(vol);
