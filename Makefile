@@ -123,8 +123,8 @@ demo:
 	$(B)/wavecast-demo --out $(B)/demo-out
 
 # Unit tests, then the ABI, the demo programs' scripts, the unit tests built
-# without the SIMD paths, and the same tests
-# under ASan+UBSan, valgrind and (threads) TSan.
+# without the SIMD paths, and the same tests under ASan+UBSan, valgrind and
+# (threads) TSan.
 CHECK_SCRIPTS := tests/abi.sh tests/install.sh tests/ffi.sh tests/bench_notes.sh tests/fuzz/replay.sh $(DEMO_CHECK_SCRIPTS) tests/portable.sh tests/sanitize.sh tests/valgrind.sh tests/tsan.sh
 # Installs missing Debian packages when root (tests/deps.sh), so make check
 # works on a fresh machine with nothing done before it.
