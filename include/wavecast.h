@@ -390,7 +390,11 @@ typedef struct wcast_render_options {
                                   start and end at the occupied blocks; the empty gaps
                                   between are jumped only if the map has many (else
                                   sampled: faster, same pixels, more samples counted).
-                                  2: as 1, but every gap jumped (fewest samples) */
+                                  2: as 1, but every gap jumped (fewest samples).
+                                  A transfer function that hides no block leaves
+                                  nothing to skip: frames then render as with 0
+                                  (but for ADAPTIVE indexes that step: the map
+                                  holds their levels) */
     uint32_t shading;          /* 1: gradient (central differences) headlight shading;
                                   2: the same pixels, from gradients computed once here
                                   (UINT8 volumes on CPUs with AVX2; else as 1): 4 more bytes

@@ -300,6 +300,16 @@ static int jumps_pay(const wcast_renderer *r)
     return (double)empty >= WCAST__JUMPS_PAY_SHARE * (double)spanned && empty > 0;
 }
 
+/* Whether the map holds an empty block. */
+static int any_block_empty(const wcast_renderer *r)
+{
+    const size_t blocks = (size_t)r->block_dims[0] * r->block_dims[1] * r->block_dims[2];
+    size_t k;
+    for (k = 0; k < blocks; k++)
+        if (r->block_empty[k] & WCAST__BLOCK_DIST_MASK) return 1;
+    return 0;
+}
+
 /* The empty-space map, and with an index its stepping blocks (*stepping:
  * how many). */
 static wcast_status build_blocks(wcast_renderer *r, size_t *stepping, wcast_error *err)
@@ -473,6 +483,12 @@ wcast_status wcast_renderer_create(const wcast_volume *volume, const wcast_index
             r->adaptive_loop = 0;
         }
     }
+    /* Nothing to skip (the transfer function shows something over every
+     * block's values): frames then render as without skipping, the same
+     * points and samples, and do not pay for the bounds and the block
+     * lookups (neghip 512x512, the VTK scene with every value faintly visible:
+     * uniform + skipping 7 % faster, level with the reference). */
+    r->nothing_to_skip = st == WCAST_OK && r->skip_empty && !r->adaptive_loop && !any_block_empty(r);
     if (st != WCAST_OK) {
         wcast_renderer_destroy(r);
         return st;
@@ -1692,7 +1708,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     uint8_t miss[4];
     ray_frame rays;
     uint32_t x, y, chunk_x, chunk_y, k;
-    int packets, setup4, bounds, counting, routing;
+    int packets, setup4, skip, bounds, counting, routing;
     int32_t rect[WCAST__ROUTE_BLOCKS][4];
     uint32_t route_bits[(WCAST__BOUNDS_WIDE * WCAST__BOUNDS_WIDE + 31) / 32];
     const uint32_t *route; /* route_bits when routing, else NULL (path_of_ray) */
@@ -1712,7 +1728,8 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                            (unsigned)tile_width, (unsigned)tile_height, (unsigned)tile_x,
                            (unsigned)tile_y, (unsigned)frame->width, (unsigned)frame->height);
     wcast__view_setup(camera, renderer->volume, frame->width, frame->height, &view);
-    bounds = renderer->use_bounds && renderer->skip_empty && renderer->occupancy.levels &&
+    skip = renderer->skip_empty && !renderer->nothing_to_skip;
+    bounds = renderer->use_bounds && skip && renderer->occupancy.levels &&
              view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
     routing = bounds && renderer->stepping_count > 0;
     /* Without counters, a ray outside the bounds is only its background
@@ -1726,8 +1743,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
         p->adaptive = k == 0 && renderer->adaptive_loop;
         /* Rays cut to the bounds jump the gaps between only where that pays;
          * the adaptive loop always looks blocks up (they hold its levels). */
-        p->m.skip_loop = renderer->skip_empty &&
-                         (!bounds || renderer->jump_empty || p->adaptive);
+        p->m.skip_loop = skip && (!bounds || renderer->jump_empty || p->adaptive);
         /* (isa 2 differs only in the packet loops) */
         p->march = wcast__march_table[renderer->isa >= 1 && WCAST__AVX2 ? 1 : 0]
                               [renderer->volume->sample_type - 1]

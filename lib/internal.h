@@ -423,6 +423,10 @@ struct wcast_renderer {
      * jumps_pay); else those rays sample every point of their cut span. Rays
      * without bounds (perspective, use_bounds 0) always jump. */
     uint32_t jump_empty;
+    /* skip_empty without an empty block (and no adaptive loop, which reads
+     * levels from the map): frames render as without skipping (caster.c;
+     * tests may clear it to run the skipping paths anyway) */
+    uint32_t nothing_to_skip;
     /* adaptive_loop with skipping, when few occupied blocks may step (at
      * most WCAST__ROUTE_BLOCKS): their block coordinates (x, y, z), so that
      * orthographic rays whose pixel no such block's box covers on screen

@@ -164,6 +164,10 @@ static int force_uncounted = 0;
 /* 1: render() zeroes the renderer's precomputed gradients (shading 2), so a
  * test can see that the packets read them. */
 static int force_zero_gradients = 0;
+/* 1: render() clears renderer.nothing_to_skip, so that the skipping paths
+ * run even where no block is empty (as on the occupancy test's random
+ * volumes); test_nothing_to_skip renders with 0, as a caller's renderer does. */
+static int force_skip_paths = 1;
 
 static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_render_options *ro,
                     const wcast_camera *cam, uint32_t w, uint32_t h)
@@ -187,6 +191,7 @@ static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_
         if (force_bounds >= 0) wcast__renderer_use_bounds(r, (uint32_t)force_bounds);
         if (force_leaves) r->occupancy.small_node = 0;
         if (force_routing == 0) r->stepping_count = 0;
+        if (force_skip_paths) r->nothing_to_skip = 0;
         if (force_zero_gradients && r->gradients)
             memset(r->gradients, 0, r->volume->voxels * sizeof *r->gradients);
         wcast_frame_init(&fr, w, h, im.rgba);
@@ -726,6 +731,89 @@ static uint8_t patch_level(const wcast_volume *vol, size_t i)
     size_t x = i % vol->dims[0], y = (i / vol->dims[0]) % vol->dims[1];
     size_t z = i / ((size_t)vol->dims[0] * vol->dims[1]);
     return (uint8_t)((((x + 1) / 4) * 7 + (y / 4) * 3 + (z / 4) * 5) % 4);
+}
+
+/* A transfer function that shows every value leaves skipping nothing to
+ * skip: the renderer recognises it (nothing_to_skip) and its frames are
+ * those without skipping, same pixels and counters, in the uniform mode
+ * and in the adaptive one whose index never steps, orthographic and
+ * perspective; an index that steps keeps the skipping paths (the map holds
+ * its levels), and so does a transfer function hiding some blocks. */
+static void test_nothing_to_skip(const wcast_volume *vol)
+{
+    static const wcast_tf_point all_visible[3] = {
+        {0.0f, 0.1f, 0.2f, 0.9f, 0.02f},
+        {120.0f, 0.9f, 0.6f, 0.2f, 0.1f},
+        {255.0f, 1.0f, 1.0f, 1.0f, 0.6f}};
+    const wcast_camera cams[2] = {orbit(vol, 30.0f, 20.0f, 1.0f, 0.0f),
+                                  orbit(vol, -120.0f, -40.0f, 1.5f, 35.0f)};
+    uint8_t *levels = (uint8_t *)calloc(vol->voxels, 1);
+    wcast_index *flat, *varied;
+    wcast_render_options ro;
+    wcast_renderer *r = NULL;
+    size_t i;
+    int c, variant;
+    CHECK(levels != NULL, "nothing to skip: out of memory");
+    if (!levels) return;
+    flat = make_index(vol, levels);
+    for (i = 0; i < vol->voxels; i++) levels[i] = patch_level(vol, i);
+    varied = make_index(vol, levels);
+    free(levels);
+    /* variant: bit 0 shading, bit 1 adaptive (the flat index), bit 2 skip_empty 2 */
+    for (variant = 0; variant < (quick ? 2 : 8); variant++) {
+        const wcast_index *ix = (variant & 2) ? flat : NULL;
+        default_options(&ro);
+        ro.tf_points = all_visible;
+        ro.tf_point_count = 3;
+        ro.shading = (uint32_t)(variant & 1);
+        ro.mode = (variant & 2) ? WCAST_MODE_ADAPTIVE : WCAST_MODE_UNIFORM;
+        ro.skip_empty = (variant & 4) ? 2u : 1u;
+        CHECK(wcast_renderer_create(vol, ix, &ro, &r, NULL) == WCAST_OK,
+              "nothing to skip, variant %d: renderer", variant);
+        if (r)
+            CHECK(r->nothing_to_skip, "nothing to skip, variant %d: not recognised", variant);
+        wcast_renderer_destroy(r);
+        r = NULL;
+        for (c = 0; c < 2; c++) {
+            image a, b;
+            wcast_render_options off = ro;
+            off.skip_empty = 0;
+            force_skip_paths = 0;
+            a = render(vol, ix, &off, &cams[c], 48, 48);
+            b = render(vol, ix, &ro, &cams[c], 48, 48);
+            force_skip_paths = 1;
+            CHECK(a.status == WCAST_OK && b.status == WCAST_OK &&
+                      same_pixels(&a, &b) &&
+                      memcmp(&a.counters, &b.counters, sizeof a.counters) == 0 &&
+                      b.counters.skipped_empty == 0 && b.counters.samples > 0,
+                  "nothing to skip, variant %d camera %d: not the frame without skipping "
+                  "(max diff %d, samples %llu vs %llu)", variant, c, max_channel_diff(&a, &b),
+                  (unsigned long long)a.counters.samples, (unsigned long long)b.counters.samples);
+            image_free(&a);
+            image_free(&b);
+        }
+    }
+    /* An index that steps: the map stays (its levels are read there). */
+    default_options(&ro);
+    ro.tf_points = all_visible;
+    ro.tf_point_count = 3;
+    ro.mode = WCAST_MODE_ADAPTIVE;
+    ro.skip_empty = 1;
+    CHECK(wcast_renderer_create(vol, varied, &ro, &r, NULL) == WCAST_OK && r &&
+              r->adaptive_loop && !r->nothing_to_skip,
+          "nothing to skip, stepping index: the skipping paths (and its levels) were dropped");
+    wcast_renderer_destroy(r);
+    r = NULL;
+    /* Something to skip (tf_protein hides the low values around the
+     * protein): the map and the bounds stay. */
+    default_options(&ro);
+    ro.skip_empty = 1;
+    CHECK(wcast_renderer_create(vol, NULL, &ro, &r, NULL) == WCAST_OK && r &&
+              !r->nothing_to_skip,
+          "something to skip: skipping was turned off");
+    wcast_renderer_destroy(r);
+    wcast_index_destroy(flat);
+    wcast_index_destroy(varied);
 }
 
 static void test_adaptive_skip_loop(const wcast_volume *vol)
@@ -1475,6 +1563,7 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
                         wcast_renderer *r = NULL;
                         if (wcast_renderer_create(v, NULL, &ro, &r, NULL) == WCAST_OK) {
                             if (force_leaves) r->occupancy.small_node = 0;
+                            r->nothing_to_skip = 0;
                             checked += bounds_hold(r, &cam, w, h, isa % isas, &bad, &occ, &empty);
                         }
                         wcast_renderer_destroy(r);
@@ -2574,6 +2663,7 @@ int main(void)
     if (check_shard()) test_skipping(vol, vol_f32, vol_i16, tf_f32, tf_i16);
     if (check_shard()) test_adaptive_hand_made(vol);
     if (check_shard()) test_adaptive_skip_loop(vol);
+    if (check_shard()) test_nothing_to_skip(vol);
     {
         /* every sample type, each with its transfer function */
         const wcast_volume *const typed[SAMPLE_TYPES] = {vol, vol_f32, vol_i16, vol_u16};
