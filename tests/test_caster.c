@@ -1480,7 +1480,7 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
     static const uint32_t shapes[][3] = {{64, 64, 64}, {33, 20, 41}, {5, 2, 7}, {2, 9, 4}, {13, 11, 3}};
     wcast_index *patchy = make_patchy_index(vol);
     uint32_t s, mode, k, isa, cases = 0, differ = 0, bad = 0, occ = 0, empty = 0, checked = 0;
-    uint32_t gaps_differ = 0, gaps_sampled = 0, gaps_jumped = 0;
+    uint32_t gaps_differ = 0, gaps_sampled = 0, gaps_jumped = 0, gaps_cases = 0;
     uint32_t isas = wcast__caster_best_isa() + 1;
     /* specks: a few bright voxels in a dark volume, and a slab on a face */
     uint8_t *specks = (uint8_t *)calloc((size_t)64 * 64 * 64, 1);
@@ -1550,6 +1550,7 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
                             fprintf(stderr, "  gaps: (volume %u, mode %u, view %u, isa %u)\n",
                                     (unsigned)s, (unsigned)mode, (unsigned)k, (unsigned)isa);
                         }
+                        gaps_cases++;
                         gaps_sampled += how == 1;
                         gaps_jumped += (uint32_t)jumped;
                     }
@@ -1578,8 +1579,11 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
     CHECK(differ == 0, "occupancy bounds change %u of %u renders", (unsigned)differ, (unsigned)cases);
     CHECK(gaps_differ == 0, "skip_empty 1 against 2: %u renders differ", (unsigned)gaps_differ);
     /* Teeth: both ways must occur, gaps sampled (the built-in volume and
-     * the random ones: few gaps) and jumped (the specks: mostly gaps). */
-    CHECK(gaps_sampled > 0 && gaps_jumped > 0,
+     * the random ones: few gaps) and jumped (the specks: mostly gaps), in
+     * a shard that compared gaps at all (a shard may get only the leaf-by-
+     * leaf ISA cases, which skip that comparison: every shard but the first
+     * of two where only the baseline loops exist). */
+    CHECK(gaps_cases == 0 || (gaps_sampled > 0 && gaps_jumped > 0),
           "skip_empty 1: %u renders sampled the gaps, %u jumped them", (unsigned)gaps_sampled,
           (unsigned)gaps_jumped);
     CHECK(bad == 0, "occupancy bounds miss an occupied point on %u of %u rays", (unsigned)bad,
