@@ -18,11 +18,11 @@ BENCH_REVISION ?= $(shell git rev-parse --short HEAD 2>/dev/null || echo unknown
     git diff --quiet HEAD -- lib include demo/builtin.c $(BENCH_SRC) bench/bench.mk 2>/dev/null \
     || echo -modified)
 BENCH_BIN := $(B)/bench/paper_bench
-BENCH_SRC := bench/paper_bench.c bench/bench_png.c bench/bench_font.c
+BENCH_SRC := bench/paper_bench.c bench/bench_png.c demo/font.c
 # The benchmark always builds with -O2 (after the user's CFLAGS, so it wins).
 BENCH_CFLAGS := $(ALL_CFLAGS) -O2
 
-$(BENCH_BIN): $(BENCH_SRC) bench/bench_png.h bench/bench_font.h include/wavecast.h \
+$(BENCH_BIN): $(BENCH_SRC) bench/bench_png.h demo/font.h include/wavecast.h \
               demo/builtin.h $(BUILTIN_OBJ) $(STATIC)
 	@mkdir -p $(@D)
 	@$(if $(Q),echo "  CC      $@")

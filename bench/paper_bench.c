@@ -22,7 +22,7 @@
 
 #include "wavecast.h"
 #include "builtin.h"
-#include "bench_font.h"
+#include "font.h"
 #include "bench_png.h"
 
 #include <errno.h>
@@ -863,13 +863,13 @@ static void write_contact_sheet(const bench *b, int dsi, const dataset *ds, uint
     snprintf(text, sizeof text, "%s %ux%u  d=%.2g  AZ %g EL %g  RULE %s%s  |DIFF| X%d VS REF",
              ds->name, (unsigned)size, (unsigned)size, (double)BASE_STEP, (double)AZIMUTH,
              (double)ELEVATION, rule_names[rule], skip ? "+SKIP" : "", DIFF_GAIN);
-    bench_font_draw(sheet, sw, sh, margin, 6, text, 1, white);
-    bench_font_draw(sheet, sw, sh, margin, 17,
+    demo_font_draw(sheet, sw, sh, margin, 6, text, 1, white);
+    demo_font_draw(sheet, sw, sh, margin, 17,
                     "EACH CELL: IMAGE, |DIFFERENCE| X4, E / SAMPLES % OF REF / MSE (0..255 RGB)", 1,
                     grey);
     for (w = 0; w < 3; w++) {
         int y0 = title_h + w * cell_h;
-        bench_font_draw(sheet, sw, sh, 4, y0 + (int)size - 8, wavelet_names[wavelets[w]], 1,
+        demo_font_draw(sheet, sw, sh, 4, y0 + (int)size - 8, wavelet_names[wavelets[w]], 1,
                         white);
         for (e = 0; e < cols - 1; e++) {
             const row *r = find_row(b, dsi, size, K_WAVELET, wavelets[w], rule, skip, errors[e]);
@@ -879,21 +879,21 @@ static void write_contact_sheet(const bench *b, int dsi, const dataset *ds, uint
             blit(sheet, sw, sh, x0, y0 + (int)size + inner, r->image, size, ref->image, DIFF_GAIN);
             fmt_mse(mse, sizeof mse, r->mse_ref);
             snprintf(text, sizeof text, "E=%g  %.1f%%", (double)r->E, r->samples_pct);
-            bench_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + inner + 3, text, 1, white);
+            demo_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + inner + 3, text, 1, white);
             snprintf(text, sizeof text, "MSE %s", mse);
-            bench_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + inner + 12, text, 1, white);
+            demo_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + inner + 12, text, 1, white);
         }
     }
     {
         int x0 = margin + (cols - 1) * cell_w, y0 = title_h;
         blit(sheet, sw, sh, x0, y0, ref->image, size, NULL, 1);
         blit(sheet, sw, sh, x0, y0 + (int)size + inner, ref->image, size, conv->image, DIFF_GAIN);
-        bench_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + inner + 3, "REFERENCE d=0.5", 1, white);
+        demo_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + inner + 3, "REFERENCE d=0.5", 1, white);
         fmt_mse(mse, sizeof mse, ref->mse_conv);
         snprintf(text, sizeof text, "VS d/4: MSE %s", mse);
-        bench_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + inner + 12, text, 1, white);
+        demo_font_draw(sheet, sw, sh, x0, y0 + 2 * (int)size + inner + 12, text, 1, white);
     }
-    bench_font_draw(sheet, sw, sh, margin, (int)sh - foot_h + 4,
+    demo_font_draw(sheet, sw, sh, margin, (int)sh - foot_h + 4,
                     "WAVECAST PAPER_BENCH (FIG. 4 OF HE 1998, REPRODUCED)", 1, grey);
     if (bench_png_write_rgb(path, sheet, sw, sh, msg, sizeof msg) != 0)
         die("contact sheet: %s", msg);

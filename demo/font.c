@@ -1,14 +1,14 @@
 /*
- * bench_font.c -- see bench_font.h. Each glyph is drawn as seven rows of
+ * font.c -- see font.h. Each glyph is drawn as seven rows of
  * five cells, '#' set and '.' clear, so the table reads as the letters.
  */
-#include "bench_font.h"
+#include "font.h"
 
 #include <stddef.h>
 
 typedef struct glyph {
     char ch;
-    const char *rows[BENCH_FONT_H];
+    const char *rows[DEMO_FONT_H];
 } glyph;
 
 static const glyph glyphs[] = {
@@ -66,7 +66,7 @@ static const glyph glyphs[] = {
     {'>', {".#...", "..#..", "...#.", "....#", "...#.", "..#..", ".#..."}},
 };
 
-static const char *const unknown_rows[BENCH_FONT_H] = {"#####", "#...#", "#...#", "#...#",
+static const char *const unknown_rows[DEMO_FONT_H] = {"#####", "#...#", "#...#", "#...#",
                                                        "#...#", "#...#", "#####"};
 
 static const char *const *rows_for(char c)
@@ -78,21 +78,21 @@ static const char *const *rows_for(char c)
     return unknown_rows;
 }
 
-int bench_font_width(const char *text, int scale)
+int demo_font_width(const char *text, int scale)
 {
     int n = 0;
     while (text[n]) n++;
-    return n ? (n * BENCH_FONT_ADVANCE - 1) * scale : 0;
+    return n ? (n * DEMO_FONT_ADVANCE - 1) * scale : 0;
 }
 
-void bench_font_draw(uint8_t *rgb, uint32_t w, uint32_t h, int x, int y, const char *text,
+void demo_font_draw(uint8_t *rgb, uint32_t w, uint32_t h, int x, int y, const char *text,
                      int scale, const uint8_t color[3])
 {
     int gx, gy, sx, sy;
-    for (; *text; text++, x += BENCH_FONT_ADVANCE * scale) {
+    for (; *text; text++, x += DEMO_FONT_ADVANCE * scale) {
         const char *const *rows = rows_for(*text);
-        for (gy = 0; gy < BENCH_FONT_H; gy++)
-            for (gx = 0; gx < BENCH_FONT_W; gx++) {
+        for (gy = 0; gy < DEMO_FONT_H; gy++)
+            for (gx = 0; gx < DEMO_FONT_W; gx++) {
                 if (rows[gy][gx] != '#') continue;
                 for (sy = 0; sy < scale; sy++)
                     for (sx = 0; sx < scale; sx++) {
