@@ -51,9 +51,9 @@ $(B)/demo/pngcmp: demo/pngcmp.c $(B)/demo/png_read.o $(B)/demo/png_write.o $(DEM
 	$(Q)$(DEMO_CC) $< $(B)/demo/png_read.o $(B)/demo/png_write.o $(LDFLAGS) $(DEMO_PNG_LIBS) -o $@
 
 DEMO_CHECK_DEPS := $(B)/demo/test_demo_io $(B)/demo/test_gl_roundtrip $(B)/demo/pngcmp \
-    $(B)/wavecast-render $(B)/wavecast-view
+    $(B)/wavecast-render $(B)/wavecast-view $(B)/wavecast-demo
 DEMO_CHECK_SCRIPTS := tests/demo/io.sh tests/demo/gl_roundtrip.sh tests/demo/cli.sh \
-    tests/demo/gl_present.sh tests/demo/view_bench.sh
+    tests/demo/gl_present.sh tests/demo/view_bench.sh tests/demo/demo.sh
 
 .PHONY: demo-programs
 demo-programs: $(B)/wavecast-render $(B)/wavecast-view $(B)/demo/pngcmp

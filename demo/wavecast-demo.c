@@ -3,12 +3,19 @@
  * needed: analyse it with each wavelet, build the index for a few error
  * bounds, render the uniform reference and the wavelet-adaptive images, and
  * print how many samples each took, how long, and how far its pixels are
- * from the reference. Images go to --out DIR as PPM.
+ * from the reference. Images go to --out DIR: each frame, and sheet.png,
+ * every frame with its difference to the reference, labelled. They are PNG
+ * when the build found libpng (WCAST_DEMO_PNG), else PPM, so that `make
+ * demo` needs nothing but a C compiler.
  *
  *   wavecast-demo [--out DIR] [--size N] [--volume-size N] [--threads N]
  */
 #include "builtin.h"
+#include "font.h"
 #include "wavecast.h"
+#ifdef WCAST_DEMO_PNG
+#include "png_io.h"
+#endif
 
 #include <errno.h>
 #include <math.h>
@@ -25,14 +32,98 @@ static double now_ms(void)
     return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
 }
 
-static int write_ppm(const char *path, const uint8_t *rgba, uint32_t w, uint32_t h)
+/* The view: the protein fills most of the frame. */
+#define DEMO_ZOOM 1.8f
+/* Differences to the reference are a few levels of 255 at most: amplified
+ * so that their pattern shows. */
+#define DIFF_GAIN 16
+
+#ifdef WCAST_DEMO_PNG
+#define IMAGE_EXT "png"
+#else
+#define IMAGE_EXT "ppm"
+#endif
+
+/* Writes w x h RGB pixels to DIR/NAME.png (or .ppm); 0 with a message on
+ * stderr when that fails. */
+static int write_image(const char *dir, const char *name, const uint8_t *rgb, uint32_t w,
+                       uint32_t h)
 {
-    FILE *f = fopen(path, "wb");
+    char path[1024];
+    FILE *f;
+    int ok;
+    if (snprintf(path, sizeof path, "%s/%s.%s", dir, name, IMAGE_EXT) >= (int)sizeof path) {
+        fprintf(stderr, "wavecast-demo: output path too long: %s/%s\n", dir, name);
+        return 0;
+    }
+#ifdef WCAST_DEMO_PNG
+    {
+        char msg[1200];
+        (void)f;
+        (void)ok;
+        if (demo_png_write(path, rgb, w, h, (size_t)w * 3, 3, msg, sizeof msg) != 0) {
+            fprintf(stderr, "wavecast-demo: %s\n", msg);
+            return 0;
+        }
+        return 1;
+    }
+#else
+    f = fopen(path, "wb");
+    if (!f) {
+        fprintf(stderr, "wavecast-demo: cannot write %s: %s\n", path, strerror(errno));
+        return 0;
+    }
+    ok = fprintf(f, "P6\n%u %u\n255\n", (unsigned)w, (unsigned)h) > 0 &&
+         fwrite(rgb, 3, (size_t)w * h, f) == (size_t)w * h;
+    if (fclose(f) != 0) ok = 0;
+    if (!ok) {
+        fprintf(stderr, "wavecast-demo: cannot write %s: %s\n", path, strerror(errno));
+        remove(path);
+    }
+    return ok;
+#endif
+}
+
+/* RGBA to RGB, and |a - b| x DIFF_GAIN per channel (clamped) as RGB. */
+static void to_rgb(const uint8_t *rgba, size_t n, uint8_t *rgb)
+{
     size_t i;
-    if (!f) return 0;
-    fprintf(f, "P6\n%u %u\n255\n", (unsigned)w, (unsigned)h);
-    for (i = 0; i < (size_t)w * h; i++) fwrite(rgba + 4 * i, 1, 3, f);
-    return fclose(f) == 0;
+    for (i = 0; i < n; i++) memcpy(rgb + 3 * i, rgba + 4 * i, 3);
+}
+static void difference_image(const uint8_t *a, const uint8_t *b, size_t n, uint8_t *rgb)
+{
+    size_t i;
+    int c;
+    for (i = 0; i < n; i++)
+        for (c = 0; c < 3; c++) {
+            int d = DIFF_GAIN * abs((int)a[4 * i + c] - (int)b[4 * i + c]);
+            rgb[3 * i + c] = (uint8_t)(d > 255 ? 255 : d);
+        }
+}
+
+/* The contact sheet: a title band with the reference, then one row per
+ * wavelet and one column per E, each frame above its difference to the
+ * reference (x DIFF_GAIN), captioned with its samples and errors. */
+#define SHEET_MARGIN 8
+
+typedef struct sheet {
+    uint8_t *rgb;
+    uint32_t w, h, cell; /* cell: the frames' size */
+    uint32_t text;       /* font scale: 2 for frames of 200 pixels and more, else 1 */
+} sheet;
+
+static void sheet_put(sheet *s, const uint8_t *rgb, uint32_t x0, uint32_t y0)
+{
+    uint32_t y;
+    for (y = 0; y < s->cell; y++)
+        memcpy(s->rgb + 3 * ((size_t)(y0 + y) * s->w + x0), rgb + 3 * (size_t)y * s->cell,
+               3 * (size_t)s->cell);
+}
+
+static void sheet_text(sheet *s, uint32_t x, uint32_t y, const char *text)
+{
+    static const uint8_t white[3] = {235, 235, 235};
+    demo_font_draw(s->rgb, s->w, s->h, (int)x, (int)y, text, (int)s->text, white);
 }
 
 /* The potential preset: faint blue halo, green and orange shells, a red core. */
@@ -88,6 +179,20 @@ static int render(const wcast_volume *vol, const wcast_index *idx, uint32_t mode
     return 1;
 }
 
+/* max and mean |a - b| over every channel of n RGBA pixels */
+static void pixel_error(const uint8_t *a, const uint8_t *b, size_t n, int *max, double *mean)
+{
+    size_t i;
+    double sum = 0.0;
+    *max = 0;
+    for (i = 0; i < n * 4; i++) {
+        int d = abs((int)a[i] - (int)b[i]);
+        if (d > *max) *max = d;
+        sum += d;
+    }
+    *mean = sum / (double)(n * 4);
+}
+
 int main(int argc, char **argv)
 {
     const char *outdir = "build/demo-out";
@@ -95,15 +200,18 @@ int main(int argc, char **argv)
     static const uint32_t wavelets[] = {WCAST_WAVELET_HAAR, WCAST_WAVELET_D4, WCAST_WAVELET_BL33};
     static const char *const wavelet_names[] = {"haar", "d4", "bl33"};
     static const float bounds[] = {0.0f, 1.0f, 3.0f, 5.0f, 10.0f};
-    uint8_t *data, *ref, *img;
+    enum { BOUNDS = sizeof bounds / sizeof bounds[0] };
+    uint8_t *data, *ref, *img, *rgb;
     wcast_error err;
     wcast_volume_desc vd;
     wcast_volume *vol = NULL;
     wcast_camera cam;
     struct run ref_run;
-    char path[1024];
-    size_t w, b, i, npix;
-    int a;
+    sheet sh;
+    char name[64], text[96];
+    size_t w, b, npix;
+    uint32_t title_h, row_h, pitch, label_w, line;
+    int a, failed = 0;
 
     for (a = 1; a < argc; a++) {
         if (!strcmp(argv[a], "--out") && a + 1 < argc) outdir = argv[++a];
@@ -125,10 +233,22 @@ int main(int argc, char **argv)
         return 1;
     }
     npix = (size_t)size * size;
+    /* the sheet: a title band with the reference, then a row per wavelet */
+    sh.cell = size;
+    sh.text = size >= 200 ? 2 : 1;
+    line = 10 * sh.text;                   /* a line of text: 7 rows and a gap */
+    label_w = 5 * DEMO_FONT_ADVANCE * sh.text; /* the wavelet names' column */
+    pitch = size + SHEET_MARGIN;
+    sh.w = label_w + SHEET_MARGIN + (uint32_t)BOUNDS * pitch;
+    title_h = (size > 7 * line ? size : 7 * line) + 2 * SHEET_MARGIN; /* the frame or 7 lines */
+    row_h = 2 * size + 2 * line + 2 * SHEET_MARGIN; /* frame, difference, caption */
+    sh.h = title_h + 3 * row_h;
     data = (uint8_t *)malloc((size_t)n * n * n);
     ref = (uint8_t *)malloc(npix * 4);
     img = (uint8_t *)malloc(npix * 4);
-    if (!data || !ref || !img || !wcast_builtin_protein(n, data)) {
+    rgb = (uint8_t *)malloc(npix * 3);
+    sh.rgb = (uint8_t *)calloc((size_t)sh.w * sh.h, 3);
+    if (!data || !ref || !img || !rgb || !sh.rgb || !wcast_builtin_protein(n, data)) {
         fprintf(stderr, "wavecast-demo: out of memory\n");
         return 1;
     }
@@ -138,7 +258,7 @@ int main(int argc, char **argv)
     vd.samples = data;
     vd.ownership = WCAST_BORROW;
     if (wcast_volume_create(&vd, &vol, &err) != WCAST_OK ||
-        wcast_camera_orbit(vol, 30.0f, 20.0f, 1.0f, 0.0f, &cam, &err) != WCAST_OK) {
+        wcast_camera_orbit(vol, 30.0f, 20.0f, DEMO_ZOOM, 0.0f, &cam, &err) != WCAST_OK) {
         fprintf(stderr, "wavecast-demo: %s\n", err.message);
         return 1;
     }
@@ -147,29 +267,42 @@ int main(int argc, char **argv)
            "plus empty-space skipping.\n\n",
            wcast_version_string(), (unsigned)n, (unsigned)size, (unsigned)size);
     if (!render(vol, NULL, WCAST_MODE_UNIFORM, 0, threads, &cam, size, ref, &ref_run)) return 1;
-    snprintf(path, sizeof path, "%s/reference.ppm", outdir);
-    write_ppm(path, ref, size, size);
+    to_rgb(ref, npix, rgb);
+    if (!write_image(outdir, "reference", rgb, size, size)) return 1;
+    sheet_put(&sh, rgb, label_w + SHEET_MARGIN, SHEET_MARGIN);
     printf("reference: %llu samples, %.1f ms\n", (unsigned long long)ref_run.counters.samples,
            ref_run.ms);
     {
+        const uint32_t tx = label_w + 2 * SHEET_MARGIN + size;
+        snprintf(text, sizeof text, "WAVECAST DEMO: BUILT-IN PROTEIN %u^3", (unsigned)n);
+        sheet_text(&sh, tx, SHEET_MARGIN, text);
+        snprintf(text, sizeof text, "LEFT: REFERENCE, UNIFORM STEP 0.5, %llu SAMPLES",
+                 (unsigned long long)ref_run.counters.samples);
+        sheet_text(&sh, tx, SHEET_MARGIN + 2 * line, text);
+        sheet_text(&sh, tx, SHEET_MARGIN + 3 * line,
+                   "ROWS: WAVELET INDEX (RULE FULL, GUARD) + SKIPPING");
+        sheet_text(&sh, tx, SHEET_MARGIN + 4 * line, "COLUMNS: ERROR BOUND E");
+        snprintf(text, sizeof text, "EACH FRAME ABOVE |FRAME - REFERENCE| X %d", DIFF_GAIN);
+        sheet_text(&sh, tx, SHEET_MARGIN + 5 * line, text);
+        sheet_text(&sh, tx, SHEET_MARGIN + 6 * line,
+                   "CAPTIONS: SAMPLES % OF THE REFERENCE, MAX AND MEAN ERROR (0..255)");
+    }
+    {
         struct run skip_run;
-        double sum = 0.0;
-        int maxerr = 0;
+        double mean;
+        int maxerr;
         if (!render(vol, NULL, WCAST_MODE_UNIFORM, 1, threads, &cam, size, img, &skip_run))
             return 1;
-        for (i = 0; i < npix * 4; i++) {
-            int d = abs((int)img[i] - (int)ref[i]);
-            if (d > maxerr) maxerr = d;
-            sum += d;
-        }
+        pixel_error(img, ref, npix, &maxerr, &mean);
         printf("empty-space skipping alone: %.1f%% of the samples, %.1f%% of the time, "
                "max error %d, mean %.4f\n\n",
                100.0 * (double)skip_run.counters.samples / (double)ref_run.counters.samples,
-               100.0 * skip_run.ms / ref_run.ms, maxerr, sum / (double)(npix * 4));
+               100.0 * skip_run.ms / ref_run.ms, maxerr, mean);
     }
     printf("%-5s %5s %10s %9s %10s %9s %10s %9s\n", "wavelet", "E", "analysis ms", "index ms",
            "samples %", "time %", "max error", "mean err");
-    for (w = 0; w < 3; w++) {
+    for (w = 0; w < 3 && !failed; w++) {
+        const uint32_t row_y = title_h + (uint32_t)w * row_h;
         wcast_analysis_options ao;
         wcast_analysis *an = NULL;
         double t0 = now_ms(), analysis_ms;
@@ -180,12 +313,15 @@ int main(int argc, char **argv)
             return 1;
         }
         analysis_ms = now_ms() - t0;
-        for (b = 0; b < sizeof bounds / sizeof bounds[0]; b++) {
+        snprintf(text, sizeof text, "%s", wavelet_names[w]);
+        sheet_text(&sh, SHEET_MARGIN / 2, row_y + size - 7 * sh.text, text);
+        for (b = 0; b < BOUNDS && !failed; b++) {
+            const uint32_t x0 = label_w + SHEET_MARGIN + (uint32_t)b * pitch;
             wcast_index_options io;
             wcast_index *idx = NULL;
             struct run run;
-            double index_ms, sum = 0.0;
-            int maxerr = 0;
+            double index_ms, mean, samples_pct;
+            int maxerr;
             wcast_index_options_init(&io);
             io.error_bound = bounds[b];
             t0 = now_ms();
@@ -195,28 +331,36 @@ int main(int argc, char **argv)
             }
             index_ms = now_ms() - t0;
             if (!render(vol, idx, WCAST_MODE_ADAPTIVE, 1, threads, &cam, size, img, &run)) return 1;
-            for (i = 0; i < npix * 4; i++) {
-                int d = abs((int)img[i] - (int)ref[i]);
-                if (d > maxerr) maxerr = d;
-                sum += d;
-            }
-            printf("%-7s %5.1f %10.1f %9.2f %9.1f%% %8.1f%% %10d %9.4f\n", wavelet_names[w],
-                   (double)bounds[b], b == 0 ? analysis_ms : 0.0, index_ms,
-                   100.0 * (double)run.counters.samples / (double)ref_run.counters.samples,
-                   100.0 * run.ms / ref_run.ms, maxerr, sum / (double)(npix * 4));
-            snprintf(path, sizeof path, "%s/%s_E%g.ppm", outdir, wavelet_names[w],
-                     (double)bounds[b]);
-            write_ppm(path, img, size, size);
             wcast_index_destroy(idx);
+            pixel_error(img, ref, npix, &maxerr, &mean);
+            samples_pct = 100.0 * (double)run.counters.samples / (double)ref_run.counters.samples;
+            printf("%-7s %5.1f %10.1f %9.2f %9.1f%% %8.1f%% %10d %9.4f\n", wavelet_names[w],
+                   (double)bounds[b], b == 0 ? analysis_ms : 0.0, index_ms, samples_pct,
+                   100.0 * run.ms / ref_run.ms, maxerr, mean);
+            to_rgb(img, npix, rgb);
+            snprintf(name, sizeof name, "%s_E%g", wavelet_names[w], (double)bounds[b]);
+            failed = !write_image(outdir, name, rgb, size, size);
+            sheet_put(&sh, rgb, x0, row_y);
+            difference_image(img, ref, npix, rgb);
+            sheet_put(&sh, rgb, x0, row_y + size);
+            snprintf(text, sizeof text, "E=%g: %.1f%% SAMPLES", (double)bounds[b], samples_pct);
+            sheet_text(&sh, x0, row_y + 2 * size + SHEET_MARGIN / 2, text);
+            snprintf(text, sizeof text, "MAX %d MEAN %.3f", maxerr, mean);
+            sheet_text(&sh, x0, row_y + 2 * size + SHEET_MARGIN / 2 + line, text);
         }
         wcast_analysis_destroy(an);
     }
-    printf("\nmax/mean error: absolute difference to the reference per pixel channel (0..255).\n"
-           "time %%: best-of-3 render time as a share of the reference's, same run.\n"
-           "Images: %s/*.ppm\n", outdir);
+    if (!failed) failed = !write_image(outdir, "sheet", sh.rgb, sh.w, sh.h);
+    if (!failed)
+        printf("\nmax/mean error: absolute difference to the reference per pixel channel (0..255).\n"
+               "time %%: best-of-3 render time as a share of the reference's, same run.\n"
+               "Images: %s/*.%s; all of them with their differences, labelled: %s/sheet.%s\n",
+               outdir, IMAGE_EXT, outdir, IMAGE_EXT);
     wcast_volume_destroy(vol);
     free(data);
     free(ref);
     free(img);
-    return 0;
+    free(rgb);
+    free(sh.rgb);
+    return failed ? 1 : 0;
 }
