@@ -44,44 +44,39 @@ static double now_ms(void)
 #define IMAGE_EXT "ppm"
 #endif
 
+#ifdef WCAST_DEMO_PNG
+static int write_file(const char *path, const uint8_t *rgb, uint32_t w, uint32_t h)
+{
+    char msg[1200];
+    if (demo_png_write(path, rgb, w, h, (size_t)w * 3, 3, msg, sizeof msg) == 0) return 1;
+    fprintf(stderr, "wavecast-demo: %s\n", msg);
+    return 0;
+}
+#else
+static int write_file(const char *path, const uint8_t *rgb, uint32_t w, uint32_t h)
+{
+    FILE *f = fopen(path, "wb");
+    int ok = f && fprintf(f, "P6\n%u %u\n255\n", (unsigned)w, (unsigned)h) > 0 &&
+             fwrite(rgb, 3, (size_t)w * h, f) == (size_t)w * h;
+    if (f && fclose(f) != 0) ok = 0;
+    if (ok) return 1;
+    fprintf(stderr, "wavecast-demo: cannot write %s: %s\n", path, strerror(errno));
+    if (f) remove(path);
+    return 0;
+}
+#endif
+
 /* Writes w x h RGB pixels to DIR/NAME.png (or .ppm); 0 with a message on
  * stderr when that fails. */
 static int write_image(const char *dir, const char *name, const uint8_t *rgb, uint32_t w,
                        uint32_t h)
 {
     char path[1024];
-    FILE *f;
-    int ok;
     if (snprintf(path, sizeof path, "%s/%s.%s", dir, name, IMAGE_EXT) >= (int)sizeof path) {
         fprintf(stderr, "wavecast-demo: output path too long: %s/%s\n", dir, name);
         return 0;
     }
-#ifdef WCAST_DEMO_PNG
-    {
-        char msg[1200];
-        (void)f;
-        (void)ok;
-        if (demo_png_write(path, rgb, w, h, (size_t)w * 3, 3, msg, sizeof msg) != 0) {
-            fprintf(stderr, "wavecast-demo: %s\n", msg);
-            return 0;
-        }
-        return 1;
-    }
-#else
-    f = fopen(path, "wb");
-    if (!f) {
-        fprintf(stderr, "wavecast-demo: cannot write %s: %s\n", path, strerror(errno));
-        return 0;
-    }
-    ok = fprintf(f, "P6\n%u %u\n255\n", (unsigned)w, (unsigned)h) > 0 &&
-         fwrite(rgb, 3, (size_t)w * h, f) == (size_t)w * h;
-    if (fclose(f) != 0) ok = 0;
-    if (!ok) {
-        fprintf(stderr, "wavecast-demo: cannot write %s: %s\n", path, strerror(errno));
-        remove(path);
-    }
-    return ok;
-#endif
+    return write_file(path, rgb, w, h);
 }
 
 /* RGBA to RGB, and |a - b| x DIFF_GAIN per channel (clamped) as RGB. */
