@@ -9,6 +9,8 @@
  * demo` needs nothing but a C compiler.
  *
  *   wavecast-demo [--out DIR] [--size N] [--volume-size N] [--threads N]
+ *   (image N x N, 8..4096, default 256; volume N^3, 4..512, default 64;
+ *   threads 0..256, 0 = every processor)
  */
 #include "builtin.h"
 #include "font.h"
@@ -174,6 +176,22 @@ static int render(const wcast_volume *vol, const wcast_index *idx, uint32_t mode
     return 1;
 }
 
+/* A whole number in lo..hi for option `name`; 0 with a message if not. */
+static int parse_count(const char *name, const char *text, uint32_t lo, uint32_t hi, uint32_t *out)
+{
+    char *end;
+    unsigned long v;
+    errno = 0;
+    v = strtoul(text, &end, 10);
+    if (errno || end == text || *end || text[0] == '-' || v < lo || v > hi) {
+        fprintf(stderr, "wavecast-demo: %s must be a whole number in %u..%u, not '%s'\n", name,
+                (unsigned)lo, (unsigned)hi, text);
+        return 0;
+    }
+    *out = (uint32_t)v;
+    return 1;
+}
+
 /* max and mean |a - b| over every channel of n RGBA pixels */
 static void pixel_error(const uint8_t *a, const uint8_t *b, size_t n, int *max, double *mean)
 {
@@ -209,19 +227,19 @@ int main(int argc, char **argv)
     int a, failed = 0;
 
     for (a = 1; a < argc; a++) {
-        if (!strcmp(argv[a], "--out") && a + 1 < argc) outdir = argv[++a];
-        else if (!strcmp(argv[a], "--size") && a + 1 < argc) size = (uint32_t)atoi(argv[++a]);
-        else if (!strcmp(argv[a], "--volume-size") && a + 1 < argc) n = (uint32_t)atoi(argv[++a]);
-        else if (!strcmp(argv[a], "--threads") && a + 1 < argc) threads = (uint32_t)atoi(argv[++a]);
+        const char *opt = argv[a], *value = a + 1 < argc ? argv[a + 1] : NULL;
+        int ok = 1;
+        if (!strcmp(opt, "--out") && value) outdir = value;
+        else if (!strcmp(opt, "--size") && value) ok = parse_count(opt, value, 8, 4096, &size);
+        else if (!strcmp(opt, "--volume-size") && value) ok = parse_count(opt, value, 4, 512, &n);
+        else if (!strcmp(opt, "--threads") && value) ok = parse_count(opt, value, 0, 256, &threads);
         else {
             fprintf(stderr, "usage: wavecast-demo [--out DIR] [--size N] [--volume-size N] "
                             "[--threads N]\n");
             return 2;
         }
-    }
-    if (size < 8 || size > 4096 || n < 4 || n > 512) {
-        fprintf(stderr, "wavecast-demo: --size must be 8..4096 and --volume-size 4..512\n");
-        return 2;
+        if (!ok) return 2;
+        a++; /* (the value) */
     }
     if (mkdir(outdir, 0777) != 0 && errno != EEXIST) {
         fprintf(stderr, "wavecast-demo: cannot create %s: %s\n", outdir, strerror(errno));

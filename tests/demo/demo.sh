@@ -59,6 +59,12 @@ fi
 # bad input: a message and a non-zero exit
 "$D" --size 3 >/dev/null 2>"$T/err"; rc=$?
 [ "$rc" = 2 ] && grep -q "size" "$T/err" && ok || bad "--size 3: exit $rc, $(cat "$T/err")"
+for arg in "--size 12abc" "--volume-size -8" "--threads x" "--size 99999999999999999999"; do
+    # shellcheck disable=SC2086
+    "$D" $arg --out "$T/never" >/dev/null 2>"$T/err"; rc=$?
+    [ "$rc" = 2 ] && grep -q "whole number" "$T/err" && [ ! -e "$T/never" ] && ok ||
+        bad "$arg: exit $rc, $(cat "$T/err")"
+done
 "$D" --bogus >/dev/null 2>"$T/err"; rc=$?
 [ "$rc" = 2 ] && grep -q "usage" "$T/err" && ok || bad "--bogus: exit $rc"
 : > "$T/file"
