@@ -102,6 +102,7 @@ static void difference_image(const uint8_t *a, const uint8_t *b, size_t n, uint8
  * wavelet and one column per E, each frame above its difference to the
  * reference (x DIFF_GAIN), captioned with its samples and errors. */
 #define SHEET_MARGIN 8
+#define SHEET_MAX_FRAME 1024 /* a sheet of larger frames would take gigabytes */
 
 typedef struct sheet {
     uint8_t *rgb;
@@ -112,6 +113,7 @@ typedef struct sheet {
 static void sheet_put(sheet *s, const uint8_t *rgb, uint32_t x0, uint32_t y0)
 {
     uint32_t y;
+    if (!s->rgb) return;
     for (y = 0; y < s->cell; y++)
         memcpy(s->rgb + 3 * ((size_t)(y0 + y) * s->w + x0), rgb + 3 * (size_t)y * s->cell,
                3 * (size_t)s->cell);
@@ -120,6 +122,7 @@ static void sheet_put(sheet *s, const uint8_t *rgb, uint32_t x0, uint32_t y0)
 static void sheet_text(sheet *s, uint32_t x, uint32_t y, const char *text)
 {
     static const uint8_t white[3] = {235, 235, 235};
+    if (!s->rgb) return;
     demo_font_draw(s->rgb, s->w, s->h, (int)x, (int)y, text, (int)s->text, white);
 }
 
@@ -260,8 +263,11 @@ int main(int argc, char **argv)
     ref = (uint8_t *)malloc(npix * 4);
     img = (uint8_t *)malloc(npix * 4);
     rgb = (uint8_t *)malloc(npix * 3);
-    sh.rgb = (uint8_t *)calloc((size_t)sh.w * sh.h, 3);
-    if (!data || !ref || !img || !rgb || !sh.rgb || !wcast_builtin_protein(n, data)) {
+    /* (frames above SHEET_MAX_FRAME pixels get no sheet: it would take
+     * gigabytes; NULL then) */
+    sh.rgb = size <= SHEET_MAX_FRAME ? (uint8_t *)calloc((size_t)sh.w * sh.h, 3) : NULL;
+    if (!data || !ref || !img || !rgb || (!sh.rgb && size <= SHEET_MAX_FRAME) ||
+        !wcast_builtin_protein(n, data)) {
         fprintf(stderr, "wavecast-demo: out of memory\n");
         return 1;
     }
@@ -363,12 +369,17 @@ int main(int argc, char **argv)
         }
         wcast_analysis_destroy(an);
     }
-    if (!failed) failed = !write_image(outdir, "sheet", sh.rgb, sh.w, sh.h);
-    if (!failed)
+    if (!failed && sh.rgb) failed = !write_image(outdir, "sheet", sh.rgb, sh.w, sh.h);
+    if (!failed) {
         printf("\nmax/mean error: absolute difference to the reference per pixel channel (0..255).\n"
                "time %%: best-of-3 render time as a share of the reference's, same run.\n"
-               "Images: %s/*.%s; all of them with their differences, labelled: %s/sheet.%s\n",
-               outdir, IMAGE_EXT, outdir, IMAGE_EXT);
+               "Images: %s/*.%s", outdir, IMAGE_EXT);
+        if (sh.rgb)
+            printf("; all of them with their differences, labelled: %s/sheet.%s\n", outdir,
+                   IMAGE_EXT);
+        else
+            printf(" (no sheet for frames above %u pixels)\n", (unsigned)SHEET_MAX_FRAME);
+    }
     wcast_volume_destroy(vol);
     free(data);
     free(ref);
