@@ -87,12 +87,12 @@ $(B)/tests/%: tests/%.c tests/check.h $(STATIC) $(BUILTIN_OBJ)
 # when the demo is built, once: the first expansion keeps its answer.
 DEMO_HAS_PNG = $(eval DEMO_HAS_PNG := $(shell printf '\043include <png.h>\nint main(void) { return png_access_version_number() == 0; }\n' | \
     $(CC) -x c - -o /dev/null $(DEMO_PKG_CFLAGS) $(DEMO_PNG_LIBS) >/dev/null 2>&1 && echo 1))$(DEMO_HAS_PNG)
-$(B)/wavecast-demo: demo/wavecast-demo.c demo/font.c demo/font.h demo/png_write.c demo/png_io.h \
-                    $(BUILTIN_OBJ) $(STATIC)
+$(B)/wavecast-demo: demo/wavecast-demo.c demo/font.c demo/font.h demo/falsecolor.c demo/falsecolor.h \
+                    demo/png_write.c demo/png_io.h $(BUILTIN_OBJ) $(STATIC)
 	@$(if $(Q),echo "  CC      $<$(if $(DEMO_HAS_PNG),, (no libpng: PPM images))")
 	$(Q)$(CC) $(ALL_CPPFLAGS) -Idemo $(ALL_CFLAGS) -D_POSIX_C_SOURCE=200809L \
 	    $(if $(DEMO_HAS_PNG),-DWCAST_DEMO_PNG $(DEMO_PKG_CFLAGS)) \
-	    $< demo/font.c $(if $(DEMO_HAS_PNG),demo/png_write.c) $(BUILTIN_OBJ) \
+	    $< demo/font.c demo/falsecolor.c $(if $(DEMO_HAS_PNG),demo/png_write.c) $(BUILTIN_OBJ) \
 	    $(STATIC) $(LDFLAGS) $(if $(DEMO_HAS_PNG),$(DEMO_PNG_LIBS)) $(LIBS) -o $@
 
 # The public header must compile as C++ too.

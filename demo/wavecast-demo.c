@@ -13,6 +13,7 @@
  *   threads 0..256, 0 = every processor)
  */
 #include "builtin.h"
+#include "falsecolor.h"
 #include "font.h"
 #include "wavecast.h"
 #ifdef WCAST_DEMO_PNG
@@ -81,21 +82,11 @@ static int write_image(const char *dir, const char *name, const uint8_t *rgb, ui
     return write_file(path, rgb, w, h);
 }
 
-/* RGBA to RGB, and |a - b| x DIFF_GAIN per channel (clamped) as RGB. */
+/* RGBA to RGB. */
 static void to_rgb(const uint8_t *rgba, size_t n, uint8_t *rgb)
 {
     size_t i;
     for (i = 0; i < n; i++) memcpy(rgb + 3 * i, rgba + 4 * i, 3);
-}
-static void difference_image(const uint8_t *a, const uint8_t *b, size_t n, uint8_t *rgb)
-{
-    size_t i;
-    int c;
-    for (i = 0; i < n; i++)
-        for (c = 0; c < 3; c++) {
-            int d = DIFF_GAIN * abs((int)a[4 * i + c] - (int)b[4 * i + c]);
-            rgb[3 * i + c] = (uint8_t)(d > 255 ? 255 : d);
-        }
 }
 
 /* The contact sheet: a title band with the reference, then one row per
@@ -263,8 +254,6 @@ int main(int argc, char **argv)
     ref = (uint8_t *)malloc(npix * 4);
     img = (uint8_t *)malloc(npix * 4);
     rgb = (uint8_t *)malloc(npix * 3);
-    /* (frames above SHEET_MAX_FRAME pixels get no sheet: it would take
-     * gigabytes; NULL then) */
     sh.rgb = size <= SHEET_MAX_FRAME ? (uint8_t *)calloc((size_t)sh.w * sh.h, 3) : NULL;
     if (!data || !ref || !img || !rgb || (!sh.rgb && size <= SHEET_MAX_FRAME) ||
         !wcast_builtin_protein(n, data)) {
@@ -332,14 +321,15 @@ int main(int argc, char **argv)
             return 1;
         }
         analysis_ms = now_ms() - t0;
-        snprintf(text, sizeof text, "%s", wavelet_names[w]);
-        sheet_text(&sh, SHEET_MARGIN / 2, row_y + size - 7 * sh.text, text);
+        sheet_text(&sh, SHEET_MARGIN / 2, row_y + size - 7 * sh.text, wavelet_names[w]);
         for (b = 0; b < BOUNDS && !failed; b++) {
             const uint32_t x0 = label_w + SHEET_MARGIN + (uint32_t)b * pitch;
             wcast_index_options io;
             wcast_index *idx = NULL;
             struct run run;
             double index_ms, mean, samples_pct;
+            uint32_t diff_max;
+            uint8_t *diff;
             int maxerr;
             wcast_index_options_init(&io);
             io.error_bound = bounds[b];
@@ -360,8 +350,13 @@ int main(int argc, char **argv)
             snprintf(name, sizeof name, "%s_E%g", wavelet_names[w], (double)bounds[b]);
             failed = !write_image(outdir, name, rgb, size, size);
             sheet_put(&sh, rgb, x0, row_y);
-            difference_image(img, ref, npix, rgb);
-            sheet_put(&sh, rgb, x0, row_y + size);
+            diff = falsecolor_difference(img, ref, size, size, DIFF_GAIN, &diff_max);
+            if (!diff) {
+                fprintf(stderr, "wavecast-demo: out of memory\n");
+                return 1;
+            }
+            sheet_put(&sh, diff, x0, row_y + size);
+            free(diff);
             snprintf(text, sizeof text, "E=%g: %.1f%% SAMPLES", (double)bounds[b], samples_pct);
             sheet_text(&sh, x0, row_y + 2 * size + SHEET_MARGIN / 2, text);
             snprintf(text, sizeof text, "MAX %d MEAN %.3f", maxerr, mean);
