@@ -1564,7 +1564,7 @@ static void test_occupancy_bounds(const wcast_volume *vol, const wcast_volume *v
                         wcast_renderer *r = NULL;
                         if (wcast_renderer_create(v, NULL, &ro, &r, NULL) == WCAST_OK) {
                             if (force_leaves) r->occupancy.small_node = 0;
-                            r->nothing_to_skip = 0;
+                            if (force_skip_paths) r->nothing_to_skip = 0;
                             checked += bounds_hold(r, &cam, w, h, isa % isas, &bad, &occ, &empty);
                         }
                         wcast_renderer_destroy(r);
