@@ -37,13 +37,18 @@ REPO = os.path.dirname(os.path.dirname(HERE))
 
 # Issue 5's targets: ours / VTK at most this, per mode.
 TARGETS = {"uniform_skip": 1.0 / 3.0, "adaptive_e0": 1.0 / 4.0, "d4_e10": 1.0 / 6.0}
+# D4 at E = 10 with the footprint rule: issue 5 names no rule, so the report
+# measures it against the same target, apart from the count (the library's
+# default rule, full, is what d4_e10 measures and what the count uses).
+APART = {"d4_e10_fp": "d4_e10"}
 MODE_TITLES = {
     "reference": "uniform, no skipping (our reference)",
     "uniform_skip": "uniform + skipping",
     "adaptive_e0": "D4 E=0 + guard + skipping",
     "d4_e10": "D4 E=10 + guard + skipping",
+    "d4_e10_fp": "D4 E=10 footprint + guard + skipping",
 }
-MODES = ["reference", "uniform_skip", "adaptive_e0", "d4_e10"]
+MODES = ["reference", "uniform_skip", "adaptive_e0", "d4_e10", "d4_e10_fp"]
 PSNR_MIN_DB = 30.0   # issue 5: images agree
 E10_MSE_MAX = 1.5    # issue 5: D4 E=10 against our reference
 
@@ -393,12 +398,13 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
         ms = [r["modes"][mode] for r in rows if mode in r["modes"]]
         if not ms:
             continue
-        target = TARGETS.get(mode)
+        target = TARGETS.get(mode, TARGETS.get(APART.get(mode)))
         ratios = [m["ratio"] for m in ms]
         met_cases = sum(1 for x in ratios if target is not None and x <= target)
         out.append("| %s | %s | %s | %.3f | %.3f | %s | %s |" % (
             MODE_TITLES[mode], "%.3f" % target if target else "-",
-            "%d of %d" % (met_cases, len(ms)) if target else "-", min(ratios), max(ratios),
+            ("%d of %d" % (met_cases, len(ms)) + (" (apart)" if mode in APART else ""))
+            if target else "-", min(ratios), max(ratios),
             fmt_db(min(m["psnr"] for m in ms)),
             "-" if mode == "reference" else "%.3f" % max(m["mse_ref"] for m in ms)))
     out.append("")
@@ -407,6 +413,7 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
                "PSNR vs VTK dB (fg) | MSE vs ref (max abs) | our samples/frame |")
     out.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     met = missed = 0
+    apart = {}  # counted mode -> (row, met) of its APART twin
     agree_fail = []
     for r in rows:
         head = "| %s | %dx%d | %d | %s | %.1f " % (r["volume"], r["size"], r["size"], r["threads"],
@@ -427,12 +434,17 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
                 met += ok
                 missed += not ok
                 tcell = verdict(m["ratio"], target)
+            elif mode in APART:
+                target = TARGETS[APART[mode]]
+                apart.setdefault(APART[mode], {})[id(r)] = m["ratio"] <= target and \
+                    m["mse_ref"] <= E10_MSE_MAX
+                tcell = verdict(m["ratio"], target) + " (apart: not counted)"
             else:
                 tcell = "(none)"
             if m["psnr"] < PSNR_MIN_DB:
                 agree_fail.append((r, mode, m["psnr"]))
             mse_cell = "-" if mode == "reference" else "%.3f (%d)" % (m["mse_ref"], m["max_abs_ref"])
-            if mode == "d4_e10":
+            if mode in ("d4_e10", "d4_e10_fp"):
                 mse_cell += " %s" % ("ok" if m["mse_ref"] <= E10_MSE_MAX else "**> 1.5**")
             out.append(head + "| %s | %.2f | %.3f | %s | %s (%s)%s | %s | %.0f |" % (
                 MODE_TITLES[mode], m["median_ms"], m["ratio"], tcell, fmt_db(m["psnr"]),
@@ -444,6 +456,18 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
             met, met + missed,
             "" if not agree_fail else " Images disagree (PSNR < 30 dB) in %d rows: those ratios do "
             "not compare equal work, see the notes." % len(agree_fail)))
+        for twin, counted in APART.items():
+            if counted not in apart:
+                continue
+            swapped = met
+            for r in rows:
+                if id(r) in apart[counted] and counted in r["modes"]:
+                    swapped += apart[counted][id(r)] - (r["modes"][counted]["ratio"] <= TARGETS[counted])
+            out.append("With %s in place of %s (its MSE against the reference within %.1f as the "
+                       "issue asks): %d of %d. Issue 5 names no index rule; the count above keeps "
+                       "the library's default (full), as issue 4 asks for its own D4 target.\n" % (
+                           MODE_TITLES[twin], MODE_TITLES[counted], E10_MSE_MAX, swapped,
+                           met + missed))
     else:
         out.append("No wavecast numbers yet: the driver failed (the library's renderer is not in "
                    "yet); only VTK's side was measured.\n")

@@ -17,6 +17,8 @@
  *   uniform_skip   uniform + empty-space skipping (lossless)
  *   adaptive_e0    D4 index at E = 0 with the guard, + skipping
  *   d4_e10         D4 index at E = 10 with the guard, + skipping
+ *   d4_e10_fp      the same with the footprint rule instead of the default
+ *                  (full): issue 5 names no rule, so the report shows both
  *
  * Output lines: "result MODE median_ms min_ms setup_ms samples_per_frame
  * cpu_median_ms frames_timed" (CPU time of all threads per frame) and
@@ -61,16 +63,18 @@ typedef struct mode_spec {
     uint32_t mode;        /* WCAST_MODE_* */
     uint32_t skip_empty;
     float error_bound;    /* adaptive only */
+    uint32_t rule;        /* adaptive only: WCAST_RULE_* */
     int dumped_only;      /* 1: render only the frames to dump (saves time) */
 } mode_spec;
 
 /* The reference is only needed for its images (the other modes' MSE), so it
  * renders just the dumped frames; its time is the median of those. */
 static const mode_spec MODES[] = {
-    {"reference", WCAST_MODE_UNIFORM, 0, 0.0f, 1},
-    {"uniform_skip", WCAST_MODE_UNIFORM, 1, 0.0f, 0},
-    {"adaptive_e0", WCAST_MODE_ADAPTIVE, 1, 0.0f, 0},
-    {"d4_e10", WCAST_MODE_ADAPTIVE, 1, 10.0f, 0},
+    {"reference", WCAST_MODE_UNIFORM, 0, 0.0f, WCAST_RULE_FULL, 1},
+    {"uniform_skip", WCAST_MODE_UNIFORM, 1, 0.0f, WCAST_RULE_FULL, 0},
+    {"adaptive_e0", WCAST_MODE_ADAPTIVE, 1, 0.0f, WCAST_RULE_FULL, 0},
+    {"d4_e10", WCAST_MODE_ADAPTIVE, 1, 10.0f, WCAST_RULE_FULL, 0},
+    {"d4_e10_fp", WCAST_MODE_ADAPTIVE, 1, 10.0f, WCAST_RULE_FOOTPRINT, 0},
 };
 #define MODE_COUNT (sizeof MODES / sizeof MODES[0])
 
@@ -267,6 +271,7 @@ static int run_mode(const scene *s, const wcast_volume *vol, const wcast_analysi
         wcast_index_options xo;
         wcast_index_options_init(&xo);
         xo.error_bound = m->error_bound;
+        xo.rule = m->rule;
         xo.guard_step_voxels = s->step_voxels;
         if (wcast_index_create(an, &xo, &idx, &err) != WCAST_OK)
             return mode_failed(m->name, "index", &err);
