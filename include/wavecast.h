@@ -469,7 +469,9 @@ WCAST_API void wcast_counters_init(wcast_counters *counters);
  * depends only on its own ray, so any tiling gives a bit-identical image.
  * `counters` (may be NULL) is overwritten with this tile's counts; NULL
  * also spares the work that only they need (the points of rays that meet
- * no occupied block), so timed frames are faster without. It uses
+ * no occupied block, and, when the frame asks for no per-pixel samples or
+ * levels either, the cut of sampled rays to their occupied ends), so timed
+ * frames are faster without: the pixels are the same. It uses
  * about 100 KB of the calling thread's stack (per-pixel depth bounds of up
  * to 64 x 64 pixels at a time). With empty-space skipping, a tile wider or
  * taller than 64 but at most 160 x 160 first asks the renderer's allocator

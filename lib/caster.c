@@ -1751,8 +1751,14 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                                (renderer->shading != 0)];
         /* (every orthographic ray takes ray_frame's step, jump_inv and light) */
         p->m.shared_direction = view.projection == WCAST_PROJECTION_ORTHOGRAPHIC;
-        /* rays cut to the bounds that sample the gaps are cut to their occupied ends */
-        p->tighten = bounds && !p->m.skip_loop;
+        /* Rays cut to the bounds that sample the gaps are cut to their
+         * occupied ends, for counts that do not depend on the tiling. Where
+         * nothing is counted (no counters, no per-pixel samples or levels)
+         * the points between are sampled instead: in empty blocks every
+         * table entry is exactly 0, so the pixels are the same (neghip
+         * 512x512 uniform + skipping, one thread: 5 % faster). */
+        p->tighten = bounds && !p->m.skip_loop &&
+                     (counting || frame->samples || frame->mean_level);
         p->count_levels = counting;
         p->q.n = 0;
     }

@@ -161,6 +161,10 @@ static int force_tile_size = 0;
 static int force_leaves = 0;
 /* 1: render() asks for no counters (im.counters stays zero). */
 static int force_uncounted = 0;
+/* 1: render() asks for nothing but the pixels: no counters, no per-pixel
+ * samples or levels (which lets the renderer sample points that it would
+ * otherwise cut from the rays, as a caller's timed frames do). */
+static int force_bare = 0;
 /* 1: render() zeroes the renderer's precomputed gradients (shading 2), so a
  * test can see that the packets read them. */
 static int force_zero_gradients = 0;
@@ -195,13 +199,13 @@ static image render(const wcast_volume *vol, const wcast_index *ix, const wcast_
         if (force_zero_gradients && r->gradients)
             memset(r->gradients, 0, r->volume->voxels * sizeof *r->gradients);
         wcast_frame_init(&fr, w, h, im.rgba);
-        fr.samples = im.samples;
-        fr.mean_level = im.mean_level;
+        fr.samples = force_bare ? NULL : im.samples;
+        fr.mean_level = force_bare ? NULL : im.mean_level;
         wcast_image_options_init(&io);
         io.threads = 1;
         if (force_tile_size > 0) io.tile_size = (uint32_t)force_tile_size;
-        im.status = wcast_render_image(r, cam, &fr, &io, force_uncounted ? NULL : &im.counters,
-                                       &err);
+        im.status = wcast_render_image(r, cam, &fr, &io,
+                                       force_uncounted || force_bare ? NULL : &im.counters, &err);
     }
     if (im.status != WCAST_OK) fprintf(stderr, "render: %s\n", err.message);
     wcast_renderer_destroy(r);
@@ -1344,21 +1348,27 @@ static int bounds_same(const wcast_volume *vol, const wcast_index *ix,
  * samples of 2. With the renderer's jump_empty the same counts too, and
  * so for views without bounds (perspective); else a cut ray samples the
  * points from its first to its last in an occupied block, so never fewer
- * than 2. Returns -1 if any of that fails, 1 if 1 took more samples (gaps
- * sampled), else 0; *jumped: whether an orthographic view jumped the gaps
- * by the renderer's choice. */
+ * than 2. And 1's pixels alone, asked for without counts, the same as
+ * with them. Returns -1 if any of that fails, 1 if 1 took more samples
+ * (gaps sampled), else 0; *jumped: whether an orthographic view jumped the
+ * gaps by the renderer's choice. */
 static int gaps_same(const wcast_volume *vol, const wcast_index *ix,
                      const wcast_render_options *ro, const wcast_camera *cam, uint32_t w,
                      uint32_t h, int *jumped)
 {
     wcast_render_options every = *ro;
     wcast_renderer *r = NULL;
-    image a = render(vol, ix, ro, cam, w, h), b;
+    image a = render(vol, ix, ro, cam, w, h), b, c;
     const size_t n = (size_t)w * h;
     size_t k, fewer = 0;
     int jumps = -1, chose = 0, ok;
     every.skip_empty = 2;
     b = render(vol, ix, &every, cam, w, h);
+    /* and the pixels alone: the uniform loop's rays then keep the points
+     * between their bounds and their occupied ends */
+    force_bare = 1;
+    c = render(vol, ix, ro, cam, w, h);
+    force_bare = 0;
     if (wcast_renderer_create(vol, ix, ro, &r, NULL) == WCAST_OK) {
         chose = r->jump_empty && !r->adaptive_loop &&
                 cam->projection == WCAST_PROJECTION_ORTHOGRAPHIC;
@@ -1367,6 +1377,7 @@ static int gaps_same(const wcast_volume *vol, const wcast_index *ix,
     }
     wcast_renderer_destroy(r);
     ok = jumps >= 0 && a.status == WCAST_OK && b.status == WCAST_OK && same_pixels(&a, &b) &&
+         c.status == WCAST_OK && same_pixels(&a, &c) &&
          a.counters.rays == b.counters.rays && a.counters.grid_points == b.counters.grid_points &&
          counters_add_up(&a.counters) && a.counters.samples >= b.counters.samples;
     for (k = 0; ok && k < n; k++) fewer += a.samples[k] < b.samples[k];
@@ -1374,12 +1385,15 @@ static int gaps_same(const wcast_volume *vol, const wcast_index *ix,
     if (ok && jumps) ok = memcmp(&a.counters, &b.counters, sizeof a.counters) == 0;
     *jumped = chose;
     if (!ok && a.status == WCAST_OK && b.status == WCAST_OK)
-        fprintf(stderr, "  skip 1/2: max channel diff %d, samples %llu/%llu, %zu pixels fewer, jumps %d\n",
-                max_channel_diff(&a, &b), (unsigned long long)a.counters.samples,
+        fprintf(stderr, "  skip 1/2: max channel diff %d (pixels alone %d), samples %llu/%llu, "
+                "%zu pixels fewer, jumps %d\n",
+                max_channel_diff(&a, &b), c.status == WCAST_OK ? max_channel_diff(&a, &c) : -1,
+                (unsigned long long)a.counters.samples,
                 (unsigned long long)b.counters.samples, fewer, jumps);
     ok = ok ? a.counters.samples > b.counters.samples : -1;
     image_free(&a);
     image_free(&b);
+    image_free(&c);
     return ok;
 }
 
