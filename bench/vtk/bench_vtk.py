@@ -413,7 +413,7 @@ def write_report(args, rows, frames, dump_frames, driver_version, window_class, 
                "PSNR vs VTK dB (fg) | MSE vs ref (max abs) | our samples/frame |")
     out.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     met = missed = 0
-    apart = {}  # counted mode -> (row, met) of its APART twin
+    apart = {}  # counted mode -> {id(row): whether its APART twin met the target there}
     agree_fail = []
     for r in rows:
         head = "| %s | %dx%d | %d | %s | %.1f " % (r["volume"], r["size"], r["size"], r["threads"],
