@@ -1718,8 +1718,15 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     double stack_out[WCAST__BOUNDS_TILE * WCAST__BOUNDS_TILE];
     double *t_in = stack_in, *t_out = stack_out, *wide = NULL;
     uint32_t chunk_side = WCAST__BOUNDS_TILE;
+    /* The bounds' walk with 512-bit vectors on AMD's AVX-512 cores, which
+     * keep their clock for them (Zen 5, VTK scene, neghip uniform +
+     * skipping, 1 thread: the walk's share of the frame at 512x512 5.5 ->
+     * 4.2 %, at 150x150 9.1 -> 7.3-8.4 %); on Intel's, where 512-bit
+     * arithmetic can lower the clock for the whole frame, the AVX2 one. */
+    uint32_t walk_isa;
 
     if ((st = wcast__render_check(renderer, camera, frame, err)) != WCAST_OK) return st;
+    walk_isa = renderer->isa >= 2 && !renderer->lane_loads ? 1u : renderer->isa;
     if (tile_width == 0 || tile_height == 0 || tile_x >= frame->width ||
         tile_y >= frame->height || tile_width > frame->width - tile_x ||
         tile_height > frame->height - tile_y)
@@ -1805,7 +1812,7 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
                                  ? tile_y + tile_height - chunk_y : chunk_side;
     const uint32_t end_x = chunk_x + chunk_w;
     if (bounds)
-        wcast__occupancy_bounds(&renderer->occupancy, renderer->volume, &view, renderer->isa,
+        wcast__occupancy_bounds(&renderer->occupancy, renderer->volume, &view, walk_isa,
                                 chunk_x, chunk_y, chunk_w, chunk_h, t_in, t_out);
     if (routing)
         route_mark((const int32_t(*)[4])rect, renderer->stepping_count, chunk_x, chunk_y, chunk_w,

@@ -366,7 +366,8 @@ WCAST_HIDDEN void wcast__occupancy_free(const wcast__alloc *alloc, wcast__occupa
  * most WCAST__BOUNDS_WIDE), row-major: the depths t (world units from the
  * image plane, as ray_setup's) between which every ray point in an occupied
  * block lies, widened by a margin; t_in = +inf, t_out = -inf if none.
- * isa 1 or 2: AVX2 (the caller's renderer.isa). */
+ * isa 0: the baseline, 1: AVX2, 2: AVX-512 with 512-bit vectors (the same
+ * bounds every way). */
 WCAST_HIDDEN void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast_volume *volume,
                                           const wcast__view *view, uint32_t isa, uint32_t x0,
                                           uint32_t y0, uint32_t w, uint32_t h, double *t_in,

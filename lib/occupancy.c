@@ -272,7 +272,9 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_row_avx2(const double *sx, 
 /* A leaf's rectangle of rows, when no axis is parallel to the view: the
  * face depths of row y are those of row y0 plus (y - y0) row_step (they
  * are linear in the row; the accumulated rounding is far inside the
- * margin); the last columns of a row through masked loads and stores. */
+ * margin); the last columns of a row through masked loads and stores,
+ * which are slow on AMD cores: only there (Zen 5, neghip 150x150 uniform
+ * + skipping, 1 thread: the walk's share of the frame 9.1 -> 8.7 %). */
 __attribute__((target("avx2"))) OCC_INLINE void leaf_rect_avx2(const bounds_walk *b,
                                                                  const double near[3],
                                                                  const double far[3],
@@ -289,7 +291,19 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_rect_avx2(const bounds_walk
     uint32_t x, y;
     for (y = y0; y <= y1; y++) {
         double *t_in = b->t_in + (size_t)y * b->w, *t_out = b->t_out + (size_t)y * b->w;
-        for (x = x0; x <= x1; x += 4) {
+        for (x = x0; x + 3 <= x1; x += 4) {
+            __m256d s = _mm256_loadu_pd(b->sx + x), a0 = _mm256_mul_pd(s, c0);
+            __m256d a1 = _mm256_mul_pd(s, c1), a2 = _mm256_mul_pd(s, c2);
+            __m256d enter = _mm256_max_pd(_mm256_max_pd(_mm256_add_pd(n0, a0), _mm256_add_pd(n1, a1)),
+                                          _mm256_add_pd(n2, a2));
+            __m256d leave = _mm256_min_pd(_mm256_min_pd(_mm256_add_pd(f0, a0), _mm256_add_pd(f1, a1)),
+                                          _mm256_add_pd(f2, a2));
+            __m256d hit = _mm256_cmp_pd(enter, leave, _CMP_LE_OQ);
+            __m256d ti = _mm256_loadu_pd(t_in + x), to = _mm256_loadu_pd(t_out + x);
+            _mm256_storeu_pd(t_in + x, _mm256_blendv_pd(ti, _mm256_min_pd(ti, enter), hit));
+            _mm256_storeu_pd(t_out + x, _mm256_blendv_pd(to, _mm256_max_pd(to, leave), hit));
+        }
+        if (x <= x1) {
             /* lanes x .. x + 3 that are columns of the rectangle */
             const __m256i valid = _mm256_cmpgt_epi64(_mm256_set1_epi64x((int64_t)(x1 - x) + 1), lane);
             __m256d s = _mm256_maskload_pd(b->sx + x, valid), a0 = _mm256_mul_pd(s, c0);
@@ -312,13 +326,59 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_rect_avx2(const bounds_walk
         f2 = _mm256_add_pd(f2, r2);
     }
 }
+#if !defined(WCAST_NO_AVX512) && (defined(__clang__) || __GNUC__ >= 7)
+#define OCC_AVX512 1
+#define OCC_AVX512_ATTR __attribute__((target("avx2,avx512f,avx512vl,avx512bw,avx512dq")))
+/* leaf_rect_avx2 eight columns at a time, the last ones through mask
+ * registers (the same operations, so the same bounds). */
+OCC_AVX512_ATTR OCC_INLINE void leaf_rect_avx512(const bounds_walk *b, const double near[3],
+                                                 const double far[3], uint32_t x0, uint32_t x1,
+                                                 uint32_t y0, uint32_t y1)
+{
+    const __m512d c0 = _mm512_set1_pd(b->slope[0]), c1 = _mm512_set1_pd(b->slope[1]);
+    const __m512d c2 = _mm512_set1_pd(b->slope[2]), r0 = _mm512_set1_pd(b->row_step[0]);
+    const __m512d r1 = _mm512_set1_pd(b->row_step[1]), r2 = _mm512_set1_pd(b->row_step[2]);
+    __m512d n0 = _mm512_set1_pd(near[0]), n1 = _mm512_set1_pd(near[1]);
+    __m512d n2 = _mm512_set1_pd(near[2]), f0 = _mm512_set1_pd(far[0]);
+    __m512d f1 = _mm512_set1_pd(far[1]), f2 = _mm512_set1_pd(far[2]);
+    uint32_t x, y;
+    for (y = y0; y <= y1; y++) {
+        double *t_in = b->t_in + (size_t)y * b->w, *t_out = b->t_out + (size_t)y * b->w;
+        for (x = x0; x <= x1; x += 8) {
+            /* lanes x .. x + 7 that are columns of the rectangle */
+            const uint32_t left = x1 - x + 1;
+            const __mmask8 valid = (__mmask8)(left >= 8 ? 0xffu : (1u << left) - 1u);
+            __m512d s = _mm512_maskz_loadu_pd(valid, b->sx + x), a0 = _mm512_mul_pd(s, c0);
+            __m512d a1 = _mm512_mul_pd(s, c1), a2 = _mm512_mul_pd(s, c2);
+            __m512d enter = _mm512_max_pd(_mm512_max_pd(_mm512_add_pd(n0, a0), _mm512_add_pd(n1, a1)),
+                                          _mm512_add_pd(n2, a2));
+            __m512d leave = _mm512_min_pd(_mm512_min_pd(_mm512_add_pd(f0, a0), _mm512_add_pd(f1, a1)),
+                                          _mm512_add_pd(f2, a2));
+            const __mmask8 hit = _mm512_mask_cmp_pd_mask(valid, enter, leave, _CMP_LE_OQ);
+            __m512d ti = _mm512_maskz_loadu_pd(hit, t_in + x);
+            __m512d to = _mm512_maskz_loadu_pd(hit, t_out + x);
+            _mm512_mask_storeu_pd(t_in + x, hit, _mm512_min_pd(ti, enter));
+            _mm512_mask_storeu_pd(t_out + x, hit, _mm512_max_pd(to, leave));
+        }
+        n0 = _mm512_add_pd(n0, r0);
+        n1 = _mm512_add_pd(n1, r1);
+        n2 = _mm512_add_pd(n2, r2);
+        f0 = _mm512_add_pd(f0, r0);
+        f1 = _mm512_add_pd(f1, r1);
+        f2 = _mm512_add_pd(f2, r2);
+    }
+}
+#else
+#define OCC_AVX512 0
+#endif
 #else
 #define OCC_AVX2 0
+#define OCC_AVX512 0
 #endif
 
 /* A leaf's entry and exit depths into the walk's per-pixel bounds, and the
- * walk down the pyramid; twice, for the baseline and for AVX2 (one whole
- * walk per ISA, so no call crosses between the two encodings). */
+ * walk down the pyramid; once per ISA (one whole walk each, so no call
+ * crosses between two encodings). */
 #define DEFINE_WALK(SUFFIX, ATTR, ROW, RECT)                                                \
     ATTR static void add_leaf_##SUFFIX(bounds_walk *b, const double lo[3], const double hi[3], \
                                        uint32_t px0, uint32_t px1, uint32_t py0, uint32_t py1) \
@@ -415,6 +475,10 @@ DEFINE_WALK(base, , leaf_row, 0)
 #if OCC_AVX2
 DEFINE_WALK(avx2, __attribute__((target("avx2"))), leaf_row_avx2, 1)
 #endif
+#if OCC_AVX512
+#define LEAF_RECT_avx512 leaf_rect_avx512
+DEFINE_WALK(avx512, OCC_AVX512_ATTR, leaf_row_avx2, 1)
+#endif
 
 void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast_volume *volume,
                              const wcast__view *view, uint32_t isa, uint32_t x0, uint32_t y0,
@@ -437,7 +501,7 @@ void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast_volume *volu
     b.h = h;
     b.t_in = t_in;
     b.t_out = t_out;
-    b.avx2 = OCC_AVX2 && isa >= 1; /* (isa 2: AVX2 here too) */
+    b.avx2 = OCC_AVX2 && isa >= 1;
     b.x_scale = 0.5 * view->width / view->half_width;
     b.x_offset = 0.5 * view->width - 0.5;
     b.y_scale = 0.5 * view->height / view->half_height;
@@ -489,6 +553,12 @@ void wcast__occupancy_bounds(const wcast__occupancy *o, const wcast_volume *volu
             for (n[1] = 0; n[1] < o->dims[top][1]; n[1]++)
                 for (n[0] = 0; n[0] < o->dims[top][0]; n[0]++) {
                     if (!o->flags[top][cell_index(o->dims[top], n[0], n[1], n[2])]) continue;
+#if OCC_AVX512
+                    if (isa >= 2) {
+                        walk_avx512(&b, top, n);
+                        continue;
+                    }
+#endif
 #if OCC_AVX2
                     if (b.avx2) {
                         walk_avx2(&b, top, n);
