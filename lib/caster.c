@@ -1720,8 +1720,8 @@ wcast_status wcast_render_tile(const wcast_renderer *renderer, const wcast_camer
     uint32_t chunk_side = WCAST__BOUNDS_TILE;
     /* The bounds' walk with 512-bit vectors on AMD's AVX-512 cores, which
      * keep their clock for them (Zen 5, VTK scene, neghip uniform +
-     * skipping, 1 thread: the walk's share of the frame at 512x512 5.5 ->
-     * 4.2 %, at 150x150 9.1 -> 7.3-8.4 %); on Intel's, where 512-bit
+     * skipping, 1 thread: the walk's share of the frame at 512x512 5.6 ->
+     * 4.6 %, at 150x150 8.1-8.9 -> 7.8-7.9 %); on Intel's, where 512-bit
      * arithmetic can lower the clock for the whole frame, the AVX2 one. */
     uint32_t walk_isa;
 

@@ -242,18 +242,14 @@ OCC_INLINE void leaf_row(const double *sx, double *t_in, double *t_out, uint32_t
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__)) && !defined(WCAST_NO_AVX2)
 #define OCC_AVX2 1
 #include <immintrin.h>
-/* leaf_row four pixels at a time (any rounding difference is far inside
- * the margin; the bounds only need to hold, not to match). */
-__attribute__((target("avx2"))) OCC_INLINE void leaf_row_avx2(const double *sx, double *t_in,
-                                                         double *t_out, uint32_t x0, uint32_t x1,
-                                                         const double near[3],
-                                                         const double far[3], const double c[3])
+/* leaf_row's columns x, x + 1, ... of one row four at a time while four
+ * are left (near n, far f and the slopes c per axis, broadcast; by value,
+ * so that they stay in registers); returns the first column not done. */
+__attribute__((target("avx2"))) OCC_INLINE uint32_t row_groups_avx2(
+    const double *sx, double *t_in, double *t_out, uint32_t x, uint32_t x1, __m256d n0,
+    __m256d n1, __m256d n2, __m256d f0, __m256d f1, __m256d f2, __m256d c0, __m256d c1,
+    __m256d c2)
 {
-    const __m256d n0 = _mm256_set1_pd(near[0]), n1 = _mm256_set1_pd(near[1]);
-    const __m256d n2 = _mm256_set1_pd(near[2]), f0 = _mm256_set1_pd(far[0]);
-    const __m256d f1 = _mm256_set1_pd(far[1]), f2 = _mm256_set1_pd(far[2]);
-    const __m256d c0 = _mm256_set1_pd(c[0]), c1 = _mm256_set1_pd(c[1]), c2 = _mm256_set1_pd(c[2]);
-    uint32_t x = x0;
     for (; x + 3 <= x1; x += 4) {
         __m256d s = _mm256_loadu_pd(sx + x), a0 = _mm256_mul_pd(s, c0);
         __m256d a1 = _mm256_mul_pd(s, c1), a2 = _mm256_mul_pd(s, c2);
@@ -266,6 +262,20 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_row_avx2(const double *sx, 
         _mm256_storeu_pd(t_in + x, _mm256_blendv_pd(ti, _mm256_min_pd(ti, enter), hit));
         _mm256_storeu_pd(t_out + x, _mm256_blendv_pd(to, _mm256_max_pd(to, leave), hit));
     }
+    return x;
+}
+
+/* leaf_row four pixels at a time (any rounding difference is far inside
+ * the margin; the bounds only need to hold, not to match). */
+__attribute__((target("avx2"))) OCC_INLINE void leaf_row_avx2(const double *sx, double *t_in,
+                                                         double *t_out, uint32_t x0, uint32_t x1,
+                                                         const double near[3],
+                                                         const double far[3], const double c[3])
+{
+    const uint32_t x = row_groups_avx2(
+        sx, t_in, t_out, x0, x1, _mm256_set1_pd(near[0]), _mm256_set1_pd(near[1]),
+        _mm256_set1_pd(near[2]), _mm256_set1_pd(far[0]), _mm256_set1_pd(far[1]),
+        _mm256_set1_pd(far[2]), _mm256_set1_pd(c[0]), _mm256_set1_pd(c[1]), _mm256_set1_pd(c[2]));
     if (x <= x1) leaf_row(sx, t_in, t_out, x, x1, near, far, c);
 }
 
@@ -291,18 +301,7 @@ __attribute__((target("avx2"))) OCC_INLINE void leaf_rect_avx2(const bounds_walk
     uint32_t x, y;
     for (y = y0; y <= y1; y++) {
         double *t_in = b->t_in + (size_t)y * b->w, *t_out = b->t_out + (size_t)y * b->w;
-        for (x = x0; x + 3 <= x1; x += 4) {
-            __m256d s = _mm256_loadu_pd(b->sx + x), a0 = _mm256_mul_pd(s, c0);
-            __m256d a1 = _mm256_mul_pd(s, c1), a2 = _mm256_mul_pd(s, c2);
-            __m256d enter = _mm256_max_pd(_mm256_max_pd(_mm256_add_pd(n0, a0), _mm256_add_pd(n1, a1)),
-                                          _mm256_add_pd(n2, a2));
-            __m256d leave = _mm256_min_pd(_mm256_min_pd(_mm256_add_pd(f0, a0), _mm256_add_pd(f1, a1)),
-                                          _mm256_add_pd(f2, a2));
-            __m256d hit = _mm256_cmp_pd(enter, leave, _CMP_LE_OQ);
-            __m256d ti = _mm256_loadu_pd(t_in + x), to = _mm256_loadu_pd(t_out + x);
-            _mm256_storeu_pd(t_in + x, _mm256_blendv_pd(ti, _mm256_min_pd(ti, enter), hit));
-            _mm256_storeu_pd(t_out + x, _mm256_blendv_pd(to, _mm256_max_pd(to, leave), hit));
-        }
+        x = row_groups_avx2(b->sx, t_in, t_out, x0, x1, n0, n1, n2, f0, f1, f2, c0, c1, c2);
         if (x <= x1) {
             /* lanes x .. x + 3 that are columns of the rectangle */
             const __m256i valid = _mm256_cmpgt_epi64(_mm256_set1_epi64x((int64_t)(x1 - x) + 1), lane);
