@@ -1,11 +1,11 @@
 #!/bin/sh
-# The Debian packages that `make check` needs (`make fuzz` also needs clang
-# and libclang-rt-14-dev). Missing ones are installed
+# The Debian packages that `make check` needs, and any named as arguments
+# (`make fuzz` adds clang and libclang-rt-14-dev). Missing ones are installed
 # with apt-get when we are root (as on CI or a fresh machine); otherwise the
 # command to install them is printed and the check stops.
 set -u
 packages="build-essential pkg-config libpng-dev zlib1g-dev libglfw3-dev libosmesa6-dev
-libegl-dev libegl1-mesa-dev libgl-dev xvfb xauth valgrind python3 abigail-tools"
+libegl-dev libegl1-mesa-dev libgl-dev xvfb xauth valgrind python3 abigail-tools $*"
 missing=""
 for p in $packages; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" || missing="$missing $p"

@@ -40,8 +40,19 @@ $(B)/fuzz/libfuzzer_%: tests/fuzz/fuzz_%.c tests/fuzz/fuzz_common.c tests/fuzz/f
 
 fuzz-replay: $(FUZZ_REPLAY)
 
+# clang with libFuzzer (Debian 12: clang 14), installed like make check's
+# packages when missing (tests/deps.sh); skipped when FUZZ_CC is another
+# compiler, which is then the caller's to provide.
+FUZZ_DEBIAN_PACKAGES := clang libclang-rt-14-dev
+fuzz-deps:
+	$(Q)if [ "$(FUZZ_CC)" = clang ]; then sh tests/deps.sh $(FUZZ_DEBIAN_PACKAGES); fi
+
 # Runs each target for FUZZ_SECONDS on a scratch copy of its seed corpus.
-fuzz: $(patsubst %,$(B)/fuzz/libfuzzer_%,$(FUZZ_TARGETS))
+# (The deps first, then the build, as make check does.)
+fuzz: fuzz-deps
+	$(Q)$(MAKE) --no-print-directory $(PARALLEL) fuzz-run
+
+fuzz-run: $(patsubst %,$(B)/fuzz/libfuzzer_%,$(FUZZ_TARGETS))
 	@for t in $(FUZZ_TARGETS); do \
 	    mkdir -p $(B)/fuzz/corpus_$$t && cp -n fixtures/fuzz/$$t/* $(B)/fuzz/corpus_$$t/ 2>/dev/null; \
 	    echo "== fuzzing $$t for $(FUZZ_SECONDS) s"; \
@@ -54,7 +65,7 @@ fuzz: $(patsubst %,$(B)/fuzz/libfuzzer_%,$(FUZZ_TARGETS))
 	    fi; \
 	done
 
-.PHONY: fuzz fuzz-replay
+.PHONY: fuzz fuzz-deps fuzz-run fuzz-replay
 
 # Seed writers (run by hand; their output is committed).
 $(B)/fuzz/make_index_seeds: tests/fuzz/make_index_seeds.c $(STATIC)
